@@ -1,0 +1,1 @@
+"""msv_planner: motion planning with the minimum swept-volume metric."""
