@@ -1,0 +1,25 @@
+"""Systems layer: kinematic systems (Pinocchio models + bodies) and the Finsler metric F."""
+
+from msv_planner.systems.builders import (
+    BUILTIN_SYSTEMS,
+    RigidBody2D,
+    RigidBody3D,
+    UrdfError,
+    load_system,
+    planar_arm,
+    planar_arm_urdf,
+)
+from msv_planner.systems.system import KinematicSystem, LinkBody, wrap_angle
+
+__all__ = [
+    "BUILTIN_SYSTEMS",
+    "KinematicSystem",
+    "LinkBody",
+    "RigidBody2D",
+    "RigidBody3D",
+    "UrdfError",
+    "load_system",
+    "planar_arm",
+    "planar_arm_urdf",
+    "wrap_angle",
+]

@@ -1,0 +1,66 @@
+"""The flux-based swept volume V' of a discrete path, and the result type shared by both metrics."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from msv_planner.systems import KinematicSystem
+
+
+def step_twists(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
+    """``w_k = Log(q_k^-1 q_{k+1})`` for each step of a path ``(M+1, nq)``, shape ``(M, nv)``.
+
+    Steps must turn less than pi on each circular coordinate (the shortest lift is taken).
+    """
+    return np.array([system.difference(a, b) for a, b in zip(path[:-1], path[1:])])
+
+
+def path_swept_volume(system: KinematicSystem, path: np.ndarray) -> float:
+    """Exact discrete action ``sum_k F(q_{k+1/2}, w_k)`` of a path ``(M+1, nq)`` (m^2 or m^3).
+
+    ``F`` is the exact (non-smoothed) operator; it is evaluated at the step's midpoint
+    ``q_{k+1/2} = Exp_{q_k}(w_k / 2)``, a second-order rule (the paper's left node is first order and
+    under-estimates the swept volume of arms by up to ~2 % at M = 32). For free bodies F does not
+    depend on the configuration and both rules coincide.
+    """
+    path = np.asarray(path, dtype=float)
+    if path.ndim != 2 or len(path) < 2:
+        raise ValueError(f"a path needs shape (M+1, nq) with M >= 1, got {path.shape}")
+    total = 0.0
+    for q, w in zip(path[:-1], step_twists(system, path)):
+        total += system.swept_volume_rate(system.integrate(q, 0.5 * w), w)
+    return total
+
+
+@dataclass
+class GeodesicResult:
+    """A geodesic between two configurations and its length.
+
+    Attributes
+    ----------
+    path : ndarray, shape (M+1, nq)
+        Configurations in user coordinates, continuous; ``path[0]`` is the start; ``path[-1]`` is the
+        goal, with each circular coordinate shifted by ``2 pi * lift`` (the same configuration).
+    length : float
+        The exact discrete action of ``path`` (``path_swept_volume``): d' for the MSV metric.
+    success : bool
+        False when the solver did not converge for any initial guess.
+    status : str
+        Solver status ("Solve_Succeeded", "straight line", ...).
+    lift : ndarray of int
+        Winding number of each circular coordinate of the goal.
+    """
+
+    path: np.ndarray
+    length: float
+    success: bool
+    status: str
+    lift: np.ndarray
+    iterations: int = 0
+    solve_time: float = 0.0
+    initial_guess: str = "straight line"
+    candidates: list[tuple[str, float]] = field(default_factory=list)
+    lower_bound: float | None = None
+    upper_bound: float | None = None

@@ -1,0 +1,82 @@
+"""The multiple-shooting NLP of the paper's eq. (EM), built once per (system, M), solved by IPOPT.
+
+Eq. (EM) minimises ``sum_k F(q_k, w_k)^2`` subject to ``q_{k+1} = Exp_{q_k}(w_k)``. Here the
+constraints are eliminated exactly: the unknowns are the interior nodes ``q_1..q_{M-1}`` in a chart
+and each step's tangent vector is ``w_k = Log(q_k^-1 q_{k+1})`` in closed form, so IPOPT solves an
+unconstrained problem (the constrained form cycles in IPOPT's filter line search on SE(2); see the
+notes). Charts: SE(2) ``[x, y, theta]`` with theta unwrapped (the lift is the goal's theta); arms:
+joint coordinates, whose steps are differences. ``F`` is evaluated at the step's midpoint.
+
+The objective is ``M * sum_k F_eps(q_{k+1/2}, w_k)^2 + reg * M * sum_k |w_k|^2`` with |.| smoothed as
+``sqrt(x^2 + eps^2)``; ``eps`` and ``reg`` are parameters, so one compiled problem serves every pair
+and every stage of the continuation (eps and reg shrink together, warm-started).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from msv_planner.systems import KinematicSystem
+from msv_planner.systems.symbolic import symbolic_swept_volume_rate
+
+IPOPT_OPTIONS = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "ipopt.max_iter": 150,
+    "ipopt.tol": 1e-9,
+    "ipopt.acceptable_tol": 1e-6,
+    "ipopt.acceptable_iter": 5,
+}
+CONVERGED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def se2_log(qa: ca.SX, qb: ca.SX) -> ca.SX:
+    """Body twist ``[vx, vy, omega] = log(a^-1 b)`` for SE(2) charts ``[x, y, theta]`` (theta unwrapped)."""
+    dtheta = qb[2] - qa[2]
+    c, s = ca.cos(qa[2]), ca.sin(qa[2])
+    dx, dy = qb[0] - qa[0], qb[1] - qa[1]
+    local_x, local_y = c * dx + s * dy, -s * dx + c * dy
+    half = dtheta / 2
+    safe = ca.if_else(ca.fabs(half) < 1e-4, 1e-4, half)
+    # half * cot(half): V(theta)^-1 of SE(2)'s exponential; series near 0.
+    a = ca.if_else(ca.fabs(half) < 1e-4, 1 - half**2 / 3, safe * ca.cos(safe) / ca.sin(safe))
+    return ca.vertcat(a * local_x + half * local_y, -half * local_x + a * local_y, dtheta)
+
+
+class ShootingProblem:
+    """The eliminated multiple-shooting NLP for one system and one number of steps ``M``."""
+
+    def __init__(self, system: KinematicSystem, steps: int) -> None:
+        if system.kind == "se3":
+            raise NotImplementedError("SE(3) geodesics use the SE(3) shooting problem")
+        self.system = system
+        self.steps = steps
+        n = system.nv
+        self.dimension = n
+        rate = symbolic_swept_volume_rate(system)
+        interior = ca.SX.sym("x", n * (steps - 1))
+        start, goal = ca.SX.sym("a", n), ca.SX.sym("b", n)
+        eps, reg = ca.SX.sym("eps"), ca.SX.sym("reg")
+        nodes = [start] + [interior[k * n : (k + 1) * n] for k in range(steps - 1)] + [goal]
+        energy, regulariser = 0, 0
+        for qa, qb in zip(nodes[:-1], nodes[1:]):
+            w = se2_log(qa, qb) if system.kind == "se2" else qb - qa
+            energy += rate((qa + qb) / 2, w, eps) ** 2
+            regulariser += ca.sumsqr(w)
+        objective = steps * (energy + reg * regulariser)
+        params = ca.vertcat(start, goal, eps, reg)
+        self._solver = ca.nlpsol(
+            "geodesic", "ipopt", {"x": interior, "p": params, "f": objective}, IPOPT_OPTIONS
+        )
+
+    def solve(
+        self, start: np.ndarray, goal: np.ndarray, guess: np.ndarray, eps: float, reg: float
+    ) -> tuple[np.ndarray, str, int]:
+        """Solve from the guess ``(M+1, n)`` (chart coordinates); returns (path, status, iterations)."""
+        params = np.r_[start, goal, eps, reg]
+        solution = self._solver(x0=guess[1:-1].ravel(), p=params)
+        stats = self._solver.stats()
+        interior = np.asarray(solution["x"]).reshape(self.steps - 1, self.dimension)
+        return np.vstack([start, interior, goal]), stats["return_status"], stats["iter_count"]

@@ -1,0 +1,213 @@
+"""The minimum swept-volume metric: geodesics and the distance d' (section III-A of the paper).
+
+``d'(a, b)`` is the least flux-based swept volume of a path from ``a`` to ``b``. It is computed as the
+minimum, over *lifts* of the goal (winding choices of each circular coordinate) and over initial
+guesses (the Riemannian straight line plus smooth perturbations), of the exact action of IPOPT's
+solution of the eliminated multiple-shooting problem (``shooting.py``).
+
+Defaults and why:
+- ``steps = 20``: the midpoint action converges at second order; M = 20 is within ~0.3 % of M = 64
+  on the built-in systems while keeping a solve in the tens of milliseconds.
+- continuation ``eps = (1e-1, 1e-2, 1e-3) x s_ref`` with ``reg = (1e-2, 1e-4, 0)``: G is piecewise
+  linear on large cones of twists, so the smoothed problem is solved first with a strong smoothing
+  and a small Riemannian regulariser and then sharpened; ``s_ref`` is the mean normal speed of the
+  boundary along the straight line, so the smoothing is relative to the problem's own scale.
+- lifts: for each circular coordinate the short way and the long way round (2^k lifts for k
+  circular coordinates; joints with limits keep only the lifts inside their limits). Every
+  (lift, guess) pair is screened by the first continuation stage on a coarse problem
+  (``SCREENING_STEPS``); only the ``refine`` best are resampled to M and solved in full.
+- rigid bodies use left invariance: the problem solved is always ``e -> a^-1 b``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+from functools import lru_cache
+
+import numpy as np
+import pinocchio as pin
+
+from msv_planner.metric.action import GeodesicResult, path_swept_volume
+from msv_planner.metric.bounds import union_lower_bound
+from msv_planner.metric.riemannian import _check_steps, coordinate_difference, straight_line
+from msv_planner.metric.shooting import CONVERGED, ShootingProblem
+from msv_planner.systems import KinematicSystem
+
+SMOOTHING_SCHEDULE = ((1e-1, 1e-2), (1e-2, 1e-4), (1e-3, 0.0))  # (eps / s_ref, reg)
+SCREENING_STEPS = 6  # M of the coarse problem on which every (lift, guess) pair is screened
+
+
+class SweptVolumeMetric:
+    """Minimum swept-volume (Finsler) metric of a system: ``norm``, ``dist``, ``geodesic``.
+
+    Parameters
+    ----------
+    system : KinematicSystem
+    steps : int
+        Default number M of shooting steps.
+    perturbations : int
+        Perturbed initial guesses per lift, besides the straight line.
+    refine : int
+        How many (lift, guess) candidates go through the full continuation.
+    seed : int
+        Seed of the perturbations (results are deterministic).
+    """
+
+    name = "msv"
+
+    def __init__(
+        self,
+        system: KinematicSystem,
+        steps: int = 20,
+        perturbations: int = 2,
+        refine: int = 2,
+        seed: int = 0,
+    ) -> None:
+        self.system = system
+        self.steps = _check_steps(steps)
+        self.perturbations = int(perturbations)
+        self.refine = max(1, int(refine))
+        self.seed = seed
+        self._problem = lru_cache(maxsize=8)(lambda m: ShootingProblem(system, m))
+        self._boundary = sum(_boundary_measure(b.shape) for b in system.bodies)
+
+    def norm(self, q: np.ndarray, v: np.ndarray) -> float:
+        """``F(q, v)``, the local swept-volume rate."""
+        return self.system.swept_volume_rate(q, v)
+
+    def dist(self, a: np.ndarray, b: np.ndarray) -> float:
+        """``d'(a, b)``; raises RuntimeError when the solver converged for no initial guess."""
+        result = self.geodesic(a, b)
+        if not result.success:
+            raise RuntimeError(f"geodesic solver did not converge: {result.status}")
+        return result.length
+
+    def geodesic(self, a: np.ndarray, b: np.ndarray, steps: int | None = None) -> GeodesicResult:
+        """The minimum swept-volume geodesic from ``a`` to ``b`` (see the module docstring)."""
+        system = self.system
+        a = system.validate_configuration(a, "start")
+        b = system.validate_configuration(b, "goal")
+        steps = self.steps if steps is None else _check_steps(steps)
+        started = time.perf_counter()
+        start_chart, goal_chart = self._chart_endpoints(a, b)
+        problem = self._problem(steps)
+        rng = np.random.default_rng(self.seed)
+        screen = self._problem(min(SCREENING_STEPS, steps))
+        candidates = []
+        for goal in self._lifts(start_chart, goal_chart):
+            line = straight_line(system, start_chart, goal - start_chart, screen.steps)
+            scale = self._reference_speed(line)
+            for name, guess in self._guesses(line, rng):
+                eps, reg = SMOOTHING_SCHEDULE[0]
+                path, status, iters = screen.solve(start_chart, goal, guess, eps * scale, reg)
+                candidates.append([self._action(path), path, status, iters, name, goal, scale])
+        candidates.sort(key=lambda c: c[0])
+        for candidate in candidates[: self.refine]:
+            _, path, status, iters, _, goal, scale = candidate
+            path = _resample(path, steps)
+            for eps, reg in SMOOTHING_SCHEDULE:
+                path, status, more = problem.solve(start_chart, goal, path, eps * scale, reg)
+                iters += more
+            candidate[:4] = [self._action(path), path, status, iters]
+        refined = [c for c in candidates[: self.refine] if c[2] in CONVERGED]
+        best = min(refined or candidates[: self.refine], key=lambda c: c[0])
+        length, path, status, _, name, _, _ = best
+        path = self._from_chart(a, path)
+        circular = system.circular
+        lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
+        path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
+        length = path_swept_volume(system, path)
+        rigid = system.is_rigid_body
+        lower = union_lower_bound(system, a, b) if system.kind == "se2" else None
+        line = straight_line(system, a, coordinate_difference(system, a, b), steps)
+        upper = path_swept_volume(system, line) if rigid else None
+        return GeodesicResult(
+            path=path,
+            length=length,
+            success=bool(refined),
+            status=status,
+            lift=lift,
+            iterations=int(sum(c[3] for c in candidates)),
+            solve_time=time.perf_counter() - started,
+            initial_guess=name,
+            candidates=[(c[4], float(c[0])) for c in candidates],
+            lower_bound=lower,
+            upper_bound=upper,
+        )
+
+    # ------------------------------------------------------------------ charts and guesses
+    def _chart_endpoints(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Endpoints in the shooting chart; rigid bodies are moved to ``e -> a^-1 b``."""
+        if self.system.kind == "se2":
+            relative = pin.integrate(
+                self.system.model, pin.neutral(self.system.model), self.system.difference(a, b)
+            )
+            return np.zeros(3), self.system.from_pinocchio(relative)
+        return a, a + coordinate_difference(self.system, a, b)
+
+    def _from_chart(self, a: np.ndarray, path: np.ndarray) -> np.ndarray:
+        if self.system.kind != "se2":
+            return path
+        model = self.system.model
+        out = []
+        for g in path:
+            q = self.system.from_pinocchio(
+                pin.integrate(model, self.system.to_pinocchio(a), _se2_log_numeric(model, g))
+            )
+            q[2] = a[2] + g[2]  # keep theta continuous (the lift)
+            out.append(q)
+        return np.array(out)
+
+    def _lifts(self, start: np.ndarray, goal: np.ndarray):
+        """Lifted goals: the short and the long way round each circular coordinate."""
+        circular = np.flatnonzero(self.system.circular)
+        lower, upper = self.system.lower, self.system.upper
+        delta = goal - start
+        for choice in itertools.product((False, True), repeat=len(circular)):
+            lifted = goal.copy()
+            for index, long_way in zip(circular, choice):
+                if long_way:
+                    lifted[index] -= 2 * np.pi * (np.sign(delta[index]) or -1.0)
+            if np.all((lifted >= lower - 1e-12) & (lifted <= upper + 1e-12)):
+                yield lifted
+
+    def _guesses(self, line: np.ndarray, rng: np.random.Generator):
+        yield "straight line", line
+        steps = len(line) - 1
+        bump = np.sin(np.pi * np.arange(steps + 1) / steps)[:, None]
+        span = np.maximum(np.abs(line[-1] - line[0]), 0.25)
+        for i in range(self.perturbations):
+            yield (
+                f"perturbation {i + 1}",
+                line + bump * rng.normal(scale=0.5, size=line.shape[1]) * span,
+            )
+
+    def _reference_speed(self, line: np.ndarray) -> float:
+        """Mean normal boundary speed per step along the straight line (scale of the smoothing)."""
+        volume = self._action(line)
+        return max(2.0 * volume / ((len(line) - 1) * self._boundary), 1e-9)
+
+    def _action(self, chart_path: np.ndarray) -> float:
+        """Exact action of a chart path (rigid bodies: relative to the identity, left invariance)."""
+        return path_swept_volume(self.system, chart_path)
+
+
+def _resample(path: np.ndarray, steps: int) -> np.ndarray:
+    """Linear resampling of a chart path to ``steps`` steps (warm start of the fine problem)."""
+    old = np.linspace(0.0, 1.0, len(path))
+    new = np.linspace(0.0, 1.0, steps + 1)
+    return np.column_stack([np.interp(new, old, column) for column in path.T])
+
+
+def _se2_log_numeric(model: pin.Model, g: np.ndarray) -> np.ndarray:
+    identity = pin.neutral(model)
+    return pin.difference(model, identity, np.array([g[0], g[1], np.cos(g[2]), np.sin(g[2])]))
+
+
+def _boundary_measure(shape) -> float:
+    """Perimeter (polygon, m) or surface area (polyhedron, m^2) of a body."""
+    vertices = shape.vertices
+    if vertices.shape[1] == 2:
+        return float(np.linalg.norm(np.roll(vertices, -1, axis=0) - vertices, axis=1).sum())
+    return float(shape.area)

@@ -1,0 +1,284 @@
+"""Kinematic systems: a Pinocchio model, the rigid bodies attached to its joints, and F.
+
+A system is the paper's poly-articulated body (section II-D): links ``B_i`` attached to joints of a
+Pinocchio ``Model``, with the Finsler metric ``F(q, qdot) = sum_i G_{B_i}(J_i(q) qdot)`` (eq. fin).
+
+Configurations are in *user coordinates* (SE(2) ``[x, y, theta]``; SE(3) ``[x, y, z, qx, qy, qz, qw]``;
+arms: joint angles in rad) and converted to Pinocchio's coordinates internally (a continuous joint is
+``[cos, sin]`` there). Tangent vectors are Pinocchio velocities: body twists for free bodies (linear part
+first), joint rates for arms. All Lie group operations go through Pinocchio.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+
+from msv_planner.geometry import Polygon, Polyhedron
+
+SystemKind = Literal["se2", "se3", "arm"]
+_UNBOUNDED_REVOLUTE = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRUBU")
+_REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+
+
+@dataclass(frozen=True)
+class LinkBody:
+    """A rigid link ``B_i``: a shape whose vertices are expressed in the frame of joint ``joint_id``."""
+
+    joint_id: int
+    shape: Polygon | Polyhedron
+    name: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class KinematicSystem:
+    """An immutable kinematic system; per-query workspaces are created internally (Model/Data split).
+
+    Attributes
+    ----------
+    name : str
+        Name of the system (built-in name or URDF robot name).
+    kind : {"se2", "se3", "arm"}
+        Free body in SE(2), free body in SE(3), or a fixed-base serial arm.
+    model : pinocchio.Model
+        The kinematic model (one Planar or FreeFlyer joint for free bodies).
+    bodies : tuple of LinkBody
+        The links; 2D polygons when ``planar`` (motion in the joint frames' xy planes), else polyhedra.
+    planar : bool
+        True when the system moves in the plane and F is an area rate (m^2 per unit time).
+    """
+
+    name: str
+    kind: SystemKind
+    model: pin.Model
+    bodies: tuple[LinkBody, ...]
+    planar: bool
+    geometry_model: pin.GeometryModel | None = None
+    _layout: _CoordinateLayout = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        if not self.bodies:
+            raise ValueError(f"system {self.name!r} has no bodies with geometry")
+        shape_type = Polygon if self.planar else Polyhedron
+        for body in self.bodies:
+            if not isinstance(body.shape, shape_type):
+                raise ValueError(
+                    f"body {body.name!r}: expected a {shape_type.__name__} for a "
+                    f"{'planar' if self.planar else '3D'} system"
+                )
+        object.__setattr__(self, "_layout", _CoordinateLayout.from_model(self.model, self.kind))
+
+    # ------------------------------------------------------------------ dimensions and bounds
+    @property
+    def nq(self) -> int:
+        """Number of user coordinates."""
+        return self._layout.nq
+
+    @property
+    def nv(self) -> int:
+        """Dimension of the tangent space (Pinocchio ``nv``)."""
+        return self.model.nv
+
+    @property
+    def lower(self) -> np.ndarray:
+        """Lower bounds of the user coordinates (``-inf`` where there is none)."""
+        return self._layout.lower.copy()
+
+    @property
+    def upper(self) -> np.ndarray:
+        """Upper bounds of the user coordinates (``+inf`` where there is none)."""
+        return self._layout.upper.copy()
+
+    @property
+    def circular(self) -> np.ndarray:
+        """Mask of the user coordinates that are angles (rad) on a circle: they have 2 pi lifts."""
+        return self._layout.circular.copy()
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the joints that carry the configuration (arms), or the free joint's name."""
+        return [self.model.names[j] for j in range(1, self.model.njoints)]
+
+    # ------------------------------------------------------------------ coordinates
+    def validate_configuration(self, q: Sequence[float], what: str = "configuration") -> np.ndarray:
+        """Return ``q`` as a float array, or raise ValueError naming what is wrong with it."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.nq,):
+            raise ValueError(
+                f"{what} has shape {q.shape}, expected ({self.nq},) for system {self.name!r}"
+            )
+        if not np.all(np.isfinite(q)):
+            raise ValueError(f"{what} contains NaN or inf: {q.tolist()}")
+        if self.kind == "se3":
+            norm = np.linalg.norm(q[3:7])
+            if abs(norm - 1.0) > 1e-6:
+                raise ValueError(f"{what}: quaternion [qx, qy, qz, qw] has norm {norm:.6g}, not 1")
+        outside = (q < self._layout.lower - 1e-9) | (q > self._layout.upper + 1e-9)
+        if np.any(outside):
+            i = int(np.flatnonzero(outside)[0])
+            raise ValueError(
+                f"{what}: coordinate {i} = {q[i]:.6g} outside its limits "
+                f"[{self._layout.lower[i]:.6g}, {self._layout.upper[i]:.6g}]"
+            )
+        return q
+
+    def to_pinocchio(self, q: np.ndarray) -> np.ndarray:
+        """User coordinates -> Pinocchio configuration vector."""
+        return self._layout.to_pinocchio(np.asarray(q, dtype=float))
+
+    def from_pinocchio(self, q_pin: np.ndarray) -> np.ndarray:
+        """Pinocchio configuration vector -> user coordinates (angles in (-pi, pi])."""
+        return self._layout.from_pinocchio(np.asarray(q_pin, dtype=float))
+
+    def neutral(self) -> np.ndarray:
+        """The neutral configuration (identity placement, zero joint angles)."""
+        return self.from_pinocchio(pin.neutral(self.model))
+
+    def random_configuration(
+        self,
+        rng: np.random.Generator,
+        lower: Sequence[float] | None = None,
+        upper: Sequence[float] | None = None,
+    ) -> np.ndarray:
+        """A uniform random configuration inside ``[lower, upper]``.
+
+        Infinite bounds on angles are replaced by ``[-pi, pi]``; a free body's position needs finite
+        bounds (the default is the unit box ``[-1, 1]``). SE(3) rotations are uniform (Haar).
+        """
+        lo = self._layout.lower if lower is None else np.asarray(lower, dtype=float)
+        hi = self._layout.upper if upper is None else np.asarray(upper, dtype=float)
+        lo = np.where(np.isfinite(lo), lo, np.where(self._layout.circular, -np.pi, -1.0))
+        hi = np.where(np.isfinite(hi), hi, np.where(self._layout.circular, np.pi, 1.0))
+        q = rng.uniform(lo, hi)
+        if self.kind == "se3":
+            quat = rng.normal(size=4)
+            q[3:7] = quat / np.linalg.norm(quat)
+        return q
+
+    # ------------------------------------------------------------------ Lie group (Pinocchio)
+    def integrate(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """``Exp_q(v)``: the configuration reached from ``q`` along the tangent vector ``v``.
+
+        Circular coordinates are continued (not wrapped) so that paths stay continuous.
+        """
+        q = np.asarray(q, dtype=float)
+        q_next = self.from_pinocchio(pin.integrate(self.model, self.to_pinocchio(q), v))
+        return self._layout.unwrap_like(q_next, q)
+
+    def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """``Log_{q0}(q1)``: the tangent vector at ``q0`` reaching ``q1`` (shortest lift)."""
+        return pin.difference(self.model, self.to_pinocchio(q0), self.to_pinocchio(q1))
+
+    def interpolate(self, q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
+        """``Exp_{q0}(t Log_{q0}(q1))``, continuous in ``t`` from ``q0``."""
+        return self.integrate(q0, t * self.difference(q0, q1))
+
+    # ------------------------------------------------------------------ the metric F
+    def link_twists(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Body twists of the links, ``(n_bodies, 6)``, linear first, each in its joint's frame."""
+        q_pin = self.to_pinocchio(self.validate_configuration(q))
+        v = np.asarray(v, dtype=float)
+        if v.shape != (self.nv,):
+            raise ValueError(f"velocity has shape {v.shape}, expected ({self.nv},)")
+        if not np.all(np.isfinite(v)):
+            raise ValueError("velocity contains NaN or inf")
+        data = self.model.createData()
+        pin.forwardKinematics(self.model, data, q_pin, v)
+        return np.array([data.v[b.joint_id].vector for b in self.bodies])
+
+    def swept_volume_rate(self, q: np.ndarray, v: np.ndarray) -> float:
+        """``F(q, v) = sum_i G_{B_i}(J_i(q) v)``: swept area (planar) or volume per unit time."""
+        twists = self.link_twists(q, v)
+        if self.planar:
+            twists = twists[:, [0, 1, 5]]
+        return float(sum(b.shape.swept_volume_rate(t) for b, t in zip(self.bodies, twists)))
+
+    @property
+    def is_rigid_body(self) -> bool:
+        """True for free bodies, whose F is left invariant (it depends on the body twist only)."""
+        return self.kind in ("se2", "se3")
+
+
+@dataclass(frozen=True)
+class _CoordinateLayout:
+    """How user coordinates map to Pinocchio's ``q`` (angles vs cos/sin, SE(2) theta)."""
+
+    nq: int
+    lower: np.ndarray
+    upper: np.ndarray
+    circular: np.ndarray
+    kind: SystemKind
+    # For arms: per joint (idx_q in pinocchio, nq of joint).
+    joints: tuple[tuple[int, int], ...]
+
+    @classmethod
+    def from_model(cls, model: pin.Model, kind: SystemKind) -> _CoordinateLayout:
+        if kind == "se2":
+            inf = np.full(3, np.inf)
+            return cls(3, -inf, inf, np.array([False, False, True]), kind, ())
+        if kind == "se3":
+            inf = np.full(7, np.inf)
+            return cls(7, -inf, inf, np.zeros(7, dtype=bool), kind, ())
+        lower, upper, circular, joints = [], [], [], []
+        for j in range(1, model.njoints):
+            joint = model.joints[j]
+            name = joint.shortname()
+            if name in _UNBOUNDED_REVOLUTE:
+                lower.append(-np.inf)
+                upper.append(np.inf)
+                circular.append(True)
+            elif name in _REVOLUTE + _PRISMATIC:
+                lower.append(model.lowerPositionLimit[joint.idx_q])
+                upper.append(model.upperPositionLimit[joint.idx_q])
+                # A revolute joint with a range over 2 pi still has lifts inside its limits.
+                circular.append(name in _REVOLUTE and upper[-1] - lower[-1] > 2 * np.pi)
+            else:
+                raise ValueError(
+                    f"joint {model.names[j]!r} of type {name} is not supported in an arm "
+                    "(revolute, continuous and prismatic joints are)"
+                )
+            joints.append((joint.idx_q, joint.nq))
+        return cls(
+            len(joints),
+            np.array(lower),
+            np.array(upper),
+            np.array(circular, dtype=bool),
+            kind,
+            tuple(joints),
+        )
+
+    def to_pinocchio(self, q: np.ndarray) -> np.ndarray:
+        if self.kind == "se2":
+            return np.array([q[0], q[1], np.cos(q[2]), np.sin(q[2])])
+        if self.kind == "se3":
+            return q.copy()
+        out = []
+        for qi, (_, nq) in zip(q, self.joints):
+            out.extend([np.cos(qi), np.sin(qi)] if nq == 2 else [qi])
+        return np.array(out)
+
+    def from_pinocchio(self, q_pin: np.ndarray) -> np.ndarray:
+        if self.kind == "se2":
+            return np.array([q_pin[0], q_pin[1], np.arctan2(q_pin[3], q_pin[2])])
+        if self.kind == "se3":
+            return q_pin.copy()
+        return np.array(
+            [np.arctan2(q_pin[i + 1], q_pin[i]) if nq == 2 else q_pin[i] for i, nq in self.joints]
+        )
+
+    def unwrap_like(self, q: np.ndarray, reference: np.ndarray) -> np.ndarray:
+        """Shift circular coordinates of ``q`` by multiples of 2 pi to lie within pi of ``reference``."""
+        out = q.copy()
+        c = self.circular
+        out[c] = reference[c] + wrap_angle(q[c] - reference[c])
+        return out
+
+
+def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
+    """Wrap angles (rad) into ``[-pi, pi)``."""
+    return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi

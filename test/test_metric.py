@@ -1,0 +1,156 @@
+"""Metric layer: MSV geodesics and d' against their defining properties and the Riemannian baseline."""
+
+import numpy as np
+import pytest
+
+from msv_planner import metric
+from msv_planner.metric import (
+    RiemannianMetric,
+    SweptVolumeMetric,
+    distance,
+    geodesic,
+    path_swept_volume,
+)
+from msv_planner.metric.bounds import union_lower_bound
+from msv_planner.systems import load_system
+
+PLANAR = ["rod", "arrowhead", "bracket", "double_pendulum", "triple_pendulum"]
+
+
+@pytest.fixture(scope="module", params=PLANAR)
+def pairs(request):
+    system = load_system(request.param)
+    rng = np.random.default_rng(3)
+    msv = SweptVolumeMetric(system)
+    results = []
+    for _ in range(3):
+        a, b = system.random_configuration(rng), system.random_configuration(rng)
+        results.append((a, b, msv.geodesic(a, b), msv.geodesic(b, a)))
+    return system, results
+
+
+def test_paths_start_and_end_at_the_requested_configurations(pairs):
+    system, results = pairs
+    for a, b, forward, _ in results:
+        assert forward.success, forward.status
+        assert np.array_equal(forward.path[0], a)
+        lift = np.zeros(system.nq)
+        lift[system.circular] = 2 * np.pi * forward.lift
+        assert np.allclose(forward.path[-1], b + lift, atol=1e-12)
+        assert np.all(np.abs(np.diff(forward.path[:, system.circular], axis=0)) < np.pi)
+
+
+def test_length_is_the_exact_action_of_the_returned_path(pairs):
+    system, results = pairs
+    for _, _, forward, _ in results:
+        recomputed = sum(
+            system.swept_volume_rate(system.integrate(q, w / 2), w)
+            for q, w in (
+                (q0, system.difference(q0, q1)) for q0, q1 in zip(forward.path, forward.path[1:])
+            )
+        )
+        assert forward.length == pytest.approx(recomputed, rel=1e-12)
+
+
+def test_distance_is_symmetric_within_one_percent(pairs):
+    _, results = pairs
+    for _, _, forward, backward in results:
+        assert forward.length == pytest.approx(backward.length, rel=0.01)
+
+
+def test_msv_is_no_longer_than_the_riemannian_path(pairs):
+    system, results = pairs
+    riemannian = RiemannianMetric(system)
+    for a, b, forward, _ in results:
+        assert forward.length <= riemannian.geodesic(a, b).length * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("name", ["rod", "arrowhead", "bracket"])
+def test_rigid_body_bounds(name):
+    system = load_system(name)
+    rng = np.random.default_rng(11)
+    msv, riemannian = SweptVolumeMetric(system), RiemannianMetric(system)
+    for _ in range(4):
+        a = system.random_configuration(rng)
+        b = system.random_configuration(rng)
+        length = msv.geodesic(a, b).length
+        assert union_lower_bound(system, a, b) <= length * (1 + 1e-9)
+        assert length <= riemannian.geodesic(a, b).length * (1 + 1e-9)
+
+
+def test_distance_to_itself_is_zero():
+    for name in ("rod", "double_pendulum"):
+        system = load_system(name)
+        q = system.random_configuration(np.random.default_rng(0))
+        assert distance(system, q, q) == pytest.approx(0.0, abs=1e-12)
+
+
+def test_pure_translation_along_the_rod_axis_sweeps_width_times_distance():
+    result = geodesic("rod", [0.0, 0.0, 0.0], [0.8, 0.0, 0.0])
+    assert result.length == pytest.approx(0.1 * 0.8, rel=0.005)
+
+
+def test_left_invariance_of_rigid_body_distance():
+    system = load_system("arrowhead")
+    rng = np.random.default_rng(5)
+    a, b = system.random_configuration(rng), system.random_configuration(rng)
+    g = np.array([0.4, -1.2, 2.1])
+    moved = [system.integrate(g, system.difference(system.neutral(), q)) for q in (a, b)]
+    assert distance(system, *moved) == pytest.approx(distance(system, a, b), rel=1e-6)
+
+
+def test_the_long_way_round_is_found_when_it_is_shorter():
+    """A 2-link arm going from elbow 170 deg to -170 deg: the short way (20 deg) is the lift."""
+    system = load_system("double_pendulum")
+    a = np.array([0.0, np.radians(170)])
+    b = np.array([0.0, np.radians(-170)])
+    result = geodesic(system, a, b)
+    assert result.lift.tolist() == [0, 1]  # b's elbow reached through +180 deg
+    shortest_angle = np.radians(20)
+    assert result.length < system.swept_volume_rate(a, np.array([0.0, 1.0])) * shortest_angle * 1.01
+
+
+def test_metric_interface_is_shared():
+    system = load_system("rod")
+    a, b = np.zeros(3), np.array([0.3, 0.2, 1.0])
+    for m in (SweptVolumeMetric(system), RiemannianMetric(system)):
+        assert m.dist(a, b) > 0
+        assert m.geodesic(a, b, steps=8).path.shape == (9, 3)
+        assert m.norm(a, np.array([1.0, 0.0, 0.0])) > 0
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"start": [0.0, 0.0], "goal": [0.0, 0.0, 0.0]}, "start has shape"),
+        ({"start": [0.0, np.nan, 0.0], "goal": [0.0, 0.0, 0.0]}, "NaN"),
+        ({"start": [0.0, 0.0, 0.0], "goal": [0.0, 0.0, 0.0], "steps": 1}, "steps"),
+    ],
+)
+def test_bad_input_is_named(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        geodesic("rod", **kwargs)
+
+
+def test_bad_metric_and_quaternion_are_named():
+    with pytest.raises(ValueError, match="unknown metric"):
+        metric.make_metric("rod", "manhattan")
+    with pytest.raises(ValueError, match="quaternion"):
+        RiemannianMetric(load_system("rod3d")).dist([0, 0, 0, 0, 0, 0, 2], [0, 0, 0, 0, 0, 0, 1])
+
+
+def test_non_convergence_is_reported_not_hidden(monkeypatch):
+    from msv_planner.metric import shooting
+
+    monkeypatch.setitem(shooting.IPOPT_OPTIONS, "ipopt.max_iter", 1)
+    msv = SweptVolumeMetric(load_system("arrowhead"))
+    result = msv.geodesic([0.0, 0.0, 0.0], [1.0, 0.5, 2.5])
+    assert not result.success
+    assert result.status not in shooting.CONVERGED
+    with pytest.raises(RuntimeError, match="did not converge"):
+        msv.dist([0.0, 0.0, 0.0], [1.0, 0.5, 2.5])
+
+
+def test_path_swept_volume_rejects_bad_paths():
+    with pytest.raises(ValueError, match="path"):
+        path_swept_volume(load_system("rod"), np.zeros(3))
