@@ -1,0 +1,157 @@
+"""Triangle-inequality rate of d' over random triplets (section III-B of the paper).
+
+For each triplet ``(a, b, c)`` of uniform random configurations it checks
+``d'(a, c) <= d'(a, b) + d'(b, c)`` (up to a relative tolerance of 1e-6); a violation means the solver
+over-estimated one distance (missed the global geodesic). Triplet ``i`` of a system is drawn from
+``default_rng([seed, i])``, so runs are reproducible and resumable.
+
+    python -m msv_planner.experiments.triangle --out results/triangle --triplets 2000
+
+Writes ``triplets.csv`` (one row per triplet, appended as results come), ``rates.csv`` and
+``rates.png`` (rates beside the paper's).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from msv_planner.experiments.fanout import (
+    add_cluster_arguments,
+    dask_client,
+    read_rows,
+    run_resumable,
+)
+
+PAPER_RATES = {
+    "rod": 97.1,
+    "arrowhead": 98.2,
+    "bracket": 96.7,
+    "double_pendulum": 91.2,
+    "triple_pendulum": 87.2,
+}
+COLUMNS = ("system", "index", "d_ab", "d_bc", "d_ac", "holds", "converged", "seconds")
+TOLERANCE = 1e-6
+
+
+def triplet(system, seed: int, index: int) -> list[np.ndarray]:
+    """The ``index``-th random triplet of configurations of a system."""
+    rng = np.random.default_rng([seed, index])
+    lower = np.where(system.circular, -np.pi, -1.0)
+    upper = np.where(system.circular, np.pi, 1.0)
+    return [system.random_configuration(rng, lower, upper) for _ in range(3)]
+
+
+def check_triplets(name: str, seed: int, indices: list[int], steps: int) -> list[dict]:
+    """Worker task: solve the three geodesics of each triplet and report whether d' is triangular."""
+    import time
+
+    from msv_planner.metric import make_metric
+    from msv_planner.systems import load_system
+
+    system = load_system(name)
+    metric = make_metric(system, "msv", steps=steps)
+    rows = []
+    for index in indices:
+        started = time.perf_counter()
+        a, b, c = triplet(system, seed, index)
+        results = [metric.geodesic(p, q) for p, q in ((a, b), (b, c), (a, c))]
+        d_ab, d_bc, d_ac = (r.length for r in results)
+        rows.append(
+            {
+                "system": name,
+                "index": str(index),
+                "d_ab": d_ab,
+                "d_bc": d_bc,
+                "d_ac": d_ac,
+                "holds": int(d_ac <= (d_ab + d_bc) * (1 + TOLERANCE)),
+                "converged": int(all(r.success for r in results)),
+                "seconds": time.perf_counter() - started,
+            }
+        )
+    return rows
+
+
+def summarise(out, systems: list[str]) -> list[dict]:
+    """Rates per system from ``triplets.csv``; writes ``rates.csv`` and ``rates.png``."""
+    import csv
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = read_rows(out / "triplets.csv")
+    table = []
+    for name in systems:
+        mine = [r for r in rows if r["system"] == name]
+        if not mine:
+            continue
+        holds = np.array([int(r["holds"]) for r in mine])
+        table.append(
+            {
+                "system": name,
+                "triplets": len(mine),
+                "rate_percent": round(100 * holds.mean(), 2),
+                "paper_percent": PAPER_RATES.get(name, float("nan")),
+                "not_converged": sum(1 - int(r["converged"]) for r in mine),
+                "median_seconds_per_triplet": round(
+                    float(np.median([float(r["seconds"]) for r in mine])), 3
+                ),
+            }
+        )
+    with (out / "rates.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(table[0]))
+        writer.writeheader()
+        writer.writerows(table)
+    figure, axes = plt.subplots(figsize=(7, 3.5))
+    x = np.arange(len(table))
+    axes.bar(x - 0.2, [t["paper_percent"] for t in table], 0.4, label="paper")
+    axes.bar(x + 0.2, [t["rate_percent"] for t in table], 0.4, label="msv_planner")
+    axes.set_xticks(x, [t["system"] for t in table])
+    axes.set_ylim(80, 100.5)
+    axes.set_ylabel("triangle inequality holds (%)")
+    axes.legend(loc="lower left")
+    figure.tight_layout()
+    figure.savefig(out / "rates.png", dpi=120)
+    plt.close(figure)
+    return table
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    add_cluster_arguments(parser)
+    parser.add_argument("--systems", nargs="+", default=list(PAPER_RATES))
+    parser.add_argument("--triplets", type=int, default=200, help="triplets per system")
+    parser.add_argument("--steps", type=int, default=20, help="shooting steps M")
+    parser.add_argument("--chunk", type=int, default=10, help="triplets per task")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args(argv)
+    tasks = [
+        (
+            (name, str(i)),
+            (name, args.seed, list(range(i, min(i + args.chunk, args.triplets))), args.steps),
+        )
+        for name in args.systems
+        for i in range(0, args.triplets, args.chunk)
+    ]
+    with dask_client(args.scheduler, args.workers) as client:
+        run_resumable(
+            client,
+            check_triplets,
+            tasks,
+            args.out / "triplets.csv",
+            COLUMNS,
+            ("system", "index"),
+            "triplet chunks",
+        )
+    for row in summarise(args.out, args.systems):
+        print(
+            f"{row['system']:16s} {row['triplets']:6d} triplets  {row['rate_percent']:6.2f} %  "
+            f"(paper {row['paper_percent']} %)  not converged: {row['not_converged']}"
+        )
+
+
+if __name__ == "__main__":
+    main()
