@@ -1,0 +1,125 @@
+"""The swept-volume operator of a body as a sum over simplices of the mean of an affine |f|.
+
+:class:`SimplexOperator` is shared by :class:`~msv_planner.geometry.Polygon` (simplices = edges, two
+corners) and :class:`~msv_planner.geometry.Polyhedron` (simplices = fan triangles of the faces, three
+corners). See :mod:`msv_planner.geometry._kernels` for the integrals.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from msv_planner.geometry._kernels import (
+    segment_mean_exact,
+    segment_mean_smooth,
+    triangle_mean_exact,
+    triangle_mean_smooth,
+)
+
+#: twists per chunk: keeps the (chunk, corners * simplices) work arrays around a few MB.
+CHUNK = 2048
+
+_EXACT = {2: segment_mean_exact, 3: triangle_mean_exact}
+_SMOOTH = {2: segment_mean_smooth, 3: triangle_mean_smooth}
+
+
+def as_twists(twist: Any, dof: int) -> np.ndarray:
+    """Validate a batch of twists ``(..., dof)`` and return it as a float64 array.
+
+    Raises
+    ------
+    ValueError
+        If the twist is not numeric, has the wrong shape, or contains NaN/inf.
+    """
+    try:
+        arr = np.asarray(twist, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"twist must be a numeric array of shape (..., {dof}): {exc}") from None
+    if arr.ndim == 0 or arr.shape[-1] != dof:
+        raise ValueError(f"wrong twist shape: expected (..., {dof}), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError("twist contains NaN or inf")
+    return arr
+
+
+def as_symbolic_twist(twist: Any, dof: int) -> Any:
+    """Validate a CasADi twist (SX/MX/DM column or row of length ``dof``); return it as a column."""
+    if not isinstance(twist, ca.SX | ca.MX | ca.DM):
+        try:
+            twist = ca.DM(as_twists(twist, dof).reshape(dof, 1))
+        except (NotImplementedError, RuntimeError) as exc:
+            raise ValueError(f"twist must be a CasADi SX/MX/DM of length {dof}") from exc
+    if twist.shape == (1, dof):
+        twist = twist.T
+    if twist.shape != (dof, 1):
+        raise ValueError(f"wrong twist shape: expected ({dof}, 1) CasADi column, got {twist.shape}")
+    return twist
+
+
+def check_smoothing(smoothing: Any) -> Any:
+    """Validate the smoothing ε (m/s): a finite float > 0, or a CasADi scalar (not checked)."""
+    if isinstance(smoothing, ca.SX | ca.MX):
+        if smoothing.shape != (1, 1):
+            raise ValueError(f"smoothing must be a scalar, got shape {smoothing.shape}")
+        return smoothing
+    try:
+        eps = float(smoothing)
+    except (TypeError, ValueError):
+        raise ValueError(f"smoothing must be a positive float, got {smoothing!r}") from None
+    if not np.isfinite(eps) or eps <= 0.0:
+        raise ValueError(f"smoothing must be a finite float > 0 (m/s), got {eps}")
+    return eps
+
+
+class SimplexOperator:
+    """``G(xi) = Σ_s weight_s · mean_s |f|`` with corner values ``f = xi @ matrix``.
+
+    Parameters
+    ----------
+    matrix
+        ``(dof, corners * m)``: column ``c * m + s`` maps a twist to the normal velocity at corner
+        ``c`` of simplex ``s``, using the simplex normal scaled by its measure (length or area).
+    measure
+        ``(m,)`` length/area of each simplex (scales the smoothing ε to a per-simplex value).
+    weights
+        ``(m,)`` constant factor of each simplex (1/2, times the sign of a fan triangle).
+    """
+
+    def __init__(self, matrix: np.ndarray, measure: np.ndarray, weights: np.ndarray) -> None:
+        self.dof = matrix.shape[0]
+        self.m = measure.shape[0]
+        self.corners = matrix.shape[1] // self.m
+        self.matrix = np.ascontiguousarray(matrix, dtype=np.float64)
+        self.measure = np.asarray(measure, dtype=np.float64)
+        self.weights = np.asarray(weights, dtype=np.float64)
+        self._kernel = _EXACT[self.corners]
+        self._smooth = _SMOOTH[self.corners]
+
+    def __call__(self, twist: Any, chunk: int = CHUNK) -> np.ndarray:
+        """Exact value for a twist batch ``(..., dof)``; returns shape ``(...)`` (float or array)."""
+        arr = as_twists(twist, self.dof)
+        flat = arr.reshape(-1, self.dof)
+        # G is positively homogeneous: evaluate unit-scaled twists (no under/overflow in products).
+        scale = np.max(np.abs(flat), axis=1) if flat.shape[0] else np.zeros(0)
+        scale[scale == 0.0] = 1.0
+        out = np.empty(flat.shape[0])
+        m = self.m
+        for start in range(0, flat.shape[0], chunk):
+            sl = slice(start, start + chunk)
+            f = (flat[sl] / scale[sl, None]) @ self.matrix
+            mean = self._kernel(*(f[:, c * m : (c + 1) * m] for c in range(self.corners)))
+            out[sl] = (mean @ self.weights) * scale[sl]
+        out = out.reshape(arr.shape[:-1])
+        return float(out) if out.ndim == 0 else out
+
+    def symbolic(self, twist: Any, smoothing: Any) -> Any:
+        """Smoothed CasADi expression: ``|f|`` replaced by ``sqrt(f² + ε²)``, ε in m/s."""
+        xi = as_symbolic_twist(twist, self.dof)
+        eps = check_smoothing(smoothing) * ca.DM(self.measure)
+        f = ca.mtimes(ca.DM(self.matrix.T), xi)
+        m = self.m
+        mean = self._smooth(*(f[c * m : (c + 1) * m] for c in range(self.corners)), eps)
+        return ca.dot(ca.DM(self.weights), mean)
