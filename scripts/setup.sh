@@ -59,7 +59,14 @@ if stamp_ok requirements "$req_hash"; then
   log "requirements up to date"
 else
   log "installing requirements.txt"
-  "$PY" -m pip install --quiet --disable-pip-version-check -r requirements.txt
+  mkdir -p build
+  if ! "$PY" -m pip install --disable-pip-version-check -r requirements.txt \
+    >build/pip-requirements.log 2>&1; then
+    grep -v "is ignored: it is neither a file nor a directory" build/pip-requirements.log \
+      | tail -n 40 >&2
+    log "pip install -r requirements.txt failed (full log: build/pip-requirements.log)"
+    exit 1
+  fi
   stamp_set requirements "$req_hash"
 fi
 

@@ -1,0 +1,191 @@
+"""The node's facade over the core library: loaded models, metrics, scenes, and request checks.
+
+No ROS types here: the node converts messages to the plain values these methods take. Invalid
+requests raise :class:`~msv_planner.ros.errors.RequestError` with an ErrorCodes value. Calls into
+one metric object are serialised by a lock (CasADi solver objects are not re-entrant).
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from msv_planner.metric import GeodesicResult, make_metric
+from msv_planner.ros.conversions import as_vector
+from msv_planner.ros.errors import RequestError
+from msv_planner.ros.parameters import METRICS, NodeParameters, ParameterError
+from msv_planner.systems import BUILTIN_SYSTEMS, KinematicSystem, load_system
+from msv_planner_msgs.msg import ErrorCodes
+
+
+def resolve_path(entry: str) -> str:
+    """``package://<pkg>/<rel>`` through the ament index; other strings unchanged."""
+    if not entry.startswith("package://"):
+        return entry
+    from ament_index_python.packages import get_package_share_directory
+
+    package, _, relative = entry[len("package://") :].partition("/")
+    return str(Path(get_package_share_directory(package)) / relative)
+
+
+def load_models(entries: tuple[str, ...]) -> dict[str, KinematicSystem]:
+    """Load built-in names and URDF paths; URDF models are keyed by their robot name."""
+    models: dict[str, KinematicSystem] = {}
+    for entry in entries:
+        try:
+            system = load_system(resolve_path(entry))
+        except (ValueError, OSError, RuntimeError) as error:
+            raise ParameterError(f"models: cannot load {entry!r}: {error}") from error
+        key = entry if entry in BUILTIN_SYSTEMS else system.name
+        if key in models:
+            raise ParameterError(f"models: two entries load a model named {key!r}")
+        models[key] = system
+    return models
+
+
+@dataclass(frozen=True)
+class DistanceOutcome:
+    """A distance and the wall-clock time the core took (s)."""
+
+    distance: float
+    compute_time: float
+
+
+class Backend:
+    """Loaded models and the metric calls of the node's services and action."""
+
+    def __init__(self, params: NodeParameters) -> None:
+        self.models = load_models(params.models)
+        self.scenes: dict = {}  # filled by the planning layer's scene loader
+        self._params = params
+        self.check_parameters(params)
+        self._locks: dict[tuple[str, str], threading.Lock] = {}
+        self._locks_guard = threading.Lock()
+
+    # ------------------------------------------------------------------ parameters
+    @property
+    def params(self) -> NodeParameters:
+        """The parameters in force (replaced atomically by :meth:`update`)."""
+        return self._params
+
+    def check_parameters(self, params: NodeParameters) -> None:
+        """Checks that need the loaded models; ParameterError with the reason."""
+        if params.default_model not in self.models:
+            raise ParameterError(
+                f"default_model: {params.default_model!r} is not a loaded model "
+                f"(models: {sorted(self.models)})"
+            )
+
+    def update(self, params: NodeParameters) -> None:
+        """Use new parameter values for the next requests."""
+        self.check_parameters(params)
+        self._params = params
+
+    # ------------------------------------------------------------------ request checks
+    def system(self, model: str) -> tuple[str, KinematicSystem]:
+        """The (name, system) of a request's model; empty means ``default_model``."""
+        name = model or self.params.default_model
+        if name not in self.models:
+            raise RequestError(
+                ErrorCodes.INVALID_GROUP_NAME,
+                f"unknown model {name!r}: loaded models are {sorted(self.models)}",
+            )
+        return name, self.models[name]
+
+    def metric_name(self, metric: str) -> str:
+        """A request's metric name; empty means ``default_metric``."""
+        name = metric or self.params.default_metric
+        if name not in METRICS:
+            raise RequestError(
+                ErrorCodes.INVALID_METRIC, f"unknown metric {name!r}: expected one of {METRICS}"
+            )
+        return name
+
+    @staticmethod
+    def configuration(system: KinematicSystem, values, what: str) -> np.ndarray:
+        """A start (INVALID_ROBOT_STATE) or goal (INVALID_GOAL_CONSTRAINTS) configuration."""
+        code = (
+            ErrorCodes.INVALID_ROBOT_STATE
+            if what == "start"
+            else ErrorCodes.INVALID_GOAL_CONSTRAINTS
+        )
+        try:
+            q = as_vector(values, what)
+            return system.validate_configuration(q, what)
+        except ValueError as error:
+            raise RequestError(code, f"invalid {what}: {error}") from error
+
+    def steps(self, steps: int) -> int:
+        """A request's geodesic steps; 0 means ``geodesic.steps``."""
+        if steps == 0:
+            return self.params.geodesic_steps
+        if not 2 <= steps <= self.params.geodesic_max_steps:
+            raise RequestError(
+                ErrorCodes.INVALID_PLANNER_LIMITS,
+                f"steps must be 0 (default) or in [2, {self.params.geodesic_max_steps}], got {steps}",
+            )
+        return int(steps)
+
+    def timeout(self, timeout: float) -> float:
+        """A goal's time limit (s); 0 means ``planner.timeout``."""
+        limit = self.params.planner_max_timeout
+        if not math.isfinite(timeout) or timeout < 0 or timeout > limit:
+            raise RequestError(
+                ErrorCodes.INVALID_PLANNER_LIMITS,
+                f"timeout must be 0 (default) or in (0, {limit}] s, got {timeout}",
+            )
+        return float(timeout) if timeout > 0 else self.params.planner_timeout
+
+    def max_nodes(self, max_nodes: int) -> int:
+        """A goal's tree size limit; 0 means ``planner.max_nodes``."""
+        limit = self.params.planner_max_nodes_limit
+        if max_nodes > limit:
+            raise RequestError(
+                ErrorCodes.INVALID_PLANNER_LIMITS,
+                f"max_nodes must be 0 (default) or in [1, {limit}], got {max_nodes}",
+            )
+        return int(max_nodes) if max_nodes > 0 else self.params.planner_max_nodes
+
+    # ------------------------------------------------------------------ metric calls
+    def metric_options(self, metric: str) -> dict:
+        """Keyword options of the core metric constructor, from the parameters."""
+        p = self.params
+        if metric == "riemannian":
+            return {"steps": p.geodesic_steps}
+        return {
+            "steps": p.geodesic_steps,
+            "perturbations": p.geodesic_perturbations,
+            "refine": p.geodesic_refine,
+            "seed": p.geodesic_seed,
+        }
+
+    def metric(self, model: str, metric: str):
+        """The core metric object and the lock that serialises calls into it."""
+        system = self.models[model]
+        with self._locks_guard:
+            lock = self._locks.setdefault((model, metric), threading.Lock())
+        return make_metric(system, metric, **self.metric_options(metric)), lock
+
+    def distance(self, model: str, metric: str, start: np.ndarray, goal: np.ndarray):
+        """``dist(start, goal)``; RequestError(PLANNING_FAILED) when the solver fails."""
+        metric_object, lock = self.metric(model, metric)
+        with lock:
+            started = time.perf_counter()
+            try:
+                value = metric_object.dist(start, goal)
+            except RuntimeError as error:
+                raise RequestError(ErrorCodes.PLANNING_FAILED, str(error)) from error
+            return DistanceOutcome(float(value), time.perf_counter() - started)
+
+    def geodesic(
+        self, model: str, metric: str, start: np.ndarray, goal: np.ndarray, steps: int
+    ) -> GeodesicResult:
+        """The core geodesic result (``success`` False when the solver did not converge)."""
+        metric_object, lock = self.metric(model, metric)
+        with lock:
+            return metric_object.geodesic(start, goal, steps=steps)

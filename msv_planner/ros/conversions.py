@@ -1,0 +1,191 @@
+"""Pure conversions between ROS messages and NumPy arrays (no node, no rclpy context needed).
+
+Configurations use the user coordinates of docs/design.md: SE(2) ``[x, y, theta]``, SE(3)
+``[x, y, z, qx, qy, qz, qw]``, arms joint angles. Paths are arrays of shape ``(M+1, nq)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Transform, Vector3
+from nav_msgs.msg import Path
+from std_msgs.msg import Header
+from trajectory_msgs.msg import (
+    JointTrajectory,
+    JointTrajectoryPoint,
+    MultiDOFJointTrajectory,
+    MultiDOFJointTrajectoryPoint,
+)
+
+FREE_BODY_KINDS = ("se2", "se3")
+
+
+def as_vector(values: Sequence[float], what: str = "configuration") -> np.ndarray:
+    """A request's ``float64[]`` as a 1-D float array; ValueError if it is empty or not finite."""
+    q = np.asarray(values, dtype=float).reshape(-1)
+    if q.size == 0:
+        raise ValueError(f"{what} is empty")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"{what} contains NaN or inf: {q.tolist()}")
+    return q
+
+
+def duration_from_seconds(seconds: float) -> Duration:
+    """A ``builtin_interfaces/Duration`` of ``seconds >= 0``."""
+    if not math.isfinite(seconds) or seconds < 0:
+        raise ValueError(f"duration must be finite and >= 0, got {seconds}")
+    sec = int(seconds)
+    nanosec = int(round((seconds - sec) * 1e9))
+    if nanosec >= 1_000_000_000:
+        sec, nanosec = sec + 1, nanosec - 1_000_000_000
+    return Duration(sec=sec, nanosec=nanosec)
+
+
+def seconds_from_duration(duration: Duration) -> float:
+    """Seconds of a ``builtin_interfaces/Duration``."""
+    return duration.sec + duration.nanosec * 1e-9
+
+
+def yaw_quaternion(theta: float) -> Quaternion:
+    """The quaternion of a rotation by ``theta`` (rad) about z."""
+    return Quaternion(x=0.0, y=0.0, z=math.sin(theta / 2.0), w=math.cos(theta / 2.0))
+
+
+def quaternion_yaw(q: Quaternion) -> float:
+    """Rotation about z (rad, in (-pi, pi]) of a quaternion, assuming it rotates about z only."""
+    return 2.0 * math.atan2(q.z, q.w) if q.w >= 0 else 2.0 * math.atan2(-q.z, -q.w)
+
+
+def _position_and_rotation(q: np.ndarray, kind: str) -> tuple[tuple[float, ...], Quaternion]:
+    if kind == "se2":
+        return (float(q[0]), float(q[1]), 0.0), yaw_quaternion(float(q[2]))
+    if kind == "se3":
+        qx, qy, qz, qw = (float(v) for v in q[3:7])
+        return (float(q[0]), float(q[1]), float(q[2])), Quaternion(x=qx, y=qy, z=qz, w=qw)
+    raise ValueError(f"kind {kind!r} is not a free body (expected 'se2' or 'se3')")
+
+
+def configuration_to_pose(q: Sequence[float], kind: str) -> Pose:
+    """The pose of a free-body configuration (SE(2): z = 0, rotation about z)."""
+    (x, y, z), rotation = _position_and_rotation(np.asarray(q, dtype=float), kind)
+    return Pose(position=Point(x=x, y=y, z=z), orientation=rotation)
+
+
+def configuration_to_transform(q: Sequence[float], kind: str) -> Transform:
+    """The transform of a free-body configuration (SE(2): z = 0, rotation about z)."""
+    (x, y, z), rotation = _position_and_rotation(np.asarray(q, dtype=float), kind)
+    return Transform(translation=Vector3(x=x, y=y, z=z), rotation=rotation)
+
+
+def transform_to_configuration(transform: Transform, kind: str) -> np.ndarray:
+    """Inverse of :func:`configuration_to_transform` (SE(2) angle in (-pi, pi])."""
+    t, r = transform.translation, transform.rotation
+    if kind == "se2":
+        return np.array([t.x, t.y, quaternion_yaw(r)])
+    if kind == "se3":
+        return np.array([t.x, t.y, t.z, r.x, r.y, r.z, r.w])
+    raise ValueError(f"kind {kind!r} is not a free body (expected 'se2' or 'se3')")
+
+
+def pose_to_matrix(pose: Pose) -> np.ndarray:
+    """The 4x4 homogeneous matrix of a pose; ValueError if not finite or not a unit quaternion."""
+    p, o = pose.position, pose.orientation
+    values = np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w])
+    if not np.all(np.isfinite(values)):
+        raise ValueError(f"pose contains NaN or inf: {values.tolist()}")
+    norm = float(np.linalg.norm(values[3:]))
+    if abs(norm - 1.0) > 1e-3:
+        raise ValueError(f"pose orientation has norm {norm:.6g}, expected a unit quaternion")
+    x, y, z, w = values[3:] / norm
+    rotation = np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+    matrix = np.eye(4)
+    matrix[:3, :3] = rotation
+    matrix[:3, 3] = values[:3]
+    return matrix
+
+
+def waypoint_times(count: int, time_step: float) -> list[Duration]:
+    """``time_from_start`` of ``count`` waypoints spaced ``time_step`` s apart."""
+    return [duration_from_seconds(k * time_step) for k in range(count)]
+
+
+def path_to_joint_trajectory(
+    path: np.ndarray, joint_names: Sequence[str], time_step: float, header: Header | None = None
+) -> JointTrajectory:
+    """An arm path ``(M+1, nq)`` as a JointTrajectory (positions only, uniform time step)."""
+    path = np.atleast_2d(np.asarray(path, dtype=float))
+    if path.shape[1] != len(joint_names):
+        raise ValueError(f"path has {path.shape[1]} coordinates for {len(joint_names)} joints")
+    msg = JointTrajectory(header=header or Header(), joint_names=list(joint_names))
+    msg.points = [
+        JointTrajectoryPoint(positions=row.tolist(), time_from_start=t)
+        for row, t in zip(path, waypoint_times(len(path), time_step), strict=True)
+    ]
+    return msg
+
+
+def joint_trajectory_to_path(msg: JointTrajectory) -> np.ndarray:
+    """Inverse of :func:`path_to_joint_trajectory`: ``(M+1, n_joints)``."""
+    return np.array([list(p.positions) for p in msg.points], dtype=float).reshape(
+        len(msg.points), len(msg.joint_names)
+    )
+
+
+def path_to_multi_dof_trajectory(
+    path: np.ndarray,
+    kind: str,
+    joint_name: str,
+    time_step: float,
+    header: Header | None = None,
+) -> MultiDOFJointTrajectory:
+    """A free-body path ``(M+1, nq)`` as a MultiDOFJointTrajectory with one joint."""
+    path = np.atleast_2d(np.asarray(path, dtype=float))
+    msg = MultiDOFJointTrajectory(header=header or Header(), joint_names=[joint_name])
+    msg.points = [
+        MultiDOFJointTrajectoryPoint(
+            transforms=[configuration_to_transform(row, kind)], time_from_start=t
+        )
+        for row, t in zip(path, waypoint_times(len(path), time_step), strict=True)
+    ]
+    return msg
+
+
+def multi_dof_trajectory_to_path(msg: MultiDOFJointTrajectory, kind: str) -> np.ndarray:
+    """Inverse of :func:`path_to_multi_dof_trajectory` (SE(2) angles wrapped to (-pi, pi])."""
+    return np.array([transform_to_configuration(p.transforms[0], kind) for p in msg.points])
+
+
+def path_to_nav_path(path: np.ndarray, kind: str, header: Header) -> Path:
+    """A free-body path as ``nav_msgs/Path`` (one stamped pose per waypoint)."""
+    msg = Path(header=header)
+    msg.poses = [
+        PoseStamped(header=header, pose=configuration_to_pose(row, kind))
+        for row in np.atleast_2d(path)
+    ]
+    return msg
+
+
+def trajectories(
+    path: np.ndarray,
+    kind: str,
+    joint_names: Sequence[str],
+    model_name: str,
+    time_step: float,
+    header: Header,
+) -> tuple[JointTrajectory, MultiDOFJointTrajectory]:
+    """The (joint, multi-DOF) trajectory pair of a result: the one that does not apply is empty."""
+    if kind in FREE_BODY_KINDS:
+        multi = path_to_multi_dof_trajectory(path, kind, model_name, time_step, header)
+        return JointTrajectory(header=header), multi
+    joint = path_to_joint_trajectory(path, joint_names, time_step, header)
+    return joint, MultiDOFJointTrajectory(header=header)

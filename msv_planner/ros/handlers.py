@@ -1,0 +1,94 @@
+"""Service handlers: request message -> checks -> core call -> response message.
+
+Plain functions of a :class:`~msv_planner.ros.backend.Backend`; they never raise: a refused request
+or a core failure becomes ``success = False`` with an ErrorCodes value and a message.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from typing import Any
+
+from std_msgs.msg import Header
+
+from msv_planner.ros.backend import Backend
+from msv_planner.ros.conversions import trajectories
+from msv_planner.ros.errors import RequestError
+from msv_planner_msgs.msg import ErrorCodes
+from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
+
+LOG = logging.getLogger("msv_planner.ros")
+
+
+def guarded(response: Any, work: Callable[[], None], log: Callable[[str], None] = LOG.error) -> Any:
+    """Run ``work`` (which fills ``response``); turn any exception into a failed response."""
+    try:
+        work()
+    except RequestError as error:
+        response.success, response.error_code, response.message = False, error.code, str(error)
+    except Exception as error:  # noqa: BLE001 - a bad request must never take the node down
+        log(f"internal error: {type(error).__name__}: {error}")
+        response.success = False
+        response.error_code = ErrorCodes.FAILURE
+        response.message = f"internal error: {type(error).__name__}: {error}"
+    return response
+
+
+def compute_distance(
+    backend: Backend, request: ComputeDistance.Request, response: ComputeDistance.Response
+) -> ComputeDistance.Response:
+    """Fill ``response`` with the distance between the request's start and goal."""
+
+    def work() -> None:
+        name, system = backend.system(request.model)
+        metric = backend.metric_name(request.metric)
+        start = backend.configuration(system, request.start, "start")
+        goal = backend.configuration(system, request.goal, "goal")
+        outcome = backend.distance(name, metric, start, goal)
+        response.distance = outcome.distance
+        response.compute_time = outcome.compute_time
+        response.success, response.error_code = True, ErrorCodes.SUCCESS
+        response.message = f"{metric} distance of {name}"
+
+    return guarded(response, work)
+
+
+def compute_geodesic(
+    backend: Backend,
+    request: ComputeGeodesic.Request,
+    response: ComputeGeodesic.Response,
+    header: Header,
+) -> ComputeGeodesic.Response:
+    """Fill ``response`` with the geodesic (path as a trajectory) between start and goal."""
+
+    def work() -> None:
+        name, system = backend.system(request.model)
+        metric = backend.metric_name(request.metric)
+        start = backend.configuration(system, request.start, "start")
+        goal = backend.configuration(system, request.goal, "goal")
+        steps = backend.steps(request.steps)
+        started = time.perf_counter()
+        result = backend.geodesic(name, metric, start, goal, steps)
+        response.compute_time = time.perf_counter() - started
+        response.length = float(result.length)
+        response.status = str(result.status)
+        response.iterations = int(result.iterations)
+        response.joint_trajectory, response.multi_dof_joint_trajectory = trajectories(
+            result.path,
+            system.kind,
+            system.joint_names,
+            name,
+            backend.params.trajectory_time_step,
+            header,
+        )
+        response.success = bool(result.success)
+        if result.success:
+            response.error_code = ErrorCodes.SUCCESS
+            response.message = f"{metric} geodesic of {name}, {steps} steps"
+        else:
+            response.error_code = ErrorCodes.PLANNING_FAILED
+            response.message = f"geodesic solver did not converge ({result.status}); best path sent"
+
+    return guarded(response, work)

@@ -1,0 +1,149 @@
+"""The ``msv_planner`` node: distance and geodesic services, the Plan action, plan topics.
+
+A thin adapter: messages are converted (:mod:`~msv_planner.ros.conversions`), requests checked and
+the core called (:mod:`~msv_planner.ros.backend`), and outcomes written back as messages
+(:mod:`~msv_planner.ros.handlers`, :mod:`~msv_planner.ros.plan_action`). Callbacks run on one
+ReentrantCallbackGroup under a MultiThreadedExecutor, so a running plan never blocks the services.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+
+import rclpy
+from nav_msgs.msg import Path
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import ReentrantCallbackGroup
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from msv_planner.ros import handlers, plan_action
+from msv_planner.ros.backend import Backend
+from msv_planner.ros.parameters import (
+    NodeParameters,
+    ParameterError,
+    current_values,
+    declare_parameters,
+    make_validator,
+)
+from msv_planner_msgs.action import Plan
+from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
+
+LATCHED = QoSProfile(
+    depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
+)
+
+
+class MsvPlannerNode(Node):
+    """Serves ``~/compute_distance``, ``~/compute_geodesic`` and the ``~/plan`` action."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__("msv_planner", **kwargs)
+        params = declare_parameters(self)  # ParameterError on a bad start-up value
+        self.backend = Backend(params)
+        self.add_on_set_parameters_callback(make_validator(self, self.backend.check_parameters))
+        self.add_post_set_parameters_callback(self._parameters_set)
+        self.stopping = threading.Event()
+        self._active_goals = 0
+        self._goals_lock = threading.Lock()
+
+        group = ReentrantCallbackGroup()
+        self.create_service(
+            ComputeDistance, "~/compute_distance", self._compute_distance, callback_group=group
+        )
+        self.create_service(
+            ComputeGeodesic, "~/compute_geodesic", self._compute_geodesic, callback_group=group
+        )
+        self.trajectory_pub = self.create_publisher(JointTrajectory, "~/trajectory", LATCHED)
+        self.multi_dof_pub = self.create_publisher(
+            MultiDOFJointTrajectory, "~/multi_dof_trajectory", LATCHED
+        )
+        self.path_pub = self.create_publisher(Path, "~/path", LATCHED)
+        self.markers_pub = self.create_publisher(MarkerArray, "~/markers", LATCHED)
+        self._action = ActionServer(
+            self,
+            Plan,
+            "~/plan",
+            execute_callback=self._execute_plan,
+            goal_callback=self._accept_goal,
+            cancel_callback=lambda _goal: CancelResponse.ACCEPT,
+            callback_group=group,
+        )
+        self.get_logger().info(
+            f"ready: models {sorted(self.backend.models)}, scenes {sorted(self.backend.scenes)}"
+        )
+
+    @property
+    def params(self) -> NodeParameters:
+        """The validated parameters in force."""
+        return self.backend.params
+
+    def header(self) -> Header:
+        """A header in the configured frame, stamped now."""
+        return Header(frame_id=self.params.frame_id, stamp=self.get_clock().now().to_msg())
+
+    # ------------------------------------------------------------------ callbacks
+    def _parameters_set(self, _parameters: list) -> None:
+        self.backend.update(NodeParameters.from_values(current_values(self)))
+
+    def _compute_distance(self, request, response):
+        return handlers.compute_distance(self.backend, request, response)
+
+    def _compute_geodesic(self, request, response):
+        return handlers.compute_geodesic(self.backend, request, response, self.header())
+
+    def _accept_goal(self, _goal_request) -> GoalResponse:
+        with self._goals_lock:
+            if (
+                self.stopping.is_set()
+                or self._active_goals >= self.params.planner_max_concurrent_goals
+            ):
+                self.get_logger().warning("Plan goal rejected: too many goals executing")
+                return GoalResponse.REJECT
+            self._active_goals += 1
+        return GoalResponse.ACCEPT
+
+    def _execute_plan(self, goal_handle) -> Plan.Result:
+        try:
+            return plan_action.execute(self, goal_handle)
+        finally:
+            with self._goals_lock:
+                self._active_goals -= 1
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``msv_planner_node``: spin until SIGINT/SIGTERM, then stop cleanly."""
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    executor = None
+    try:
+        try:
+            node = MsvPlannerNode()
+        except ParameterError as error:
+            rclpy.logging.get_logger("msv_planner").fatal(f"invalid parameters: {error}")
+            return 2
+        executor = MultiThreadedExecutor(num_threads=node.params.threads)
+        executor.add_node(node)
+        # spin_once in a loop: executor.spin() sometimes ignores the first SIGINT (see notes).
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.stopping.set()
+        if executor is not None:
+            executor.shutdown(timeout_sec=2.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,365 @@
+"""The node's parameters: one table of specs, validated into a frozen dataclass.
+
+Every parameter is declared from :data:`SPECS` with a ``ParameterDescriptor`` (description,
+read-only flag); values are checked by :meth:`NodeParameters.from_values`, which the node calls on
+start-up (a bad value stops the node with the reason) and before every set (a bad value is rejected
+with the reason). Integers are accepted where floats are expected (``timeout: 10`` in YAML).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, fields
+from typing import Any
+
+METRICS = ("msv", "riemannian")
+DEFAULT_MODELS = (
+    "rod",
+    "arrowhead",
+    "bracket",
+    "polygon64",
+    "rod3d",
+    "double_pendulum",
+    "triple_pendulum",
+)
+
+
+class ParameterError(ValueError):
+    """One or more parameter values are invalid; the message lists every reason."""
+
+
+Check = Callable[[Any], "str | None"]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """One parameter: ROS name, type (``bool int float str str_list``), default, doc, check."""
+
+    name: str
+    type: str
+    default: Any
+    description: str
+    check: Check | None = None
+    read_only: bool = False
+
+    @property
+    def field(self) -> str:
+        """The :class:`NodeParameters` field of this parameter."""
+        return self.name.replace(".", "_")
+
+
+def _between(low: float, high: float) -> Check:
+    return lambda v: None if low <= v <= high else f"must be in [{low}, {high}], got {v}"
+
+
+def _positive(v: float) -> str | None:
+    return None if v > 0 else f"must be > 0, got {v}"
+
+
+def _one_of(choices: tuple[str, ...]) -> Check:
+    return lambda v: None if v in choices else f"must be one of {list(choices)}, got {v!r}"
+
+
+def _non_empty_list(v: tuple[str, ...]) -> str | None:
+    if not v:
+        return "must list at least one entry"
+    if any(not s.strip() for s in v):
+        return "entries must be non-empty strings"
+    if len(set(v)) != len(v):
+        return f"entries must be distinct, got {list(v)}"
+    return None
+
+
+def _frame(v: str) -> str | None:
+    return None if v and not any(c.isspace() for c in v) else f"must be a frame name, got {v!r}"
+
+
+SPECS: tuple[Spec, ...] = (
+    Spec(
+        "models",
+        "str_list",
+        list(DEFAULT_MODELS),
+        "Models to load at start-up: built-in names (msv_planner.systems.BUILTIN_SYSTEMS) or URDF "
+        "paths; a URDF model is addressed by its robot name.",
+        _non_empty_list,
+        read_only=True,
+    ),
+    Spec("default_model", "str", "rod", "Model used when a request leaves `model` empty."),
+    Spec(
+        "default_metric",
+        "str",
+        "msv",
+        "Metric used when a request leaves `metric` empty: msv or riemannian.",
+        _one_of(METRICS),
+    ),
+    Spec("frame_id", "str", "map", "Frame of published trajectories, paths and markers.", _frame),
+    Spec(
+        "geodesic.steps",
+        "int",
+        20,
+        "Default number M of geodesic segments, in [2, 1000].",
+        _between(2, 1000),
+    ),
+    Spec(
+        "geodesic.max_steps",
+        "int",
+        200,
+        "Largest `steps` a request may ask for, in [2, 1000].",
+        _between(2, 1000),
+    ),
+    Spec(
+        "geodesic.perturbations",
+        "int",
+        2,
+        "Perturbed initial guesses per lift of the MSV solver, in [0, 20].",
+        _between(0, 20),
+    ),
+    Spec(
+        "geodesic.refine",
+        "int",
+        2,
+        "Candidates refined through the full continuation (MSV solver), in [1, 20].",
+        _between(1, 20),
+    ),
+    Spec(
+        "geodesic.seed",
+        "int",
+        0,
+        "Seed of the MSV solver's perturbed guesses, >= 0.",
+        _between(0, 2**31 - 1),
+    ),
+    Spec("planner.timeout", "float", 10.0, "Default planning time limit (s), > 0.", _positive),
+    Spec(
+        "planner.max_timeout",
+        "float",
+        300.0,
+        "Largest planning time limit (s) a goal may ask for, > 0.",
+        _positive,
+    ),
+    Spec("planner.max_nodes", "int", 5000, "Default tree size limit, >= 1.", _between(1, 10**7)),
+    Spec(
+        "planner.max_nodes_limit",
+        "int",
+        200000,
+        "Largest tree size limit a goal may ask for, >= 1.",
+        _between(1, 10**7),
+    ),
+    Spec(
+        "planner.step_size",
+        "float",
+        0.5,
+        "Largest RRT extension, in the planner's steering units, > 0.",
+        _positive,
+    ),
+    Spec(
+        "planner.goal_bias",
+        "float",
+        0.1,
+        "Probability of sampling the goal, in [0, 1].",
+        _between(0.0, 1.0),
+    ),
+    Spec(
+        "planner.feedback_period",
+        "float",
+        0.1,
+        "Time between Plan feedback messages (s), in [0.01, 10].",
+        _between(0.01, 10.0),
+    ),
+    Spec(
+        "planner.max_concurrent_goals",
+        "int",
+        2,
+        "Plan goals executing at once; more are rejected, in [1, 16].",
+        _between(1, 16),
+    ),
+    Spec(
+        "scenes",
+        "str_list",
+        ["narrow_passage"],
+        "Scenes to load at start-up: names of config/scenes/<name>.yaml or YAML paths.",
+        _non_empty_list,
+        read_only=True,
+    ),
+    Spec(
+        "trajectory.time_step",
+        "float",
+        0.1,
+        "time_from_start between consecutive trajectory waypoints (s), > 0.",
+        _positive,
+    ),
+    Spec(
+        "markers.snapshots",
+        "int",
+        8,
+        "Body snapshots drawn along a published plan, in [0, 100].",
+        _between(0, 100),
+    ),
+    Spec("markers.tree", "bool", True, "Draw the planner's tree in ~/markers."),
+    Spec(
+        "threads",
+        "int",
+        8,
+        "Executor threads (services, actions, cancels), in [2, 64].",
+        _between(2, 64),
+        read_only=True,
+    ),
+)
+SPEC_BY_NAME = {spec.name: spec for spec in SPECS}
+
+
+@dataclass(frozen=True)
+class NodeParameters:
+    """Validated parameter values (field = parameter name with dots as underscores)."""
+
+    models: tuple[str, ...]
+    default_model: str
+    default_metric: str
+    frame_id: str
+    geodesic_steps: int
+    geodesic_max_steps: int
+    geodesic_perturbations: int
+    geodesic_refine: int
+    geodesic_seed: int
+    planner_timeout: float
+    planner_max_timeout: float
+    planner_max_nodes: int
+    planner_max_nodes_limit: int
+    planner_step_size: float
+    planner_goal_bias: float
+    planner_feedback_period: float
+    planner_max_concurrent_goals: int
+    scenes: tuple[str, ...]
+    trajectory_time_step: float
+    markers_snapshots: int
+    markers_tree: bool
+    threads: int
+
+    @classmethod
+    def defaults(cls) -> NodeParameters:
+        """All defaults of :data:`SPECS`."""
+        return cls.from_values({})
+
+    @classmethod
+    def from_values(cls, values: Mapping[str, Any]) -> NodeParameters:
+        """Validate ``{parameter name: value}`` (missing names take their default).
+
+        Raises
+        ------
+        ParameterError
+            Listing every unknown name, wrong type and out-of-range value.
+        """
+        reasons = [f"unknown parameter {name!r}" for name in values if name not in SPEC_BY_NAME]
+        kwargs: dict[str, Any] = {}
+        for spec in SPECS:
+            raw = values.get(spec.name, spec.default)
+            try:
+                value = coerce(spec, raw)
+            except ValueError as error:
+                reasons.append(f"{spec.name}: {error}")
+                continue
+            reason = spec.check(value) if spec.check else None
+            if reason:
+                reasons.append(f"{spec.name}: {reason}")
+            kwargs[spec.field] = value
+        if not reasons:
+            reasons = _cross_checks(kwargs)
+        if reasons:
+            raise ParameterError("; ".join(reasons))
+        return cls(**kwargs)
+
+    def as_values(self) -> dict[str, Any]:
+        """``{parameter name: value}`` (lists for string arrays)."""
+        out = {}
+        for spec in SPECS:
+            value = getattr(self, spec.field)
+            out[spec.name] = list(value) if spec.type == "str_list" else value
+        return out
+
+
+def _cross_checks(v: dict[str, Any]) -> list[str]:
+    reasons = []
+    if v["geodesic_steps"] > v["geodesic_max_steps"]:
+        reasons.append("geodesic.steps must not exceed geodesic.max_steps")
+    if v["planner_timeout"] > v["planner_max_timeout"]:
+        reasons.append("planner.timeout must not exceed planner.max_timeout")
+    if v["planner_max_nodes"] > v["planner_max_nodes_limit"]:
+        reasons.append("planner.max_nodes must not exceed planner.max_nodes_limit")
+    return reasons
+
+
+def coerce(spec: Spec, value: Any) -> Any:
+    """``value`` as the spec's Python type; ValueError with the reason if it is not one."""
+    kind = spec.type
+    if kind == "bool":
+        if isinstance(value, bool):
+            return value
+    elif kind == "int":
+        if isinstance(value, int) and not isinstance(value, bool):
+            return value
+    elif kind == "float":
+        if isinstance(value, int | float) and not isinstance(value, bool):
+            if not math.isfinite(value):
+                raise ValueError(f"must be finite, got {value}")
+            return float(value)
+    elif kind == "str":
+        if isinstance(value, str):
+            return value
+    elif kind == "str_list":
+        if isinstance(value, list | tuple) and all(isinstance(s, str) for s in value):
+            return tuple(value)
+    else:  # pragma: no cover - a spec table error
+        raise AssertionError(f"unknown spec type {kind}")
+    raise ValueError(f"expected {kind}, got {type(value).__name__} {value!r}")
+
+
+assert {s.field for s in SPECS} == {f.name for f in fields(NodeParameters)}
+
+
+# --------------------------------------------------------------------------- rclpy side
+def declare_parameters(node) -> NodeParameters:
+    """Declare every spec on ``node`` (overrides from ``--params-file``/``-p`` apply) and validate.
+
+    Raises ParameterError with every reason when a start-up value is invalid.
+    """
+    from rcl_interfaces.msg import ParameterDescriptor
+
+    for spec in SPECS:
+        descriptor = ParameterDescriptor(
+            description=spec.description,
+            read_only=spec.read_only,
+            dynamic_typing=True,  # accept 10 for 10.0; our own check reports wrong types
+        )
+        node.declare_parameter(spec.name, spec.default, descriptor)
+    return NodeParameters.from_values(current_values(node))
+
+
+def current_values(node) -> dict[str, Any]:
+    """``{name: value}`` of the declared specs on ``node``."""
+    return {spec.name: node.get_parameter(spec.name).value for spec in SPECS}
+
+
+def make_validator(
+    node, extra_check: Callable[[NodeParameters], None] | None = None
+) -> Callable[[list], Any]:
+    """An on-set-parameters callback that rejects, with the reason, any set leaving bad values.
+
+    ``extra_check`` (raising ParameterError) adds checks that need more than the values, such as
+    "default_model is a loaded model".
+    """
+    from rcl_interfaces.msg import SetParametersResult
+
+    def validate(parameters: list) -> SetParametersResult:
+        values = current_values(node)
+        for parameter in parameters:
+            if parameter.name in SPEC_BY_NAME:
+                values[parameter.name] = parameter.value
+        try:
+            checked = NodeParameters.from_values(values)
+            if extra_check is not None:
+                extra_check(checked)
+        except ParameterError as error:
+            return SetParametersResult(successful=False, reason=str(error))
+        return SetParametersResult(successful=True)
+
+    return validate
