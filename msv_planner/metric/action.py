@@ -28,10 +28,9 @@ def path_swept_volume(system: KinematicSystem, path: np.ndarray) -> float:
     path = np.asarray(path, dtype=float)
     if path.ndim != 2 or len(path) < 2:
         raise ValueError(f"a path needs shape (M+1, nq) with M >= 1, got {path.shape}")
-    total = 0.0
-    for q, w in zip(path[:-1], step_twists(system, path)):
-        total += system.swept_volume_rate(system.integrate(q, 0.5 * w), w)
-    return total
+    twists = step_twists(system, path)
+    midpoints = np.array([system.integrate(q, 0.5 * w) for q, w in zip(path[:-1], twists)])
+    return float(system.swept_volume_rates(midpoints, twists).sum())
 
 
 @dataclass

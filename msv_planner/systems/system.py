@@ -11,6 +11,7 @@ first), joint rates for arms. All Lie group operations go through Pinocchio.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -60,6 +61,7 @@ class KinematicSystem:
     planar: bool
     geometry_model: pin.GeometryModel | None = None
     _layout: _CoordinateLayout = field(init=False, repr=False)
+    _workspace: threading.local = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         if not self.bodies:
@@ -72,6 +74,14 @@ class KinematicSystem:
                     f"{'planar' if self.planar else '3D'} system"
                 )
         object.__setattr__(self, "_layout", _CoordinateLayout.from_model(self.model, self.kind))
+        object.__setattr__(self, "_workspace", threading.local())
+
+    def data(self) -> pin.Data:
+        """This thread's Pinocchio workspace (created on first use; Model/Data split)."""
+        workspace = self._workspace
+        if not hasattr(workspace, "data"):
+            workspace.data = self.model.createData()
+        return workspace.data
 
     # ------------------------------------------------------------------ dimensions and bounds
     @property
@@ -181,22 +191,41 @@ class KinematicSystem:
     # ------------------------------------------------------------------ the metric F
     def link_twists(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Body twists of the links, ``(n_bodies, 6)``, linear first, each in its joint's frame."""
-        q_pin = self.to_pinocchio(self.validate_configuration(q))
+        q = self.validate_configuration(q)
         v = np.asarray(v, dtype=float)
         if v.shape != (self.nv,):
             raise ValueError(f"velocity has shape {v.shape}, expected ({self.nv},)")
         if not np.all(np.isfinite(v)):
             raise ValueError("velocity contains NaN or inf")
-        data = self.model.createData()
-        pin.forwardKinematics(self.model, data, q_pin, v)
+        return self._link_twists(q, v)
+
+    def _link_twists(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        data = self.data()
+        pin.forwardKinematics(self.model, data, self.to_pinocchio(q), v)
         return np.array([data.v[b.joint_id].vector for b in self.bodies])
 
     def swept_volume_rate(self, q: np.ndarray, v: np.ndarray) -> float:
         """``F(q, v) = sum_i G_{B_i}(J_i(q) v)``: swept area (planar) or volume per unit time."""
-        twists = self.link_twists(q, v)
-        if self.planar:
-            twists = twists[:, [0, 1, 5]]
-        return float(sum(b.shape.swept_volume_rate(t) for b, t in zip(self.bodies, twists)))
+        return float(self.swept_volume_rates(np.asarray(q)[None], np.asarray(v)[None])[0])
+
+    def swept_volume_rates(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """F for a batch: ``q (N, nq)``, ``v (N, nv)`` -> ``(N,)``; one G call per body."""
+        q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
+        if q.ndim != 2 or v.shape != (len(q), self.nv):
+            raise ValueError(
+                f"expected q (N, {self.nq}) and v (N, {self.nv}), got {q.shape}, {v.shape}"
+            )
+        if self.is_rigid_body:  # left invariant: the body twist is the velocity itself
+            twists = v[:, None, :]
+            for qi in q:
+                self.validate_configuration(qi)
+        else:
+            twists = np.array([self.link_twists(qi, vi) for qi, vi in zip(q, v)])
+        if self.planar and twists.shape[-1] == 6:
+            twists = twists[..., [0, 1, 5]]
+        if not np.all(np.isfinite(twists)):
+            raise ValueError("velocity contains NaN or inf")
+        return sum(b.shape.swept_volume_rate(twists[:, i]) for i, b in enumerate(self.bodies))
 
     @property
     def is_rigid_body(self) -> bool:
