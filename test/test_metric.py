@@ -154,3 +154,20 @@ def test_non_convergence_is_reported_not_hidden(monkeypatch):
 def test_path_swept_volume_rejects_bad_paths():
     with pytest.raises(ValueError, match="path"):
         path_swept_volume(load_system("rod"), np.zeros(3))
+
+
+def test_joint_outside_its_limits_is_named():
+    from msv_planner.systems import planar_arm_urdf
+    from msv_planner.systems.urdf import arm_from_urdf
+
+    limited = planar_arm_urdf([1.0, 1.0]).replace('type="continuous"', 'type="revolute"')
+    limited = limited.replace(
+        '<axis xyz="0 0 1"/>',
+        '<axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="1" velocity="1"/>',
+    )
+    system = arm_from_urdf(limited, planar=True)
+    with pytest.raises(ValueError, match="goal: coordinate 1 = 2.5 outside its limits"):
+        geodesic(system, [0.0, 0.0], [0.0, 2.5])
+    result = geodesic(system, [0.0, -1.5], [0.0, 1.5])  # limits allow no lift: the only way
+    assert result.success and result.lift.size == 0
+    assert np.all(np.abs(result.path) <= 2.0 + 1e-12)

@@ -40,7 +40,7 @@ class GeodesicResult:
     Attributes
     ----------
     path : ndarray, shape (M+1, nq)
-        Configurations in user coordinates, continuous; ``path[0]`` is the start; ``path[-1]`` is the
+        Configurations in user coordinates, continuous, inside the joint limits; ``path[0]`` is the start; ``path[-1]`` is the
         goal, with each circular coordinate shifted by ``2 pi * lift`` (the same configuration).
     length : float
         The exact discrete action of ``path`` (``path_swept_volume``): d' for the MSV metric.

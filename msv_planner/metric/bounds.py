@@ -2,12 +2,17 @@
 
 Lower: any path from ``a`` to ``b`` sweeps at least the union of the two placements, so
 ``d'(a, b) >= V(B_a ∪ B_b) - V(B)`` (planar bodies: exact polygon union with shapely).
+3D bodies: the same bound ``V(B_a ∪ B_b) - V(B) = V(B_b minus B_a)`` estimated by Monte Carlo
+(:func:`union_lower_bound_3d`), with its standard error and a conservative (3 sigma) bound.
 Upper: the swept volume of any path, in particular the Riemannian straight line.
 """
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
+import pinocchio as pin
 import shapely
 from shapely import affinity
 
@@ -29,3 +34,103 @@ def union_lower_bound(system: KinematicSystem, a: np.ndarray, b: np.ndarray) -> 
         )
     area = system.bodies[0].shape.area
     return max(placed_polygon(system, a).union(placed_polygon(system, b)).area - area, 0.0)
+
+
+class UnionBound3D(NamedTuple):
+    """Monte Carlo estimate of ``V(B_a ∪ B_b) - V(B)`` (m^3) and a conservative lower bound on it.
+
+    ``estimate = V(B) * p`` with ``p`` the fraction of ``samples`` points drawn uniformly in ``B_b``
+    that lie outside ``B_a`` (unbiased); ``standard_error = V(B) sqrt(p (1 - p) / samples)``;
+    ``bound = V(B) * wilson(p, samples, z=3)``: the Wilson score lower limit at three standard
+    deviations, about ``estimate - 3 standard_error`` away from ``p in {0, 1}`` and still conservative
+    there (one-sided confidence about 99.87 %). Exact (zero error) when the bounding spheres of the
+    two placements do not meet.
+    """
+
+    estimate: float
+    standard_error: float
+    bound: float
+    samples: int
+
+
+def union_lower_bound_3d(
+    system: KinematicSystem,
+    a: np.ndarray,
+    b: np.ndarray,
+    samples: int = 20000,
+    seed: int = 0,
+) -> UnionBound3D:
+    """``V(B_a ∪ B_b) - V(B)`` for an SE(3) rigid body by Monte Carlo: a lower bound on ``d'(a, b)``.
+
+    ``a``, ``b`` are configurations ``[x, y, z, qx, qy, qz, qw]``; ``samples`` points are drawn
+    uniformly in the body (rejection from its bounding box, seeded by ``seed``) and tested against
+    the other placement with the generalised winding number (any closed polyhedron, concave included).
+    Cost: ``samples x triangles`` solid angles.
+    """
+    if system.kind != "se3" or len(system.bodies) != 1:
+        raise ValueError(f"the 3D union bound needs an SE(3) rigid body, not {system.kind!r}")
+    if int(samples) != samples or samples < 1:
+        raise ValueError(f"samples must be a positive integer, got {samples!r}")
+    samples = int(samples)
+    a = system.validate_configuration(a, "start")
+    b = system.validate_configuration(b, "goal")
+    shape = system.bodies[0].shape
+    volume = float(shape.volume)
+    vertices = np.asarray(shape.vertices, dtype=float)
+    relative = pin.XYZQUATToSE3(a).actInv(pin.XYZQUATToSE3(b))  # B_b in the frame of B_a
+    centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
+    radius = float(np.linalg.norm(vertices - centre, axis=1).max())
+    if np.linalg.norm(relative.act(centre) - centre) > 2 * radius:
+        return UnionBound3D(volume, 0.0, volume, samples)
+    rng = np.random.default_rng(seed)
+    points = _uniform_in(shape, vertices, samples, rng)
+    moved = points @ relative.rotation.T + relative.translation
+    outside = float(np.mean(~_inside(moved, vertices, shape.faces)))
+    error = volume * np.sqrt(outside * (1.0 - outside) / samples)
+    bound = volume * _wilson_lower(outside, samples)
+    return UnionBound3D(volume * outside, float(error), float(bound), samples)
+
+
+def _uniform_in(shape, vertices: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:
+    """``count`` points uniform in a polyhedron (rejection from its axis-aligned bounding box)."""
+    low, high = vertices.min(axis=0), vertices.max(axis=0)
+    acceptance = max(shape.volume / float(np.prod(high - low)), 1e-3)
+    kept: list[np.ndarray] = []
+    total = 0
+    while total < count:
+        batch = rng.uniform(low, high, size=(int(1.2 * (count - total) / acceptance) + 16, 3))
+        batch = batch[_inside(batch, vertices, shape.faces)]
+        kept.append(batch)
+        total += len(batch)
+    return np.concatenate(kept)[:count]
+
+
+def _inside(points: np.ndarray, vertices: np.ndarray, faces, chunk: int = 4096) -> np.ndarray:
+    """Points strictly inside a closed outward-oriented polyhedron: winding number above 1/2."""
+    triangles = np.array(
+        [[face[0], face[i], face[i + 1]] for face in faces for i in range(1, len(face) - 1)]
+    )
+    corners = vertices[triangles]  # (T, 3, 3)
+    winding = np.empty(len(points))
+    for start in range(0, len(points), chunk):
+        rel = corners[None] - points[start : start + chunk, None, None, :]  # (N, T, 3, 3)
+        x, y, z = rel[..., 0, :], rel[..., 1, :], rel[..., 2, :]
+        lx, ly, lz = (np.linalg.norm(v, axis=-1) for v in (x, y, z))
+        numerator = np.einsum("ntk,ntk->nt", x, np.cross(y, z))
+        denominator = (
+            lx * ly * lz
+            + np.einsum("ntk,ntk->nt", x, y) * lz
+            + np.einsum("ntk,ntk->nt", x, z) * ly
+            + np.einsum("ntk,ntk->nt", y, z) * lx
+        )
+        winding[start : start + chunk] = np.arctan2(numerator, denominator).sum(axis=1) / (
+            2 * np.pi
+        )
+    return winding > 0.5
+
+
+def _wilson_lower(fraction: float, count: int, z: float = 3.0) -> float:
+    """Lower limit of the Wilson score interval of a binomial proportion."""
+    centre = fraction + z * z / (2 * count)
+    spread = z * np.sqrt(fraction * (1 - fraction) / count + z * z / (4 * count * count))
+    return max(float((centre - spread) / (1 + z * z / count)), 0.0)

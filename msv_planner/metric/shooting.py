@@ -67,6 +67,10 @@ class ShootingProblem:
             regulariser += ca.sumsqr(w)
         objective = steps * (energy + reg * regulariser)
         params = ca.vertcat(start, goal, eps, reg)
+        # Joint limits bound the interior nodes (free bodies and continuous joints: unbounded).
+        bounded = system.kind == "arm"
+        self._lower = np.tile(system.lower if bounded else np.full(n, -np.inf), steps - 1)
+        self._upper = np.tile(system.upper if bounded else np.full(n, np.inf), steps - 1)
         self._solver = ca.nlpsol(
             "geodesic", "ipopt", {"x": interior, "p": params, "f": objective}, IPOPT_OPTIONS
         )
@@ -76,7 +80,7 @@ class ShootingProblem:
     ) -> tuple[np.ndarray, str, int]:
         """Solve from the guess ``(M+1, n)`` (chart coordinates); returns (path, status, iterations)."""
         params = np.r_[start, goal, eps, reg]
-        solution = self._solver(x0=guess[1:-1].ravel(), p=params)
+        solution = self._solver(x0=guess[1:-1].ravel(), p=params, lbx=self._lower, ubx=self._upper)
         stats = self._solver.stats()
         interior = np.asarray(solution["x"]).reshape(self.steps - 1, self.dimension)
         return np.vstack([start, interior, goal]), stats["return_status"], stats["iter_count"]

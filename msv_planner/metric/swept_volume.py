@@ -16,7 +16,9 @@ Defaults and why:
   circular coordinates; joints with limits keep only the lifts inside their limits). Every
   (lift, guess) pair is screened by the first continuation stage on a coarse problem
   (``SCREENING_STEPS``); only the ``refine`` best are resampled to M and solved in full.
-- rigid bodies use left invariance: the problem solved is always ``e -> a^-1 b``.
+- rigid bodies use left invariance: the problem solved is always ``e -> a^-1 b``. SE(3) bodies use
+  the chart ``[p, rotation vector]`` of ``shooting_se3.py``; their two lifts are the rotation turned
+  the short way and the long way (``|r| -> 2 pi - |r|`` about the opposite axis).
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import pinocchio as pin
 from msv_planner.metric.action import GeodesicResult, path_swept_volume
 from msv_planner.metric.bounds import union_lower_bound
 from msv_planner.metric.riemannian import _check_steps, coordinate_difference, straight_line
+from msv_planner.metric import shooting_se3
 from msv_planner.metric.shooting import CONVERGED, ShootingProblem
 from msv_planner.systems import KinematicSystem
 
@@ -69,7 +72,12 @@ class SweptVolumeMetric:
         self.perturbations = int(perturbations)
         self.refine = max(1, int(refine))
         self.seed = seed
-        self._problem = lru_cache(maxsize=8)(lambda m: ShootingProblem(system, m))
+        problem_class = ShootingProblem
+        if system.kind == "se3":
+            problem_class = shooting_se3.SE3ShootingProblem
+        elif not system.planar:  # 3D arms: the scaled problem (planar arms unchanged)
+            problem_class = shooting_se3.SpatialArmShootingProblem
+        self._problem = lru_cache(maxsize=8)(lambda m: problem_class(system, m))
         self._boundary = sum(_boundary_measure(b.shape) for b in system.bodies)
 
     def norm(self, q: np.ndarray, v: np.ndarray) -> float:
@@ -96,7 +104,7 @@ class SweptVolumeMetric:
         screen = self._problem(min(SCREENING_STEPS, steps))
         candidates = []
         for goal in self._lifts(start_chart, goal_chart):
-            line = straight_line(system, start_chart, goal - start_chart, screen.steps)
+            line = self._chart_line(start_chart, goal, screen.steps)
             scale = self._reference_speed(line)
             for name, guess in self._guesses(line, rng):
                 eps, reg = SMOOTHING_SCHEDULE[0]
@@ -113,7 +121,7 @@ class SweptVolumeMetric:
         refined = [c for c in candidates[: self.refine] if c[2] in CONVERGED]
         best = min(refined or candidates[: self.refine], key=lambda c: c[0])
         length, path, status, _, name, _, _ = best
-        path = self._from_chart(a, path)
+        path = self._from_chart(a, path, b)
         circular = system.circular
         lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
         path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
@@ -139,6 +147,8 @@ class SweptVolumeMetric:
     # ------------------------------------------------------------------ charts and guesses
     def _chart_endpoints(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Endpoints in the shooting chart; rigid bodies are moved to ``e -> a^-1 b``."""
+        if self.system.kind == "se3":
+            return np.zeros(6), shooting_se3.relative_chart(a, b)
         if self.system.kind == "se2":
             relative = pin.integrate(
                 self.system.model, pin.neutral(self.system.model), self.system.difference(a, b)
@@ -146,7 +156,11 @@ class SweptVolumeMetric:
             return np.zeros(3), self.system.from_pinocchio(relative)
         return a, a + coordinate_difference(self.system, a, b)
 
-    def _from_chart(self, a: np.ndarray, path: np.ndarray) -> np.ndarray:
+    def _from_chart(self, a: np.ndarray, path: np.ndarray, b: np.ndarray) -> np.ndarray:
+        if self.system.kind == "se3":  # a * g for each node; the endpoints exactly a and b
+            out = shooting_se3.configurations_from_chart(path, a)
+            out[0], out[-1] = a, b
+            return out
         if self.system.kind != "se2":
             return path
         model = self.system.model
@@ -160,7 +174,12 @@ class SweptVolumeMetric:
         return np.array(out)
 
     def _lifts(self, start: np.ndarray, goal: np.ndarray):
-        """Lifted goals: the short and the long way round each circular coordinate."""
+        """Lifted goals: the short and the long way round each circular coordinate (SE(3): rotation)."""
+        if self.system.kind == "se3":
+            yield goal
+            if (other := shooting_se3.long_way(goal)) is not None:
+                yield other
+            return
         circular = np.flatnonzero(self.system.circular)
         lower, upper = self.system.lower, self.system.upper
         delta = goal - start
@@ -183,6 +202,12 @@ class SweptVolumeMetric:
                 line + bump * rng.normal(scale=0.5, size=line.shape[1]) * span,
             )
 
+    def _chart_line(self, start: np.ndarray, goal: np.ndarray, steps: int) -> np.ndarray:
+        """The straight line in the chart (SE(3) from e: lerp + slerp, the Riemannian geodesic)."""
+        if self.system.kind == "se3":
+            return start + np.linspace(0.0, 1.0, steps + 1)[:, None] * (goal - start)
+        return straight_line(self.system, start, goal - start, steps)
+
     def _reference_speed(self, line: np.ndarray) -> float:
         """Mean normal boundary speed per step along the straight line (scale of the smoothing)."""
         volume = self._action(line)
@@ -190,6 +215,8 @@ class SweptVolumeMetric:
 
     def _action(self, chart_path: np.ndarray) -> float:
         """Exact action of a chart path (rigid bodies: relative to the identity, left invariance)."""
+        if self.system.kind == "se3":
+            chart_path = shooting_se3.configurations_from_chart(chart_path)
         return path_swept_volume(self.system, chart_path)
 
 
