@@ -1,10 +1,12 @@
-"""The eliminated multiple-shooting NLP of eq. (EM) for a free rigid body in SE(3).
+"""Eliminated multiple-shooting NLPs of eq. (EM) for 3D systems: SE(3) free bodies and 3D arms.
 
-Same problem and interface as :class:`~msv_planner.metric.shooting.ShootingProblem`: the unknowns
-are the interior nodes ``g_1..g_{M-1}`` in a chart, each step's body twist is
-``w_k = log6(g_k^-1 g_{k+1})`` in closed form, and IPOPT minimises
-``M * sum_k F_eps(w_k)^2 + reg * M * sum_k |w_k|^2`` (F is left invariant: it depends on the body
-twist only, so the midpoint rule is exact).
+Same problem and interface as :class:`~msv_planner.metric.shooting.ShootingProblem` (constructor
+``(system, steps)``, ``.steps``, ``.dimension``, ``.solve(start, goal, guess, eps, reg)``): the
+unknowns are the interior nodes in a chart, each step's tangent vector is in closed form
+(SE(3): ``w_k = log6(g_k^-1 g_{k+1})``, the body twist ``[v, omega]``; arms: ``q_{k+1} - q_k``), and
+IPOPT minimises ``M * sum_k (F_eps(w_k) / s)^2 + reg * M * sum_k |w_k|^2`` with the volume scale
+``s = (sum_i V(B_i))^(2/3)`` (see :class:`_ScaledShootingProblem`). For a free body F is left
+invariant (it depends on the body twist only), so the midpoint rule is exact.
 
 Chart ``[p, r]`` (6 numbers): ``p`` the position (m) and ``r`` a rotation vector (rad), placement
 ``g = (exp3(r), p)``, i.e. ``x_world = exp3(r) x_body + p``. The metric solves ``e -> a^-1 b`` (left
@@ -33,7 +35,7 @@ from msv_planner.metric.shooting import IPOPT_OPTIONS
 from msv_planner.systems import KinematicSystem
 from msv_planner.systems.symbolic import symbolic_swept_volume_rate
 
-_SMALL_ANGLE_SQ = 1e-6  # rad^2: below it the series are used (errors below 1e-18 relative)
+_SMALL_ANGLE_SQ = 1e-6  # rad^2: below it the series are used (truncation below 1e-18)
 
 
 # ---------------------------------------------------------------------- CasADi closed forms
@@ -113,6 +115,7 @@ class _ScaledShootingProblem:
     unscaled, the regulariser dominates the first continuation stage and the last stage, ``reg = 0``,
     hits IPOPT's iteration limit on rod3d and UR5). Scaling does not move the minimisers.
     IPOPT gets the exact Hessian as a sum of per-step ``(2n, 2n)`` blocks (one mapped CasADi function).
+    ``lower`` / ``upper`` bound every interior node (arms: the joint limits; ``inf`` where none).
     """
 
     def __init__(
@@ -122,10 +125,15 @@ class _ScaledShootingProblem:
         dimension: int,
         step_f: ca.Function,
         step_h: ca.Function,
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
     ) -> None:
         self.system = system
         self.steps = steps
         n = self.dimension = dimension
+        inf = np.full(n, np.inf)
+        self._lower = np.tile(-inf if lower is None else lower, steps - 1)
+        self._upper = np.tile(inf if upper is None else upper, steps - 1)
         interior = ca.SX.sym("x", n * (steps - 1))
         start, goal = ca.SX.sym("a", n), ca.SX.sym("b", n)
         eps, reg = ca.SX.sym("eps"), ca.SX.sym("reg")
@@ -145,9 +153,12 @@ class _ScaledShootingProblem:
     ) -> tuple[np.ndarray, str, int]:
         """Solve from the guess ``(M+1, n)`` (chart coordinates); returns (path, status, iterations)."""
         params = np.r_[start, goal, eps, reg]
-        solution = self._solver(x0=np.asarray(guess)[1:-1].ravel(), p=params)
+        x0 = np.clip(np.asarray(guess)[1:-1].ravel(), self._lower, self._upper)
+        solution = self._solver(x0=x0, p=params, lbx=self._lower, ubx=self._upper)
         stats = self._solver.stats()
-        interior = np.asarray(solution["x"]).reshape(self.steps - 1, self.dimension)
+        # IPOPT relaxes bounds by ~1e-8 relative: clip so that every node is a valid configuration.
+        x = np.clip(np.asarray(solution["x"]).ravel(), self._lower, self._upper)
+        interior = x.reshape(self.steps - 1, self.dimension)
         return np.vstack([start, interior, goal]), stats["return_status"], stats["iter_count"]
 
 
@@ -189,12 +200,16 @@ class SpatialArmShootingProblem(_ScaledShootingProblem):
 
     Same chart (joint coordinates), steps ``w_k = q_{k+1} - q_k`` and midpoint rule; F is divided by
     ``s = (sum_i V(B_i))^(2/3)`` as for SE(3) bodies (unscaled, UR5's last continuation stage hit the
-    iteration limit). Planar arms keep the unscaled problem.
+    iteration limit), and the interior nodes are bounded by the joint limits (unbounded, a solution
+    near UR5's +-2 pi limits left them and its action could not be evaluated). Planar arms keep the
+    unscaled, unbounded problem.
     """
 
     def __init__(self, system: KinematicSystem, steps: int) -> None:
         if system.kind != "arm" or system.planar:
-            raise ValueError(f"SpatialArmShootingProblem needs a 3D arm, not system {system.name!r}")
+            raise ValueError(
+                f"SpatialArmShootingProblem needs a 3D arm, not system {system.name!r}"
+            )
         self.scale = _volume_scale(system)
         rate = symbolic_swept_volume_rate(system)
         n = system.nv
@@ -205,7 +220,7 @@ class SpatialArmShootingProblem(_ScaledShootingProblem):
         phi = steps * ((rate((qa + qb) / 2, w, eps) / self.scale) ** 2 + reg * ca.sumsqr(w))
         step_f = ca.Function("step_f", [z, eps, reg], [phi])
         step_h = ca.Function("step_h", [z, eps, reg], [ca.hessian(phi, z)[0]])
-        super().__init__(system, steps, n, step_f, step_h)
+        super().__init__(system, steps, n, step_f, step_h, system.lower, system.upper)
 
 
 def _volume_scale(system: KinematicSystem) -> float:

@@ -30,10 +30,10 @@ from functools import lru_cache
 import numpy as np
 import pinocchio as pin
 
+from msv_planner.metric import shooting_se3
 from msv_planner.metric.action import GeodesicResult, path_swept_volume
 from msv_planner.metric.bounds import union_lower_bound
 from msv_planner.metric.riemannian import _check_steps, coordinate_difference, straight_line
-from msv_planner.metric import shooting_se3
 from msv_planner.metric.shooting import CONVERGED, ShootingProblem
 from msv_planner.systems import KinematicSystem
 

@@ -83,14 +83,18 @@ _FREE_BODIES = {
 }
 _PLANAR_ARMS = ("double_pendulum", "triple_pendulum")
 BUILTIN_SYSTEMS = (*_FREE_BODIES, *_PLANAR_ARMS)
+# Loaded by name too; joins BUILTIN_SYSTEMS (and the per-system checks of test_systems.py) once
+# KinematicSystem.integrate stops wrapping revolute joints whose range exceeds 2 pi (test_3d.py).
+_SPATIAL_ARMS = ("ur5",)
 
 
 def load_system(name_or_path: str | Path, planar: bool | None = None) -> KinematicSystem:
     """Load a built-in system by name, or an arm from a URDF path through Pinocchio.
 
     Built-ins: ``rod``, ``arrowhead``, ``bracket``, ``polygon64`` (SE(2)), ``rod3d`` (SE(3)),
-    ``double_pendulum``, ``triple_pendulum`` (planar arms of unit links, width 0.1, shipped as URDF).
-    ``planar`` defaults to True for the built-in arms and False for other URDF files.
+    ``double_pendulum``, ``triple_pendulum`` (planar arms of unit links, width 0.1, shipped as URDF),
+    ``ur5`` (a 3D arm: UR5 DH kinematics, box links, joint limits +-2 pi; ``data/ur5.urdf``).
+    ``planar`` defaults to True for the built-in planar arms and False for ``ur5`` and URDF files.
     """
     key = str(name_or_path)
     if key in _FREE_BODIES:
@@ -98,10 +102,13 @@ def load_system(name_or_path: str | Path, planar: bool | None = None) -> Kinemat
     if key in _PLANAR_ARMS:
         system = arm_from_urdf(_urdf_path(key), planar=True if planar is None else planar)
         return system
+    if key in _SPATIAL_ARMS:
+        return arm_from_urdf(_urdf_path(key), planar=bool(planar))
     if key.endswith(".urdf") or key.lstrip().startswith("<") or Path(key).is_file():
         return arm_from_urdf(key, planar=bool(planar))
     raise ValueError(
-        f"unknown system {key!r}: expected one of {', '.join(BUILTIN_SYSTEMS)} or a URDF path"
+        f"unknown system {key!r}: expected one of "
+        f"{', '.join((*BUILTIN_SYSTEMS, *_SPATIAL_ARMS))} or a URDF path"
     )
 
 
