@@ -1,0 +1,204 @@
+"""MSV RRT vs Riemannian RRT on the paper's planning scenes (success, nodes, time, swept volume).
+
+Usage::
+
+    python -m msv_planner.experiments.planning --seeds 5 --out results/planning
+    python -m msv_planner.experiments.planning --seeds 50 --out results/planning_full   # full run
+
+Writes ``runs.csv`` (one row per scene, metric and seed), ``summary.csv`` (per scene and metric),
+and ``figure.png`` (the paper's planning figure: MSV top row, Riemannian bottom row, first seed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from msv_planner.planning import PlanReport, Scene, load_scene, planning_metric, scene_names
+from msv_planner.planning.space import MotionSpace
+
+METRICS = ("msv", "riemannian")
+RUN_FIELDS = (
+    "scene",
+    "metric",
+    "planner",
+    "seed",
+    "status",
+    "nodes",
+    "iterations",
+    "time_s",
+    "swept_volume",
+)
+
+
+@dataclass
+class Trial:
+    """One planning query and its report."""
+
+    scene: str
+    metric: str
+    seed: int
+    connect: bool
+    report: PlanReport
+
+    def row(self) -> dict:
+        r = self.report
+        return {
+            "scene": self.scene,
+            "metric": self.metric,
+            "planner": "rrt_connect" if self.connect else "rrt",
+            "seed": self.seed,
+            "status": r.status.value,
+            "nodes": r.nodes,
+            "iterations": r.iterations,
+            "time_s": round(r.planning_time, 4),
+            "swept_volume": round(r.swept_volume, 5) if r.solved else "",
+        }
+
+
+class TrialRunner:
+    """Runs queries, reusing one metric / motion space (and its d' table) per scene and metric."""
+
+    def __init__(self, time_limit: float | None = None, max_nodes: int | None = None) -> None:
+        self.time_limit, self.max_nodes = time_limit, max_nodes
+        self._spaces: dict[tuple[str, str], MotionSpace] = {}
+
+    def space(self, scene: Scene, metric_name: str) -> MotionSpace:
+        key = (scene.system.name, metric_name)
+        if key not in self._spaces:
+            metric = planning_metric(scene.system, metric_name)
+            self._spaces[key] = scene.space(metric)
+        space = self._spaces[key]
+        lower, upper = scene.sampling_box()  # same system, maybe another workspace
+        space.lower, space.upper = lower, upper
+        return space
+
+    def run(self, scene: Scene, metric_name: str, seed: int, connect: bool = False) -> Trial:
+        space = self.space(scene, metric_name)
+        planner = scene.planner(space.metric, connect=connect, space=space)
+        report = planner.solve(
+            scene.start,
+            scene.goal,
+            seed=seed,
+            time_limit=self.time_limit or scene.settings.time_limit,
+            max_nodes=self.max_nodes or scene.settings.max_nodes,
+        )
+        return Trial(scene.name, metric_name, seed, connect, report)
+
+
+def summarise(trials: list[Trial], keys=("scene", "metric", "planner")) -> list[dict]:
+    """Per group: success rate, mean / median nodes and time, mean swept volume of solved runs."""
+    groups: dict[tuple, list[dict]] = {}
+    for trial in trials:
+        row = trial.row()
+        groups.setdefault(tuple(row[k] for k in keys), []).append(row)
+    out = []
+    for key, rows in groups.items():
+        solved = [r for r in rows if r["status"] == "exact"]
+        nodes = np.array([r["nodes"] for r in rows], dtype=float)
+        times = np.array([r["time_s"] for r in rows], dtype=float)
+        out.append(
+            {
+                **dict(zip(keys, key)),
+                "runs": len(rows),
+                "success_rate": round(len(solved) / len(rows), 3),
+                "mean_nodes": round(float(nodes.mean()), 1),
+                "median_nodes": float(np.median(nodes)),
+                "mean_time_s": round(float(times.mean()), 3),
+                "median_time_s": round(float(np.median(times)), 3),
+                "mean_swept_volume": round(float(np.mean([r["swept_volume"] for r in solved])), 4)
+                if solved
+                else "",
+            }
+        )
+    return out
+
+
+def write_csv(path: Path, rows: list[dict]) -> None:
+    """Write dict rows (same keys) to ``path``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def print_table(rows: list[dict], columns: list[str]) -> None:
+    """Print rows as an aligned text table."""
+    widths = [max(len(c), *(len(str(r[c])) for r in rows)) for c in columns]
+    print("  ".join(c.ljust(w) for c, w in zip(columns, widths)))
+    for row in rows:
+        print("  ".join(str(row[c]).ljust(w) for c, w in zip(columns, widths)))
+
+
+def planning_figure(path: Path, scenes: list[Scene], trials: list[Trial]) -> None:
+    """The paper's figure: one column per scene, MSV on the top row, Riemannian on the bottom."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from msv_planner.planning.plotting import draw_report
+
+    fig, axes = plt.subplots(2, len(scenes), figsize=(3.2 * len(scenes), 6.6), squeeze=False)
+    for column, scene in enumerate(scenes):
+        for row, metric in enumerate(METRICS):
+            ax = axes[row, column]
+            found = [t for t in trials if t.scene == scene.name and t.metric == metric]
+            if found:
+                draw_report(ax, scene, found[0].report)
+            ax.set_title(
+                f"{scene.name}\n{metric}: {found[0].report.nodes if found else '-'} nodes",
+                fontsize=8,
+            )
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenes", nargs="+", default=scene_names())
+    parser.add_argument("--metrics", nargs="+", default=list(METRICS), choices=METRICS)
+    parser.add_argument("--seeds", type=int, default=5, help="seeds per scene and metric")
+    parser.add_argument("--connect", action="store_true", help="RRT-Connect instead of RRT")
+    parser.add_argument("--time-limit", type=float, default=None, help="s, default per scene")
+    parser.add_argument("--max-nodes", type=int, default=None, help="default per scene")
+    parser.add_argument("--out", type=Path, default=Path("results/planning"))
+    args = parser.parse_args(argv)
+
+    scenes = [load_scene(name) for name in args.scenes]
+    runner = TrialRunner(args.time_limit, args.max_nodes)
+    jobs = [(s, m, seed) for s in scenes for m in args.metrics for seed in range(args.seeds)]
+    trials = []
+    for scene, metric, seed in tqdm(jobs, desc="planning", unit="run"):
+        trials.append(runner.run(scene, metric, seed, args.connect))
+    write_csv(args.out / "runs.csv", [t.row() for t in trials])
+    summary = summarise(trials)
+    write_csv(args.out / "summary.csv", summary)
+    planning_figure(args.out / "figure.png", scenes, trials)
+    print_table(
+        summary,
+        [
+            "scene",
+            "metric",
+            "planner",
+            "runs",
+            "success_rate",
+            "mean_nodes",
+            "median_nodes",
+            "mean_time_s",
+            "mean_swept_volume",
+        ],
+    )
+    print(f"wrote {args.out}/runs.csv, summary.csv, figure.png")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,252 @@
+"""Validity checkers: bodies against box obstacles inside a rectangular workspace.
+
+Two back ends behind one interface (OMPL's ``StateValidityChecker`` plus a motion check):
+
+- :class:`PolygonChecker` (planar systems): shapely polygons of the bodies against the prepared
+  union of the obstacle boxes, vectorised over many configurations.
+- :class:`CoalChecker` (arms): Pinocchio's ``GeometryModel`` of the system plus one ``coal.Box`` per
+  obstacle (extruded along z for planar arms), through ``pin.computeCollisions``.
+
+A configuration is valid when it respects the system's coordinate limits, every body vertex lies in
+the workspace rectangle ``bounds`` and no body touches an obstacle. Self-collision is not checked.
+A motion (a discrete path, see :mod:`msv_planner.planning.motion`) is valid when every
+configuration on it is, checked at least every ``resolution`` metres of vertex motion.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+import shapely
+
+from msv_planner.planning.motion import subdivide, world_vertices
+from msv_planner.systems import KinematicSystem
+
+DEFAULT_RESOLUTION = 0.02  # m of vertex motion between two checks
+OBSTACLE_HEIGHT = 2.0  # m, z extent of obstacle boxes for planar arms (links are 0.1 thick)
+
+
+@dataclass(frozen=True)
+class Box:
+    """A box obstacle: ``center`` (m, world xy), ``size`` (m, full side lengths), ``yaw`` (rad)."""
+
+    center: tuple[float, float]
+    size: tuple[float, float]
+    yaw: float = 0.0
+
+    def corners(self) -> np.ndarray:
+        """Corners in the world frame, counter-clockwise, ``(4, 2)`` (m)."""
+        half = 0.5 * np.asarray(self.size, dtype=float)
+        local = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        return local @ np.array([[c, s], [-s, c]]) + np.asarray(self.center, dtype=float)
+
+
+class CollisionChecker:
+    """Common part of the checkers: limits, workspace bounds, motion subdivision.
+
+    Parameters
+    ----------
+    system : KinematicSystem
+    obstacles : sequence of Box
+    bounds : array_like, shape (2, 2)
+        Workspace rectangle ``[[x_min, y_min], [x_max, y_max]]`` (m); bodies must stay inside.
+    resolution : float
+        Largest vertex displacement (m) between two checks along a motion.
+    """
+
+    def __init__(
+        self,
+        system: KinematicSystem,
+        obstacles: Sequence[Box],
+        bounds: np.ndarray,
+        resolution: float = DEFAULT_RESOLUTION,
+    ) -> None:
+        if resolution <= 0:
+            raise ValueError(f"resolution must be positive (m), got {resolution}")
+        self.system = system
+        self.obstacles = tuple(obstacles)
+        self.bounds = np.asarray(bounds, dtype=float)
+        if self.bounds.shape != (2, 2) or np.any(self.bounds[1] <= self.bounds[0]):
+            raise ValueError(f"bounds must be [[x_min, y_min], [x_max, y_max]], got {bounds!r}")
+        self.resolution = float(resolution)
+        self.checks = 0  # configurations checked so far (statistics)
+
+    # ------------------------------------------------------------------ configurations
+    def is_valid(self, q: np.ndarray) -> bool:
+        """True when ``q`` is inside the limits and the workspace and collision-free."""
+        return bool(self.valid_many(np.atleast_2d(q))[0])
+
+    def valid_many(self, configurations: np.ndarray) -> np.ndarray:
+        """Validity of each row of ``(K, nq)``; boolean ``(K,)``."""
+        q = np.atleast_2d(np.asarray(configurations, dtype=float))
+        self.checks += len(q)
+        ok = self._in_limits(q) & self._in_workspace(world_vertices(self.system, q))
+        if np.any(ok):
+            ok[ok] = ~self._collides(q[ok])
+        return ok
+
+    def explain(self, q: np.ndarray) -> str | None:
+        """Why ``q`` is invalid ("outside ...", "in collision with obstacle i"), or None if valid."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.system.nq,) or not np.all(np.isfinite(q)):
+            return f"has shape {q.shape} or non-finite values, expected ({self.system.nq},) finite"
+        if not self._in_limits(q[None])[0]:
+            return f"is outside the coordinate limits of system {self.system.name!r}"
+        vertices = world_vertices(self.system, q)
+        if not self._in_workspace(vertices)[0]:
+            lo, hi = self.bounds
+            return (
+                f"is out of bounds: the body leaves the workspace [{lo[0]:g}, {hi[0]:g}] x "
+                f"[{lo[1]:g}, {hi[1]:g}] m"
+            )
+        hits = self.colliding_obstacles(q)
+        if hits:
+            return f"is in collision with obstacle {hits[0]} ({self.obstacles[hits[0]]})"
+        return None
+
+    def colliding_obstacles(self, q: np.ndarray) -> list[int]:
+        """Indices of the obstacles that the bodies at ``q`` touch."""
+        raise NotImplementedError
+
+    # ------------------------------------------------------------------ motions
+    def motion_valid(self, path: np.ndarray) -> bool:
+        """True when the whole motion along ``path`` ``(K, nq)`` is valid (see module docstring)."""
+        return self.first_invalid(path) is None
+
+    def first_invalid(self, path: np.ndarray) -> int | None:
+        """Index in ``checkpoints(path)`` of the first invalid configuration, or None."""
+        points = self.checkpoints(path)
+        # The far end first (RRT extensions fail there most often), then in order.
+        if not self.valid_many(points[-1:])[0]:
+            return len(points) - 1
+        ok = self.valid_many(points[:-1])
+        return None if ok.all() else int(np.argmin(ok))
+
+    def checkpoints(self, path: np.ndarray) -> np.ndarray:
+        """The configurations checked along ``path``: ``subdivide(path, resolution)``."""
+        return subdivide(self.system, path, self.resolution)
+
+    # ------------------------------------------------------------------ back-end hooks
+    def _collides(self, configurations: np.ndarray) -> np.ndarray:
+        raise NotImplementedError
+
+    def _in_limits(self, q: np.ndarray) -> np.ndarray:
+        lower, upper = self.system.lower, self.system.upper
+        return np.all((q >= lower - 1e-9) & (q <= upper + 1e-9), axis=1)
+
+    def _in_workspace(self, vertices: np.ndarray) -> np.ndarray:
+        xy = vertices[..., :2]
+        lo, hi = self.bounds
+        return np.all((xy >= lo) & (xy <= hi), axis=(1, 2))
+
+
+class PolygonChecker(CollisionChecker):
+    """Planar bodies against the obstacle boxes with shapely (exact polygon intersection)."""
+
+    def __init__(self, system, obstacles, bounds, resolution=DEFAULT_RESOLUTION) -> None:
+        if not system.planar:
+            raise ValueError(f"PolygonChecker needs a planar system, {system.name!r} is not")
+        super().__init__(system, obstacles, bounds, resolution)
+        self._sizes = [len(b.shape.vertices) for b in system.bodies]
+        self._boxes = [shapely.Polygon(box.corners()) for box in self.obstacles]
+        self._union = shapely.union_all(self._boxes) if self._boxes else shapely.Polygon()
+        shapely.prepare(self._union)
+
+    def _polygons(self, configurations: np.ndarray) -> list[np.ndarray]:
+        """One shapely polygon array ``(K,)`` per body."""
+        vertices = world_vertices(self.system, configurations)
+        split = np.cumsum(self._sizes)[:-1]
+        return [shapely.polygons(part) for part in np.split(vertices, split, axis=1)]
+
+    def _collides(self, configurations: np.ndarray) -> np.ndarray:
+        hits = np.zeros(len(configurations), dtype=bool)
+        if self._union.is_empty:
+            return hits
+        for polygons in self._polygons(configurations):
+            hits |= shapely.intersects(self._union, polygons)
+        return hits
+
+    def colliding_obstacles(self, q: np.ndarray) -> list[int]:
+        polygons = [p[0] for p in self._polygons(np.atleast_2d(q))]
+        return [i for i, box in enumerate(self._boxes) if any(box.intersects(p) for p in polygons)]
+
+
+class CoalChecker(CollisionChecker):
+    """Arms against obstacle boxes through Pinocchio's GeometryModel and coal.
+
+    Obstacles are ``coal.Box(size_x, size_y, height)`` fixed to the universe, centred at z = 0
+    (``height`` = :data:`OBSTACLE_HEIGHT` for planar arms). One checker owns one ``GeometryData``:
+    use one checker per thread.
+    """
+
+    def __init__(
+        self, system, obstacles, bounds, resolution=DEFAULT_RESOLUTION, height=OBSTACLE_HEIGHT
+    ) -> None:
+        if system.geometry_model is None:
+            raise ValueError(f"system {system.name!r} has no geometry_model (a URDF arm is needed)")
+        super().__init__(system, obstacles, bounds, resolution)
+        model = system.geometry_model.copy()
+        links = list(range(model.ngeoms))
+        self._first_obstacle = model.ngeoms
+        for i, box in enumerate(self.obstacles):
+            placement = pin.SE3(pin.utils.rotate("z", box.yaw), np.r_[box.center, 0.0])
+            shape = coal.Box(float(box.size[0]), float(box.size[1]), float(height))
+            obstacle = model.addGeometryObject(
+                pin.GeometryObject(f"obstacle_{i}", 0, 0, placement, shape)
+            )
+            for link in links:
+                model.addCollisionPair(pin.CollisionPair(link, obstacle))
+        self._geometry = model
+        self._data = system.model.createData()
+        self._geometry_data = pin.GeometryData(model)
+
+    def _collide_one(self, q: np.ndarray, stop_at_first: bool = True) -> bool:
+        q_pin = self.system.to_pinocchio(q)
+        return bool(
+            pin.computeCollisions(
+                self.system.model,
+                self._data,
+                self._geometry,
+                self._geometry_data,
+                q_pin,
+                stop_at_first,
+            )
+        )
+
+    def _collides(self, configurations: np.ndarray) -> np.ndarray:
+        return np.array([self._collide_one(q) for q in configurations], dtype=bool)
+
+    def colliding_obstacles(self, q: np.ndarray) -> list[int]:
+        self._collide_one(np.asarray(q, dtype=float), stop_at_first=False)
+        hits = set()
+        for k, pair in enumerate(self._geometry.collisionPairs):
+            if self._geometry_data.collisionResults[k].isCollision():
+                hits.add(pair.second - self._first_obstacle)
+        return sorted(hits)
+
+
+def make_checker(
+    system: KinematicSystem,
+    obstacles: Sequence[Box],
+    bounds: np.ndarray,
+    resolution: float = DEFAULT_RESOLUTION,
+    backend: str | None = None,
+) -> CollisionChecker:
+    """The checker for a system: coal for arms with a geometry model, shapely otherwise.
+
+    ``backend`` forces "shapely" or "coal" (e.g. to cross-check one against the other).
+    """
+    if backend is None:
+        backend = (
+            "coal" if system.kind == "arm" and system.geometry_model is not None else "shapely"
+        )
+    if backend == "coal":
+        return CoalChecker(system, obstacles, bounds, resolution)
+    if backend == "shapely":
+        return PolygonChecker(system, obstacles, bounds, resolution)
+    raise ValueError(f"unknown collision backend {backend!r}: expected 'shapely' or 'coal'")

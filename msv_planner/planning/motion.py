@@ -1,0 +1,122 @@
+"""Where the bodies are: world vertices of every link, and fine subdivision of a discrete path.
+
+A discrete path ``(K, nq)`` stands for the continuous motion that follows the Lie-group geodesic
+``q_k -> q_{k+1}`` between consecutive rows (``system.interpolate``), the same convention as
+``msv_planner.metric.action.path_swept_volume``. Collision checks are placed along that motion so
+that no vertex of any body moves more than ``resolution`` metres between two checks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from msv_planner.systems import KinematicSystem
+
+MAX_REFINEMENTS = 8  # passes of "split every step that still moves a vertex too far"
+
+
+def world_vertices(system: KinematicSystem, configurations: np.ndarray) -> np.ndarray:
+    """Vertices of all bodies in the world frame, ``(K, n_vertices, d)`` (m).
+
+    Parameters
+    ----------
+    system : KinematicSystem
+    configurations : ndarray, shape (K, nq) or (nq,)
+        User coordinates.
+
+    Returns
+    -------
+    ndarray, shape (K, n_vertices, d)
+        ``d = 2`` for planar systems (the plane of motion), else 3; bodies are concatenated in the
+        order of ``system.bodies``.
+    """
+    q = np.atleast_2d(np.asarray(configurations, dtype=float))
+    if system.kind == "se2":
+        local = system.bodies[0].shape.vertices
+        c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]
+        x = q[:, :1] + c * local[:, 0] - s * local[:, 1]
+        y = q[:, 1:2] + s * local[:, 0] + c * local[:, 1]
+        return np.stack([x, y], axis=-1)
+    data = system.model.createData()
+    dim = 2 if system.planar else 3
+    out = []
+    for row in q:
+        pin.forwardKinematics(system.model, data, system.to_pinocchio(row))
+        points = []
+        for body in system.bodies:
+            placement = data.oMi[body.joint_id]
+            local = body.shape.vertices
+            if local.shape[1] == 2:
+                local = np.c_[local, np.zeros(len(local))]
+            points.append(local @ placement.rotation.T + placement.translation)
+        out.append(np.vstack(points)[:, :dim])
+    return np.array(out)
+
+
+def interpolate_many(
+    system: KinematicSystem, q0: np.ndarray, q1: np.ndarray, fractions: np.ndarray
+) -> np.ndarray:
+    """``Exp_{q0}(t Log_{q0}(q1))`` for each ``t`` in ``fractions``, shape ``(len(fractions), nq)``.
+
+    Closed forms for SE(2) (constant body twist) and for arms (joint-linear); other systems go
+    through ``system.interpolate``.
+    """
+    t = np.asarray(fractions, dtype=float)
+    w = system.difference(q0, q1)
+    if system.kind == "arm" and system.nv == system.nq:
+        return q0[None, :] + t[:, None] * w[None, :]
+    if system.kind != "se2":
+        return np.array([system.interpolate(q0, q1, ti) for ti in t])
+    vx, vy, omega = w
+    angle = t * omega
+    small = np.abs(omega) < 1e-9
+    safe = omega if not small else 1.0
+    sin_term = np.where(small, t, np.sin(angle) / safe)
+    cos_term = np.where(small, 0.5 * t * angle, (1.0 - np.cos(angle)) / safe)
+    local_x = sin_term * vx - cos_term * vy
+    local_y = cos_term * vx + sin_term * vy
+    c, s = np.cos(q0[2]), np.sin(q0[2])
+    return np.c_[
+        q0[0] + c * local_x - s * local_y, q0[1] + s * local_x + c * local_y, q0[2] + angle
+    ]
+
+
+def max_vertex_steps(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
+    """Largest vertex displacement (m) of each step of a path ``(K, nq)``, shape ``(K-1,)``."""
+    vertices = world_vertices(system, path)
+    return np.linalg.norm(np.diff(vertices, axis=0), axis=-1).max(axis=-1)
+
+
+def subdivide(system: KinematicSystem, path: np.ndarray, resolution: float) -> np.ndarray:
+    """Insert configurations into a path until no vertex moves more than ``resolution`` (m) per step.
+
+    Each step is split uniformly along its own Lie-group geodesic, so the motion is unchanged; steps
+    are split again while their vertex displacement still exceeds the resolution (rotations move
+    vertices along arcs, longer than the chord measured first).
+
+    Returns
+    -------
+    ndarray, shape (K', nq)
+        The refined path; its rows include all rows of ``path``.
+    """
+    if resolution <= 0:
+        raise ValueError(f"resolution must be positive (m), got {resolution}")
+    path = np.atleast_2d(np.asarray(path, dtype=float))
+    for _ in range(MAX_REFINEMENTS):
+        if len(path) < 2:
+            return path
+        steps = max_vertex_steps(system, path)
+        splits = np.ceil(steps / resolution * (1.0 + 1e-9)).astype(int)
+        if np.all(splits <= 1):
+            return path
+        pieces = [path[:1]]
+        for k, n in enumerate(splits):
+            if n <= 1:
+                pieces.append(path[k + 1 : k + 2])
+            else:
+                fractions = np.arange(1, n + 1) / n
+                inner = interpolate_many(system, path[k], path[k + 1], fractions[:-1])
+                pieces.extend([inner, path[k + 1 : k + 2]])
+        path = np.vstack(pieces)
+    return path

@@ -1,0 +1,312 @@
+"""RRT and RRT-Connect over a :class:`~msv_planner.planning.space.MotionSpace`.
+
+The planner only calls the space (``sample``, ``steer``, ``edge``, ``split``, nearest neighbours)
+and the validity checker (``explain(q)``, ``motion_valid(path)``), so the same code plans with the
+MSV metric or with the Riemannian one. As OMPL's ``solve(ptc)``, :meth:`RRT.solve` returns a
+report whose status says how it ended; only misuse (a bad start or goal) raises ``ValueError``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from enum import StrEnum
+
+import numpy as np
+
+from msv_planner.metric import path_swept_volume
+from msv_planner.planning.space import Edge, MotionSpace
+
+ProgressFn = Callable[[int, float, float], None]  # (nodes, elapsed s, best distance to goal)
+
+
+class PlanStatus(StrEnum):
+    """How a planning query ended."""
+
+    EXACT = "exact"  # a path from start to goal was found
+    TIMEOUT = "timeout"  # time limit reached, no path found
+    NODE_LIMIT = "node_limit"  # node limit reached, no path found
+    CANCELLED = "cancelled"  # should_stop() returned True
+
+
+@dataclass
+class Tree:
+    """An explored tree, for plotting: ``edges[i]`` is the motion ``nodes[parents[i]] -> nodes[i]``."""
+
+    nodes: np.ndarray
+    parents: np.ndarray
+    edges: list[np.ndarray]
+
+
+@dataclass
+class PlanReport:
+    """Outcome of :meth:`RRT.solve`.
+
+    Attributes
+    ----------
+    status : PlanStatus
+    nodes : int
+        Nodes in the tree(s), start and goal included.
+    iterations : int
+        Samples drawn.
+    planning_time : float
+        Wall time (s).
+    path : ndarray, shape (N, nq), or None
+        The motion from start to goal (user coordinates, continuous; it ends at the goal up to
+        2 pi on circular coordinates), None when no path was found.
+    swept_volume : float
+        ``path_swept_volume`` of the path (m^2 for planar systems), NaN without a path.
+    best_distance_to_goal : float
+        Estimated metric distance from the closest start-tree node to the goal.
+    trees : list of Tree
+        The start tree (and the goal tree for RRT-Connect).
+    """
+
+    status: PlanStatus
+    nodes: int
+    iterations: int
+    planning_time: float
+    path: np.ndarray | None
+    swept_volume: float
+    best_distance_to_goal: float
+    trees: list[Tree] = field(default_factory=list)
+    metric: str = ""
+
+    @property
+    def solved(self) -> bool:
+        """True when a path was found."""
+        return self.status is PlanStatus.EXACT
+
+    @property
+    def message(self) -> str:
+        """A one-line human summary."""
+        if self.solved:
+            return f"path found: {self.nodes} nodes, {self.planning_time:.2f} s"
+        return f"no path found ({self.status.value}) after {self.nodes} nodes, {self.planning_time:.2f} s"
+
+
+class _GrowingTree:
+    """Nodes, parents and edge motions, with the space's nearest-neighbour index."""
+
+    def __init__(self, space: MotionSpace, root: np.ndarray) -> None:
+        self.index = space.nearest_neighbors()
+        self.parents: list[int] = []
+        self.edges: list[np.ndarray] = []
+        self.add(root, -1, root[None])
+
+    def add(self, q: np.ndarray, parent: int, path: np.ndarray) -> int:
+        self.parents.append(parent)
+        self.edges.append(path)
+        return self.index.add(q)
+
+    def node(self, i: int) -> np.ndarray:
+        return self.index.nodes[i]
+
+    def path_to(self, i: int) -> list[np.ndarray]:
+        """Edge motions from the root to node ``i``, in order."""
+        out = []
+        while self.parents[i] >= 0:
+            out.append(self.edges[i])
+            i = self.parents[i]
+        return out[::-1]
+
+    def frozen(self) -> Tree:
+        return Tree(self.index.nodes.copy(), np.array(self.parents), list(self.edges))
+
+
+class RRT:
+    """Rapidly-exploring random tree (optionally RRT-Connect) with metric-unit steps.
+
+    Parameters
+    ----------
+    space : MotionSpace
+    checker : object
+        ``explain(q) -> str | None`` (why ``q`` is invalid) and ``motion_valid(path) -> bool``.
+    step_size : float
+        Longest edge, in the metric's units (m^2 of swept area for MSV on planar systems).
+    goal_bias : float
+        Probability of sampling the goal (RRT only).
+    connect : bool
+        RRT-Connect: grow a tree from each end and greedily connect them.
+    """
+
+    def __init__(
+        self,
+        space: MotionSpace,
+        checker,
+        step_size: float,
+        goal_bias: float = 0.05,
+        connect: bool = False,
+    ) -> None:
+        if not step_size > 0:
+            raise ValueError(f"step_size must be positive (metric units), got {step_size}")
+        if not 0.0 <= goal_bias <= 1.0:
+            raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
+        self.space = space
+        self.checker = checker
+        self.step_size = float(step_size)
+        self.goal_bias = float(goal_bias)
+        self.connect = bool(connect)
+
+    def solve(
+        self,
+        start: np.ndarray,
+        goal: np.ndarray,
+        seed: int = 0,
+        time_limit: float = 60.0,
+        max_nodes: int = 10_000,
+        should_stop: Callable[[], bool] | None = None,
+        progress: ProgressFn | None = None,
+        progress_period: float = 0.1,
+    ) -> PlanReport:
+        """Plan from ``start`` to ``goal``; deterministic for a given ``seed`` (up to the limits).
+
+        ``should_stop`` is called every iteration (and between the pieces of a connection), so
+        cancellation takes effect within one geodesic solve. ``progress(nodes, elapsed,
+        best_distance_to_goal)`` is called at most every ``progress_period`` seconds.
+        """
+        start, goal = self._check_endpoints(start, goal)
+        self._clock = _Clock(time_limit, max_nodes, should_stop, progress, progress_period)
+        self._rng = np.random.default_rng(seed)
+        self._goal = goal
+        trees = [_GrowingTree(self.space, start)]
+        self._start_tree = trees[0]
+        if self.connect:
+            trees.append(_GrowingTree(self.space, goal))
+        self._best = float(self.space.estimate(start[None], goal)[0])
+        path, status, iterations = None, None, 0
+        while status is None:
+            status = self._clock.check(self._size(trees), self._best)
+            if status is not None:
+                break
+            iterations += 1
+            if self.connect:
+                path, status = self._connect_iteration(trees, iterations)
+            else:
+                path, status = self._rrt_iteration(trees[0])
+        return self._report(status, trees, iterations, path)
+
+    # ------------------------------------------------------------------ iterations
+    def _rrt_iteration(self, tree: _GrowingTree):
+        to_goal = self._rng.random() < self.goal_bias
+        target = self._goal if to_goal else self.space.sample(self._rng)
+        new, reached = self._extend(tree, target)
+        if new is not None and to_goal and reached:
+            return self._join(tree.path_to(new)), PlanStatus.EXACT
+        return None, None
+
+    def _connect_iteration(self, trees: list[_GrowingTree], iterations: int):
+        grow, other = (trees[0], trees[1]) if iterations % 2 else (trees[1], trees[0])
+        new, _ = self._extend(grow, self.space.sample(self._rng))
+        if new is None:
+            return None, None
+        target = grow.node(new)
+        i, _ = other.index.nearest(target)
+        for piece in self.space.split(self.space.edge(other.node(i), target), self.step_size):
+            status = self._clock.check(self._size(trees), self._best)
+            if status is not None:
+                return None, status
+            if not self.checker.motion_valid(piece.path):
+                return None, None
+            i = other.add(piece.path[-1], i, piece.path)
+            self._track(other, i)
+        # Connected: node `new` of `grow` and node `i` of `other` are the same configuration.
+        a, b = (new, i) if grow is trees[0] else (i, new)
+        backward = [motion[::-1] for motion in trees[1].path_to(b)[::-1]]
+        return self._join(trees[0].path_to(a) + backward), PlanStatus.EXACT
+
+    def _extend(self, tree: _GrowingTree, target: np.ndarray) -> tuple[int | None, bool]:
+        """Steer from the nearest node toward ``target``: (new node index or None, reached)."""
+        i, _ = tree.index.nearest(target)
+        edge: Edge = self.space.steer(tree.node(i), target, self.step_size)
+        if len(edge.path) < 2 or not self.checker.motion_valid(edge.path):
+            return None, edge.reached
+        new = tree.add(edge.path[-1], i, edge.path)
+        self._track(tree, new)
+        return new, edge.reached
+
+    def _track(self, tree: _GrowingTree, new: int) -> None:
+        """Keep the best estimated distance from the start tree to the goal."""
+        if tree is self._start_tree:
+            distance = float(self.space.estimate(tree.node(new)[None], self._goal)[0])
+            self._best = min(self._best, distance)
+
+    def _join(self, motions: list[np.ndarray]) -> np.ndarray:
+        """Concatenate edge motions into one path; circular coordinates of each motion are shifted
+        by multiples of 2 pi so that it starts where the previous one ended."""
+        if not motions:
+            return self._goal[None].copy()
+        circular = self.space.system.circular
+        out = [motions[0]]
+        for motion in motions[1:]:
+            shift = np.where(circular, out[-1][-1] - motion[0], 0.0)
+            out.append(motion[1:] + 2 * np.pi * np.round(shift / (2 * np.pi)))
+        return np.vstack(out)
+
+    # ------------------------------------------------------------------ bookkeeping
+    def _check_endpoints(self, start, goal) -> tuple[np.ndarray, np.ndarray]:
+        system = self.space.system
+        ends = []
+        for name, q in (("start", start), ("goal", goal)):
+            q = system.validate_configuration(q, name)
+            reason = self.checker.explain(q)
+            if reason is not None:
+                raise ValueError(f"{name} {q.tolist()} {reason}")
+            ends.append(q)
+        return ends[0], ends[1]
+
+    @staticmethod
+    def _size(trees: list[_GrowingTree]) -> int:
+        return sum(len(t.index) for t in trees)
+
+    def _report(self, status, trees, iterations, path) -> PlanReport:
+        swept = path_swept_volume(self.space.system, path) if path is not None else float("nan")
+        if path is not None:
+            self._best = 0.0
+        report = PlanReport(
+            status=status,
+            nodes=self._size(trees),
+            iterations=iterations,
+            planning_time=self._clock.elapsed(),
+            path=path,
+            swept_volume=float(swept),
+            best_distance_to_goal=self._best,
+            trees=[t.frozen() for t in trees],
+            metric=self.space.metric_name,
+        )
+        self._clock.report(report.nodes, report.best_distance_to_goal, force=True)
+        return report
+
+
+class _Clock:
+    """Limits, cancellation and throttled progress callbacks of one query."""
+
+    def __init__(self, time_limit, max_nodes, should_stop, progress, period) -> None:
+        if not time_limit > 0 or int(max_nodes) < 1:
+            raise ValueError(
+                f"time_limit and max_nodes must be positive: {time_limit}, {max_nodes}"
+            )
+        self.started = time.perf_counter()
+        self.time_limit, self.max_nodes = float(time_limit), int(max_nodes)
+        self.should_stop, self.progress, self.period = should_stop, progress, period
+        self.last_report = -np.inf
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.started
+
+    def check(self, nodes: int, best: float) -> PlanStatus | None:
+        self.report(nodes, best)
+        if self.should_stop is not None and self.should_stop():
+            return PlanStatus.CANCELLED
+        if self.elapsed() >= self.time_limit:
+            return PlanStatus.TIMEOUT
+        if nodes >= self.max_nodes:
+            return PlanStatus.NODE_LIMIT
+        return None
+
+    def report(self, nodes: int, best: float, force: bool = False) -> None:
+        now = self.elapsed()
+        if self.progress is not None and (force or now - self.last_report >= self.period):
+            self.last_report = now
+            self.progress(nodes, now, best)

@@ -1,0 +1,274 @@
+"""Planning scenes: a system, a rectangular workspace with box obstacles, a start and a goal.
+
+Scenes are YAML files under ``config/scenes/`` (see ``narrow_passage.yaml`` for every key). A scene
+may declare a ``tunnel`` (a wall across the workspace, along x, pierced by one straight tunnel),
+which is expanded into two wall boxes; ``load_scene("narrow_passage", tunnel_width=0.7)`` changes its
+width.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from msv_planner.planning.collision import DEFAULT_RESOLUTION, Box, CollisionChecker, make_checker
+from msv_planner.planning.rrt import RRT
+from msv_planner.planning.space import MotionSpace
+from msv_planner.systems import KinematicSystem, load_system
+
+SCENES_ENV = "MSV_PLANNER_SCENES"
+TOP_KEYS = {
+    "name",
+    "description",
+    "system",
+    "bounds",
+    "start",
+    "goal",
+    "obstacles",
+    "tunnel",
+    "planner",
+}
+PLANNER_KEYS = {"step_size", "goal_bias", "resolution", "time_limit", "max_nodes"}
+TUNNEL_KEYS = {"center", "width", "length"}
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Per-scene planner defaults: step size per metric name (metric units), goal bias, the
+    collision-check resolution (m of vertex motion), a time limit (s) and a node limit."""
+
+    step_size: dict[str, float] = field(default_factory=lambda: {"msv": 0.25, "riemannian": 0.5})
+    goal_bias: float = 0.05
+    resolution: float = DEFAULT_RESOLUTION
+    time_limit: float = 120.0
+    max_nodes: int = 20_000
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A validated planning problem (start and goal are valid configurations)."""
+
+    name: str
+    system: KinematicSystem
+    bounds: np.ndarray
+    obstacles: tuple[Box, ...]
+    start: np.ndarray
+    goal: np.ndarray
+    settings: PlannerSettings
+    description: str = ""
+    source: Path | None = None
+
+    def checker(
+        self, resolution: float | None = None, backend: str | None = None
+    ) -> CollisionChecker:
+        """A validity checker of this scene (``resolution`` in m, default the scene's)."""
+        resolution = self.settings.resolution if resolution is None else resolution
+        return make_checker(self.system, self.obstacles, self.bounds, resolution, backend)
+
+    def sampling_box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Sampling bounds in user coordinates: the workspace for positions, [-pi, pi] for angles."""
+        lower, upper = self.system.lower, self.system.upper
+        if self.system.kind == "se2":
+            lower[:2], upper[:2] = self.bounds[0], self.bounds[1]
+        lower = np.where(np.isfinite(lower), lower, -np.pi)
+        upper = np.where(np.isfinite(upper), upper, np.pi)
+        return lower, upper
+
+    def space(self, metric, **options) -> MotionSpace:
+        """The motion space of this scene's system under ``metric`` (options: estimator, refine)."""
+        return MotionSpace(self.system, metric, *self.sampling_box(), **options)
+
+    def step_size(self, metric) -> float:
+        """The scene's step size for a metric (by its ``name``)."""
+        name = getattr(metric, "name", str(metric))
+        if name not in self.settings.step_size:
+            raise ValueError(f"scene {self.name!r} has no step_size for metric {name!r}")
+        return self.settings.step_size[name]
+
+    def planner(self, metric, connect: bool = False, space: MotionSpace | None = None, **kw) -> RRT:
+        """An RRT (or RRT-Connect) for this scene and metric with the scene's settings."""
+        space = space or self.space(metric)
+        goal_bias = kw.pop("goal_bias", self.settings.goal_bias)
+        step = kw.pop("step_size", self.step_size(metric))
+        checker = kw.pop("checker", None) or self.checker()
+        return RRT(space, checker, step, goal_bias=goal_bias, connect=connect, **kw)
+
+
+def scene_dir() -> Path:
+    """Folder of the shipped scenes: ``$MSV_PLANNER_SCENES``, the source tree's ``config/scenes``,
+    or the installed ``share/msv_planner/config/scenes``."""
+    candidates = [
+        Path(os.environ.get(SCENES_ENV, "")),
+        Path(__file__).resolve().parents[2] / "config" / "scenes",
+        Path(sys.prefix) / "share" / "msv_planner" / "config" / "scenes",
+    ]
+    for candidate in candidates:
+        if str(candidate) != "." and candidate.is_dir():
+            return candidate
+    return candidates[1]
+
+
+def scene_names() -> list[str]:
+    """Names of the shipped scenes."""
+    return sorted(p.stem for p in scene_dir().glob("*.yaml"))
+
+
+def load_scene(name_or_path: str | Path, **overrides: Any) -> Scene:
+    """Load a scene by name (``config/scenes/<name>.yaml``) or path, validate it, apply overrides.
+
+    Overrides replace top-level keys (``start``, ``goal``, ``obstacles``, ``bounds``, ``system``,
+    ``planner``) or set ``tunnel_width`` (m). Raises ValueError naming the problem: unknown scene,
+    empty or malformed file, bad obstacle, start or goal out of bounds or in collision.
+    """
+    path = _scene_path(name_or_path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as error:
+        raise ValueError(f"scene file {path} is not valid YAML: {error}") from error
+    if raw is None or raw == {}:
+        raise ValueError(f"scene file {path} is empty")
+    if not isinstance(raw, dict):
+        raise ValueError(f"scene file {path} must hold a mapping of keys, got {type(raw).__name__}")
+    raw = _apply_overrides(dict(raw), overrides)
+    return _build(raw, path)
+
+
+def _scene_path(name_or_path: str | Path) -> Path:
+    text = str(name_or_path)
+    path = Path(text)
+    if text.endswith((".yaml", ".yml")) or path.is_file():
+        if not path.is_file():
+            raise ValueError(f"scene file not found: {path}")
+        return path
+    candidate = scene_dir() / f"{text}.yaml"
+    if not candidate.is_file():
+        raise ValueError(
+            f"unknown scene {text!r}: expected one of {', '.join(scene_names())} or a .yaml path"
+        )
+    return candidate
+
+
+def _apply_overrides(raw: dict, overrides: dict) -> dict:
+    for key, value in overrides.items():
+        if key == "tunnel_width":
+            if "tunnel" not in raw:
+                raise ValueError(
+                    f"scene {raw.get('name')!r} has no tunnel: tunnel_width is meaningless"
+                )
+            raw["tunnel"] = {**raw["tunnel"], "width": value}
+        elif key in TOP_KEYS:
+            raw[key] = value
+        else:
+            raise ValueError(
+                f"unknown scene override {key!r}: expected tunnel_width or one of {sorted(TOP_KEYS)}"
+            )
+    return raw
+
+
+def _build(raw: dict, path: Path) -> Scene:
+    unknown = set(raw) - TOP_KEYS
+    if unknown:
+        raise ValueError(f"scene {path.name}: unknown keys {sorted(unknown)}")
+    for key in ("system", "bounds", "start", "goal"):
+        if key not in raw:
+            raise ValueError(f"scene {path.name}: missing key {key!r}")
+    name = str(raw.get("name", path.stem))
+    system = load_system(str(raw["system"]))
+    bounds = _array(raw["bounds"], (2, 2), "bounds")
+    if np.any(bounds[1] <= bounds[0]):
+        raise ValueError(f"scene {name}: bounds must be [[x_min, y_min], [x_max, y_max]]")
+    obstacles = [_box(item, i) for i, item in enumerate(raw.get("obstacles") or [])]
+    if raw.get("tunnel") is not None:
+        obstacles += _tunnel_walls(raw["tunnel"], bounds)
+    scene = Scene(
+        name=name,
+        system=system,
+        bounds=bounds,
+        obstacles=tuple(obstacles),
+        start=system.validate_configuration(_array(raw["start"], (system.nq,), "start"), "start"),
+        goal=system.validate_configuration(_array(raw["goal"], (system.nq,), "goal"), "goal"),
+        settings=_settings(raw.get("planner") or {}),
+        description=str(raw.get("description", "")),
+        source=path,
+    )
+    checker = scene.checker()
+    for label, q in (("start", scene.start), ("goal", scene.goal)):
+        reason = checker.explain(q)
+        if reason is not None:
+            raise ValueError(f"scene {name}: {label} {q.tolist()} {reason}")
+    return scene
+
+
+def _array(value: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{what} must be numbers of shape {shape}, got {value!r}") from None
+    if array.shape != shape or not np.all(np.isfinite(array)):
+        raise ValueError(f"{what} must be finite numbers of shape {shape}, got {value!r}")
+    return array
+
+
+def _box(item: Any, index: int) -> Box:
+    what = f"obstacle {index}"
+    if not isinstance(item, dict) or not {"center", "size"} <= set(item):
+        raise ValueError(
+            f"{what} must be a mapping with center, size and optional yaw, got {item!r}"
+        )
+    extra = set(item) - {"center", "size", "yaw"}
+    if extra:
+        raise ValueError(f"{what}: unknown keys {sorted(extra)}")
+    center = _array(item["center"], (2,), f"{what} center")
+    size = _array(item["size"], (2,), f"{what} size")
+    if np.any(size <= 0):
+        raise ValueError(f"{what}: size must be positive, got {size.tolist()}")
+    yaw = float(_array(item.get("yaw", 0.0), (), f"{what} yaw"))
+    return Box(tuple(center.tolist()), tuple(size.tolist()), yaw)
+
+
+def _tunnel_walls(tunnel: Any, bounds: np.ndarray) -> list[Box]:
+    """Two boxes leaving a straight tunnel along x, of the given width, through a full-height wall."""
+    if not isinstance(tunnel, dict) or not set(tunnel) >= TUNNEL_KEYS:
+        raise ValueError(f"tunnel must be a mapping with {sorted(TUNNEL_KEYS)}, got {tunnel!r}")
+    center = _array(tunnel["center"], (2,), "tunnel center")
+    width = float(_array(tunnel["width"], (), "tunnel width"))
+    length = float(_array(tunnel["length"], (), "tunnel length"))
+    if width <= 0 or length <= 0:
+        raise ValueError(f"tunnel width and length must be positive, got {width}, {length}")
+    margin = 1.0  # walls overlap the workspace border
+    top = bounds[1, 1] + margin - (center[1] + width / 2)
+    bottom = (center[1] - width / 2) - (bounds[0, 1] - margin)
+    if top <= margin or bottom <= margin:
+        raise ValueError(f"tunnel of width {width} m does not fit in the workspace")
+    cx, cy = float(center[0]), float(center[1])
+    return [
+        Box((cx, cy + width / 2 + top / 2), (length, float(top))),
+        Box((cx, cy - width / 2 - bottom / 2), (length, float(bottom))),
+    ]
+
+
+def _settings(planner: Any) -> PlannerSettings:
+    if not isinstance(planner, dict):
+        raise ValueError(f"planner must be a mapping, got {planner!r}")
+    unknown = set(planner) - PLANNER_KEYS
+    if unknown:
+        raise ValueError(f"planner: unknown keys {sorted(unknown)}")
+    defaults = PlannerSettings()
+    steps = planner.get("step_size", defaults.step_size)
+    if not isinstance(steps, dict) or not all(float(v) > 0 for v in steps.values()):
+        raise ValueError(
+            f"planner.step_size must map metric names to positive steps, got {steps!r}"
+        )
+    return PlannerSettings(
+        step_size={str(k): float(v) for k, v in steps.items()},
+        goal_bias=float(planner.get("goal_bias", defaults.goal_bias)),
+        resolution=float(planner.get("resolution", defaults.resolution)),
+        time_limit=float(planner.get("time_limit", defaults.time_limit)),
+        max_nodes=int(planner.get("max_nodes", defaults.max_nodes)),
+    )

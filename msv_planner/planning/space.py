@@ -1,0 +1,225 @@
+"""The motion space a planner works in: sampling, distance, edge paths, nearest neighbours.
+
+:class:`MotionSpace` wraps a system and one metric (MSV or Riemannian) behind the few operations
+RRT needs (OMPL's ``StateSpace`` role); the planner never sees the metric. Edges are the metric's
+geodesics (straight lines for the Riemannian metric), and lengths along them are measured in the
+metric's own units: m^2 of swept area (m^3 in 3D) for MSV, chart units (m and rad) for Riemannian.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass
+
+import numpy as np
+
+from msv_planner.metric import step_twists
+from msv_planner.planning.estimators import make_estimator
+from msv_planner.planning.motion import interpolate_many
+from msv_planner.systems import KinematicSystem
+
+MEMO_SIZE = 16  # geodesics kept for reuse between the nearest-neighbour refine and the steer
+
+
+@dataclass
+class Edge:
+    """A motion from ``path[0]`` to ``path[-1]``.
+
+    Attributes
+    ----------
+    path : ndarray, shape (K, nq)
+        Configurations (user coordinates), continuous in circular coordinates.
+    cumulative : ndarray, shape (K,)
+        Metric length from ``path[0]`` to each row (metric units).
+    reached : bool
+        True when the edge ends at the requested target (up to 2 pi on circular coordinates).
+    success : bool
+        False when the geodesic solver did not converge (the path is still a valid motion).
+    """
+
+    path: np.ndarray
+    cumulative: np.ndarray
+    reached: bool = True
+    success: bool = True
+
+    @property
+    def length(self) -> float:
+        """Metric length of the edge."""
+        return float(self.cumulative[-1])
+
+
+class MotionSpace:
+    """Configurations of a system under one metric, as seen by a sampling-based planner.
+
+    Parameters
+    ----------
+    system : KinematicSystem
+    metric : SweptVolumeMetric or RiemannianMetric
+        Any object with ``name``, ``dist(a, b)`` and ``geodesic(a, b) -> GeodesicResult``.
+    lower, upper : array_like, shape (nq,)
+        Sampling box in user coordinates (m, rad); infinite angle bounds mean ``[-pi, pi]``.
+    estimator : callable, optional
+        ``estimator(nodes (N, nq), q) -> (N,)`` estimates of ``dist(node, q)`` with an attribute
+        ``relative_error``; default :func:`msv_planner.planning.estimators.make_estimator`.
+    refine : int, optional
+        Nearest-neighbour candidates re-ranked with true distances; default 0 when the estimator
+        has a measured error (a table, or exact) and 5 when its error is unknown.
+    """
+
+    def __init__(
+        self,
+        system: KinematicSystem,
+        metric,
+        lower=None,
+        upper=None,
+        estimator=None,
+        refine: int | None = None,
+    ) -> None:
+        self.system = system
+        self.metric = metric
+        self.lower = system.lower if lower is None else np.asarray(lower, dtype=float)
+        self.upper = system.upper if upper is None else np.asarray(upper, dtype=float)
+        self.estimator = estimator if estimator is not None else make_estimator(system, metric)
+        error = float(getattr(self.estimator, "relative_error", np.inf))
+        if refine is None:
+            refine = 5 if np.isinf(error) else 0
+        self.refine = 0 if error == 0.0 else int(refine)
+        self._memo: OrderedDict[bytes, Edge] = OrderedDict()
+        self._swept = getattr(metric, "name", "") == "msv"
+
+    @property
+    def metric_name(self) -> str:
+        """Name of the metric (for reports only; the planner does not use it)."""
+        return str(getattr(self.metric, "name", type(self.metric).__name__))
+
+    # ------------------------------------------------------------------ sampling and distances
+    def sample(self, rng: np.random.Generator) -> np.ndarray:
+        """A uniform random configuration in the sampling box."""
+        return self.system.random_configuration(rng, self.lower, self.upper)
+
+    def distance(self, a: np.ndarray, b: np.ndarray) -> float:
+        """The metric's distance (MSV: the length of a solved geodesic, reused by :meth:`edge`)."""
+        if not self._swept:
+            return float(self.metric.dist(a, b))
+        return self.edge(a, b).length
+
+    def estimate(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Fast estimates of ``distance(node, q)`` for each row of ``nodes`` ``(N, nq)``."""
+        return self.estimator(np.atleast_2d(nodes), np.asarray(q, dtype=float))
+
+    # ------------------------------------------------------------------ edges
+    def edge(self, a: np.ndarray, b: np.ndarray) -> Edge:
+        """The metric's geodesic from ``a`` to ``b`` as an :class:`Edge`."""
+        key = np.r_[a, b].tobytes()
+        if key in self._memo:
+            self._memo.move_to_end(key)
+            return self._memo[key]
+        result = self.metric.geodesic(a, b)
+        edge = Edge(result.path, self.cumulative_length(result.path), True, bool(result.success))
+        self._memo[key] = edge
+        if len(self._memo) > MEMO_SIZE:
+            self._memo.popitem(last=False)
+        return edge
+
+    def steer(self, a: np.ndarray, b: np.ndarray, step: float) -> Edge:
+        """From ``a`` toward ``b`` along the geodesic, for at most ``step`` metric units."""
+        return self.truncate(self.edge(a, b), step)
+
+    def truncate(self, edge: Edge, length: float) -> Edge:
+        """The first ``length`` (metric units) of ``edge``; the edge itself if it is shorter.
+
+        The cut falls inside one step of the path, on that step's Lie-group geodesic, at the
+        fraction of the step's length that remains.
+        """
+        if length >= edge.length:
+            return edge
+        k = int(np.searchsorted(edge.cumulative, length, side="right")) - 1
+        span = edge.cumulative[k + 1] - edge.cumulative[k]
+        fraction = (length - edge.cumulative[k]) / span if span > 0 else 0.0
+        end = interpolate_many(self.system, edge.path[k], edge.path[k + 1], [fraction])
+        return Edge(
+            np.vstack([edge.path[: k + 1], end]),
+            np.r_[edge.cumulative[: k + 1], length],
+            reached=False,
+            success=edge.success,
+        )
+
+    def split(self, edge: Edge, length: float) -> list[Edge]:
+        """Consecutive sub-edges of at most ``length`` each; the last keeps ``edge.reached``."""
+        out, rest = [], edge
+        while rest.length > length:
+            head = self.truncate(rest, length)
+            out.append(head)
+            k = len(head.path) - 2  # rest.path[k] -> head.path[-1] is the cut step
+            tail = np.vstack([head.path[-1], rest.path[k + 1 :]])
+            cumulative = np.r_[length, rest.cumulative[k + 1 :]] - length
+            rest = Edge(tail, cumulative, edge.reached, edge.success)
+        out.append(rest)
+        return out
+
+    def cumulative_length(self, path: np.ndarray) -> np.ndarray:
+        """Metric length from ``path[0]`` to each row, ``(K,)``.
+
+        MSV: per step the exact swept volume ``F(q_{k+1/2}, w_k)`` (midpoint rule, as the metric's
+        own ``length``); Riemannian: the distance between consecutive rows.
+        """
+        if len(path) < 2:
+            return np.zeros(len(path))
+        if self._swept:
+            twists = step_twists(self.system, path)
+            midpoints = [self.system.integrate(q, 0.5 * w) for q, w in zip(path[:-1], twists)]
+            steps = self.system.swept_volume_rates(np.array(midpoints), twists)
+        else:
+            steps = [self.metric.dist(p, q) for p, q in zip(path[:-1], path[1:])]
+        return np.r_[0.0, np.cumsum(steps)]
+
+    def nearest_neighbors(self, capacity: int = 1024) -> NearestNeighbors:
+        """An empty nearest-neighbour index over this space."""
+        return NearestNeighbors(self, capacity)
+
+
+class NearestNeighbors:
+    """Tree nodes in a growing array; nearest by the space's estimator, optionally refined.
+
+    When the estimator is inexact (``space.refine > 0``), the ``refine`` best estimated nodes whose
+    estimate is within ``(1 + e) / (1 - e)`` of the best (``e`` the estimator's relative error) are
+    re-ranked with true distances; the geodesics solved for that are reused by the steer.
+    """
+
+    def __init__(self, space: MotionSpace, capacity: int = 1024) -> None:
+        self.space = space
+        self._nodes = np.empty((capacity, space.system.nq))
+        self._size = 0
+
+    def __len__(self) -> int:
+        return self._size
+
+    @property
+    def nodes(self) -> np.ndarray:
+        """The stored configurations, ``(N, nq)`` (a view)."""
+        return self._nodes[: self._size]
+
+    def add(self, q: np.ndarray) -> int:
+        """Store ``q``; returns its index."""
+        if self._size == len(self._nodes):
+            self._nodes = np.concatenate([self._nodes, np.empty_like(self._nodes)])
+        self._nodes[self._size] = q
+        self._size += 1
+        return self._size - 1
+
+    def nearest(self, q: np.ndarray) -> tuple[int, float]:
+        """Index of the node nearest to ``q`` and its (estimated or true) distance."""
+        estimates = self.space.estimate(self.nodes, q)
+        best = int(np.argmin(estimates))
+        k = min(self.space.refine, self._size)
+        if k <= 1:
+            return best, float(estimates[best])
+        error = min(self.space.estimator.relative_error, 0.9)
+        bound = estimates[best] * (1 + error) / (1 - error) if np.isfinite(error) else np.inf
+        candidates = np.argpartition(estimates, k - 1)[:k]
+        candidates = candidates[estimates[candidates] <= bound]
+        if len(candidates) <= 1:
+            return best, float(estimates[best])
+        true = [self.space.distance(self.nodes[i], q) for i in candidates]
+        i = int(np.argmin(true))
+        return int(candidates[i]), float(true[i])

@@ -1,0 +1,206 @@
+"""RRT / RRT-Connect over a MotionSpace: valid paths, reproducibility, limits, cancellation, errors."""
+
+import time
+
+import numpy as np
+import pytest
+import shapely
+from shapely import affinity
+
+from msv_planner.metric import path_swept_volume
+from msv_planner.planning import (
+    RRT,
+    PlanStatus,
+    TableGrid,
+    load_scene,
+    make_estimator,
+    planning_metric,
+)
+from msv_planner.systems import wrap_angle
+
+FINE = 0.005  # m, resolution of the independent re-check (the planner checks at 0.02)
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("cache")
+
+
+@pytest.fixture(scope="module")
+def wide():
+    return load_scene("narrow_passage", tunnel_width=1.0)
+
+
+@pytest.fixture(scope="module")
+def blocked():
+    return load_scene("narrow_passage", tunnel_width=0.5)  # narrower than the arrowhead: no path
+
+
+@pytest.fixture(scope="module")
+def riemannian_space(wide):
+    return wide.space(planning_metric(wide.system, "riemannian"))
+
+
+@pytest.fixture(scope="module")
+def msv_space(wide, cache):
+    metric = planning_metric(wide.system, "msv")
+    estimator = make_estimator(wide.system, metric, TableGrid.coarse(), cache, progress=False)
+    return wide.space(metric, estimator=estimator)
+
+
+def body_in_world(scene, q):
+    """Shapely polygons of the bodies at q, built without the planner's kinematics."""
+    system = scene.system
+    if system.kind == "se2":
+        body = shapely.Polygon(system.bodies[0].shape.vertices)
+        body = affinity.rotate(body, q[2], origin=(0, 0), use_radians=True)
+        return [affinity.translate(body, q[0], q[1])]
+    polygons, angle, origin = [], 0.0, np.zeros(2)
+    for body, qi in zip(system.bodies, q):  # planar serial arm of unit links
+        angle += qi
+        shape = affinity.rotate(shapely.Polygon(body.shape.vertices), angle, (0, 0), True)
+        polygons.append(affinity.translate(shape, *origin))
+        origin = origin + np.array([np.cos(angle), np.sin(angle)])
+    return polygons
+
+
+def assert_collision_free(scene, path, resolution=FINE):
+    """Re-check a path: interpolate each step with system.interpolate until no vertex of any body
+    moves more than ``resolution``, and test every configuration with shapely."""
+    system = scene.system
+    obstacles = shapely.union_all([shapely.Polygon(b.corners()) for b in scene.obstacles])
+    frame = shapely.box(*scene.bounds.ravel())
+    checked = 0
+    for q0, q1 in zip(path[:-1], path[1:]):
+        n = 1
+        while True:
+            qs = [system.interpolate(q0, q1, t) for t in np.linspace(0, 1, n + 1)]
+            points = [np.vstack([p.exterior.coords for p in body_in_world(scene, q)]) for q in qs]
+            if (
+                max(np.linalg.norm(b - a, axis=1).max() for a, b in zip(points, points[1:]))
+                <= resolution
+            ):
+                break
+            n *= 2
+        for q in qs:
+            for polygon in body_in_world(scene, q):
+                assert frame.covers(polygon), f"configuration {q} leaves the workspace"
+                assert not polygon.intersects(obstacles), f"configuration {q} collides"
+            checked += 1
+    return checked
+
+
+def assert_ends(scene, path):
+    circular = scene.system.circular
+    assert np.allclose(path[0], scene.start)
+    delta = path[-1] - scene.goal
+    delta[circular] = wrap_angle(delta[circular])
+    assert np.allclose(delta, 0.0, atol=1e-9)
+
+
+def solve(scene, space, seed=0, connect=False, **limits):
+    planner = scene.planner(space.metric, connect=connect, space=space)
+    return planner.solve(scene.start, scene.goal, seed=seed, **limits)
+
+
+@pytest.mark.parametrize("connect", [False, True])
+def test_riemannian_path_is_collision_free_and_ends_where_asked(wide, riemannian_space, connect):
+    report = solve(wide, riemannian_space, connect=connect, time_limit=30)
+    assert report.status is PlanStatus.EXACT and report.solved
+    assert "path found" in report.message
+    assert_ends(wide, report.path)
+    assert assert_collision_free(wide, report.path) > len(report.path)
+    assert report.swept_volume == pytest.approx(path_swept_volume(wide.system, report.path))
+    assert report.metric == "riemannian" and report.best_distance_to_goal == 0.0
+    assert report.nodes == sum(len(t.nodes) for t in report.trees) >= 2
+
+
+def test_same_seed_same_path_other_seed_other_path(wide, riemannian_space):
+    first, again = (solve(wide, riemannian_space, seed=4, time_limit=30) for _ in range(2))
+    other = solve(wide, riemannian_space, seed=5, time_limit=30)
+    assert first.nodes == again.nodes and np.array_equal(first.path, again.path)
+    assert not (first.nodes == other.nodes and np.array_equal(first.path, other.path))
+
+
+def test_msv_rrt_connect_path_is_collision_free(wide, msv_space):
+    report = solve(wide, msv_space, connect=True, time_limit=60)
+    assert report.solved, report.message
+    assert_ends(wide, report.path)
+    assert_collision_free(wide, report.path)
+    assert report.metric == "msv"
+
+
+def test_msv_rrt_steps_are_at_most_the_step_size(msv_space, wide):
+    scene = load_scene("narrow_passage", start=[-2.0, 0.0, 0.0], goal=[-2.0, 1.5, 1.0])
+    report = solve(scene, msv_space, seed=1, time_limit=60)
+    assert report.solved, report.message
+    assert_ends(scene, report.path)
+    assert_collision_free(scene, report.path)
+    tree = report.trees[0]
+    step = scene.step_size(msv_space.metric)
+    for edge in tree.edges[1:]:
+        assert msv_space.cumulative_length(edge)[-1] <= step * (1 + 1e-6)
+
+
+def test_arm_path_is_collision_free():
+    scene = load_scene("arm_tight")
+    space = scene.space(planning_metric(scene.system, "riemannian"))
+    report = solve(scene, space, seed=0, time_limit=30)
+    assert report.solved, report.message
+    assert_ends(scene, report.path)
+    assert_collision_free(scene, report.path)
+
+
+def test_unsolvable_problem_stops_at_its_node_limit(blocked):
+    space = blocked.space(planning_metric(blocked.system, "riemannian"))
+    report = solve(blocked, space, max_nodes=40, time_limit=60)
+    assert report.status is PlanStatus.NODE_LIMIT and report.nodes == 40
+    assert report.path is None and np.isnan(report.swept_volume)
+    assert "no path found (node_limit)" in report.message
+    assert report.best_distance_to_goal > 0
+
+
+def test_unsolvable_problem_stops_at_its_time_limit(blocked):
+    space = blocked.space(planning_metric(blocked.system, "riemannian"))
+    report = solve(blocked, space, time_limit=0.5, max_nodes=10**6)
+    assert report.status is PlanStatus.TIMEOUT and not report.solved
+    assert 0.5 <= report.planning_time < 0.8
+
+
+def test_should_stop_cancels_an_msv_query_quickly(blocked, msv_space):
+    started = time.perf_counter()
+    report = solve(
+        blocked, msv_space, time_limit=60, should_stop=lambda: time.perf_counter() - started > 0.3
+    )
+    assert report.status is PlanStatus.CANCELLED
+    assert time.perf_counter() - started < 0.3 + 0.2
+
+
+def test_progress_reports_nodes_time_and_distance(blocked, riemannian_space):
+    calls = []
+    planner = blocked.planner(riemannian_space.metric, space=riemannian_space)
+    planner.solve(
+        blocked.start,
+        blocked.goal,
+        max_nodes=60,
+        progress=lambda *args: calls.append(args),
+        progress_period=0.0,
+    )
+    nodes, elapsed, best = map(np.array, zip(*calls))
+    assert nodes[0] == 1 and nodes[-1] == 60 and np.all(np.diff(nodes) >= 0)
+    assert np.all(np.diff(elapsed) >= 0)
+    assert np.all(np.diff(best) <= 0) and np.all(best > 0)
+
+
+def test_bad_start_goal_or_settings_raise(wide, riemannian_space):
+    planner = wide.planner(riemannian_space.metric, space=riemannian_space)
+    with pytest.raises(ValueError, match=r"start .* in collision with obstacle 0"):
+        planner.solve([0.0, 1.5, 0.0], wide.goal)
+    with pytest.raises(ValueError, match=r"goal .* out of bounds"):
+        planner.solve(wide.start, [3.95, 0.0, 0.0])
+    with pytest.raises(ValueError, match="goal has shape"):
+        planner.solve(wide.start, [1.0, 0.0])
+    with pytest.raises(ValueError, match="step_size"):
+        RRT(riemannian_space, wide.checker(), step_size=0.0)
+    with pytest.raises(ValueError, match="time_limit"):
+        planner.solve(wide.start, wide.goal, time_limit=0)

@@ -1,0 +1,93 @@
+"""Scene files: every shipped scene loads and is valid; bad files get a clear ValueError."""
+
+import numpy as np
+import pytest
+
+from msv_planner.planning import load_scene, scene_names
+
+SHIPPED = {"random_boxes", "narrow_passage", "crossroad", "arm_cluttered", "arm_tight"}
+GOOD = """
+system: arrowhead
+bounds: [[-3, -3], [3, 3]]
+start: [-2, 0, 0]
+goal: [2, 0, 0]
+obstacles:
+  - {center: [0, 2], size: [1, 1], yaw: 0.3}
+"""
+
+
+def write(tmp_path, text, name="scene.yaml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_shipped_scenes_are_listed():
+    assert set(scene_names()) >= SHIPPED
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_shipped_scene_is_valid(name):
+    scene = load_scene(name)
+    checker = scene.checker()
+    assert checker.is_valid(scene.start) and checker.is_valid(scene.goal)
+    assert scene.system.name == ("double_pendulum" if name.startswith("arm") else "arrowhead")
+    assert scene.obstacles
+    assert set(scene.settings.step_size) == {"msv", "riemannian"}
+    lower, upper = scene.sampling_box()
+    assert np.all(np.isfinite(lower)) and np.all(upper > lower)
+
+
+def test_tunnel_width_override_moves_the_walls():
+    for width in (0.7, 1.2):
+        top, bottom = load_scene("narrow_passage", tunnel_width=width).obstacles
+        assert top.center[1] - top.size[1] / 2 == pytest.approx(width / 2)
+        assert bottom.center[1] + bottom.size[1] / 2 == pytest.approx(-width / 2)
+
+
+def test_a_scene_loads_from_a_path_with_overrides(tmp_path):
+    scene = load_scene(write(tmp_path, GOOD), goal=[2.0, 0.5, 1.0])
+    assert np.allclose(scene.goal, [2.0, 0.5, 1.0])
+    assert scene.obstacles[0].yaw == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("", "empty"),
+        ("# only a comment\n", "empty"),
+        ("[1, 2]", "mapping"),
+        ("system: arrowhead\nbounds: [[0, 0], [1, 1]]\n", "missing key 'start'"),
+        (GOOD + "colour: red\n", "unknown keys"),
+        (GOOD.replace("size: [1, 1]", "size: [1, -1]"), "obstacle 0: size must be positive"),
+        (GOOD.replace("{center: [0, 2], size: [1, 1], yaw: 0.3}", "[0, 2]"), "obstacle 0 must be"),
+        (GOOD.replace("center: [0, 2]", "center: [0]"), "obstacle 0 center"),
+        (
+            GOOD.replace("start: [-2, 0, 0]", "start: [0, 2, 0]"),
+            "start .* in collision with obstacle 0",
+        ),
+        (GOOD.replace("goal: [2, 0, 0]", "goal: [2.9, 0, 0]"), "goal .* out of bounds"),
+        (GOOD.replace("start: [-2, 0, 0]", "start: [-2, 0]"), "start must be"),
+        (GOOD.replace("arrowhead", "teapot"), "unknown system"),
+        ("system: [unclosed", "not valid YAML"),
+    ],
+)
+def test_bad_scene_files_raise_a_clear_error(tmp_path, text, message):
+    with pytest.raises(ValueError, match=message):
+        load_scene(write(tmp_path, text))
+
+
+def test_unknown_scene_and_override_raise():
+    with pytest.raises(ValueError, match="unknown scene 'moon'.*narrow_passage"):
+        load_scene("moon")
+    with pytest.raises(ValueError, match="scene file not found"):
+        load_scene("/nonexistent/scene.yaml")
+    with pytest.raises(ValueError, match="unknown scene override 'width'"):
+        load_scene("narrow_passage", width=1.0)
+    with pytest.raises(ValueError, match="no tunnel"):
+        load_scene("crossroad", tunnel_width=1.0)
+
+
+def test_start_in_collision_through_an_override():
+    with pytest.raises(ValueError, match="start .* in collision"):
+        load_scene("narrow_passage", start=[0.0, 1.5, 0.0])
