@@ -202,12 +202,6 @@ def test_ur5_is_a_3d_arm_with_the_dh_kinematics(ur5):
         assert np.allclose(base @ data.oMf[tool].rotation, expected[:3, :3], atol=1e-12)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="KinematicSystem.integrate unwraps every circular coordinate to within pi of q, also "
-    "bounded revolute joints (range 4 pi on UR5), for which Pinocchio already returns q + v: "
-    "Exp_q(v) with |v_i| > pi comes back shifted by 2 pi, possibly outside the joint limits",
-)
 def test_ur5_integrate_reaches_far_configurations(ur5):
     for _ in range(20):
         q, q1 = ur5.random_configuration(RNG), ur5.random_configuration(RNG)

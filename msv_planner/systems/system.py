@@ -303,7 +303,9 @@ class _CoordinateLayout:
     def unwrap_like(self, q: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """Shift circular coordinates of ``q`` by multiples of 2 pi to lie within pi of ``reference``."""
         out = q.copy()
-        c = self.circular
+        # Only unbounded angles wrap (continuous joints, SE(2) theta); a revolute joint with limits
+        # is integrated additively by Pinocchio already and must not be shifted by 2 pi.
+        c = self.circular & ~np.isfinite(self.lower)
         out[c] = reference[c] + wrap_angle(q[c] - reference[c])
         return out
 
