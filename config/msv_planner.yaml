@@ -16,17 +16,23 @@ msv_planner:
       seed: 0
 
     planner:
-      timeout: 10.0              # s, default time limit of a Plan goal
-      max_timeout: 300.0         # s, largest time limit a goal may ask for
-      max_nodes: 5000            # default tree size limit
-      max_nodes_limit: 200000    # largest tree size limit a goal may ask for
-      step_size: 0.5             # largest RRT extension
-      goal_bias: 0.1             # probability of sampling the goal
+      max_timeout: 300.0         # s, largest time limit a goal may ask for (goals must set one)
+      max_nodes_limit: 200000    # largest tree size limit a goal may ask for (goals must set one)
+      # Scene-less goals only (a scene brings its own step size, goal bias and resolution):
+      step_size:
+        msv: 0.25                # m^2 of swept area per RRT extension
+        riemannian: 0.5          # m and rad per RRT extension
+      goal_bias: 0.05            # probability of sampling the goal
+      resolution: 0.02           # m of vertex motion between collision checks
+      workspace: [-5.0, -5.0, 5.0, 5.0]   # [x_min, y_min, x_max, y_max] (m)
+      # d' tables ranking tree nodes under msv: default (~1 min to build per model, cached in
+      # ~/.cache/msv_planner or $MSV_PLANNER_CACHE) or coarse (seconds).
+      estimator_grid: default
       feedback_period: 0.1       # s between feedback messages
       max_concurrent_goals: 2    # further goals are rejected
 
     # Names of config/scenes/<name>.yaml, or YAML paths.
-    scenes: [narrow_passage]
+    scenes: [narrow_passage, crossroad, random_boxes, arm_tight, arm_cluttered]
 
     trajectory:
       time_step: 0.1             # s between waypoints in published trajectories

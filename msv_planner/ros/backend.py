@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from msv_planner.metric import GeodesicResult, make_metric
+from msv_planner.planning import Scene, load_scene
 from msv_planner.ros.conversions import as_vector
 from msv_planner.ros.errors import RequestError
 from msv_planner.ros.parameters import METRICS, NodeParameters, ParameterError
@@ -33,9 +34,12 @@ def resolve_path(entry: str) -> str:
     return str(Path(get_package_share_directory(package)) / relative)
 
 
-def load_models(entries: tuple[str, ...]) -> dict[str, KinematicSystem]:
-    """Load built-in names and URDF paths; URDF models are keyed by their robot name."""
-    models: dict[str, KinematicSystem] = {}
+def load_models(entries: tuple[str, ...]) -> dict[str, tuple[str, KinematicSystem]]:
+    """Load built-in names and URDF paths: ``{model name: (entry, system)}``.
+
+    URDF models are named by their robot name.
+    """
+    models: dict[str, tuple[str, KinematicSystem]] = {}
     for entry in entries:
         try:
             system = load_system(resolve_path(entry))
@@ -44,8 +48,22 @@ def load_models(entries: tuple[str, ...]) -> dict[str, KinematicSystem]:
         key = entry if entry in BUILTIN_SYSTEMS else system.name
         if key in models:
             raise ParameterError(f"models: two entries load a model named {key!r}")
-        models[key] = system
+        models[key] = (resolve_path(entry), system)
     return models
+
+
+def load_scenes(entries: tuple[str, ...]) -> dict[str, Scene]:
+    """Load scenes by name (``config/scenes/<name>.yaml``) or path: ``{scene name: Scene}``."""
+    scenes: dict[str, Scene] = {}
+    for entry in entries:
+        try:
+            scene = load_scene(resolve_path(entry))
+        except (ValueError, OSError) as error:
+            raise ParameterError(f"scenes: cannot load {entry!r}: {error}") from error
+        if scene.name in scenes:
+            raise ParameterError(f"scenes: two entries load a scene named {scene.name!r}")
+        scenes[scene.name] = scene
+    return scenes
 
 
 @dataclass(frozen=True)
@@ -60,8 +78,12 @@ class Backend:
     """Loaded models and the metric calls of the node's services and action."""
 
     def __init__(self, params: NodeParameters) -> None:
-        self.models = load_models(params.models)
-        self.scenes: dict = {}  # filled by the planning layer's scene loader
+        loaded = load_models(params.models)
+        self.models = {name: system for name, (_, system) in loaded.items()}
+        self.model_entries = {name: entry for name, (entry, _) in loaded.items()}
+        self.scenes = load_scenes(params.scenes)
+        self.estimator_locks: dict[tuple, threading.Lock] = {}
+        self.estimators: dict[tuple, object] = {}
         self._params = params
         self.check_parameters(params)
         self._locks: dict[tuple[str, str], threading.Lock] = {}
@@ -96,6 +118,11 @@ class Backend:
                 f"unknown model {name!r}: loaded models are {sorted(self.models)}",
             )
         return name, self.models[name]
+
+    def lock(self, table: dict, key: tuple) -> threading.Lock:
+        """The lock of ``key`` in ``table`` (created on first use)."""
+        with self._locks_guard:
+            return table.setdefault(key, threading.Lock())
 
     def metric_name(self, metric: str) -> str:
         """A request's metric name; empty means ``default_metric``."""
@@ -132,24 +159,24 @@ class Backend:
         return int(steps)
 
     def timeout(self, timeout: float) -> float:
-        """A goal's time limit (s); 0 means ``planner.timeout``."""
+        """A goal's time limit (s), in ``(0, planner.max_timeout]``."""
         limit = self.params.planner_max_timeout
-        if not math.isfinite(timeout) or timeout < 0 or timeout > limit:
+        if not (math.isfinite(timeout) and 0 < timeout <= limit):
             raise RequestError(
                 ErrorCodes.INVALID_PLANNER_LIMITS,
-                f"timeout must be 0 (default) or in (0, {limit}] s, got {timeout}",
+                f"timeout must be in (0, {limit}] s, got {timeout}",
             )
-        return float(timeout) if timeout > 0 else self.params.planner_timeout
+        return float(timeout)
 
     def max_nodes(self, max_nodes: int) -> int:
-        """A goal's tree size limit; 0 means ``planner.max_nodes``."""
+        """A goal's tree size limit, in ``[2, planner.max_nodes_limit]``."""
         limit = self.params.planner_max_nodes_limit
-        if max_nodes > limit:
+        if not 2 <= max_nodes <= limit:
             raise RequestError(
                 ErrorCodes.INVALID_PLANNER_LIMITS,
-                f"max_nodes must be 0 (default) or in [1, {limit}], got {max_nodes}",
+                f"max_nodes must be in [2, {limit}] (start node included), got {max_nodes}",
             )
-        return int(max_nodes) if max_nodes > 0 else self.params.planner_max_nodes
+        return int(max_nodes)
 
     # ------------------------------------------------------------------ metric calls
     def metric_options(self, metric: str) -> dict:
@@ -167,8 +194,7 @@ class Backend:
     def metric(self, model: str, metric: str):
         """The core metric object and the lock that serialises calls into it."""
         system = self.models[model]
-        with self._locks_guard:
-            lock = self._locks.setdefault((model, metric), threading.Lock())
+        lock = self.lock(self._locks, (model, metric))
         return make_metric(system, metric, **self.metric_options(metric)), lock
 
     def distance(self, model: str, metric: str, start: np.ndarray, goal: np.ndarray):

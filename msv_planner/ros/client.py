@@ -14,10 +14,14 @@ import rclpy
 from rclpy.action import ActionClient
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
 
+# Every client of a service receives every response of the server and keeps only its own, so a
+# shallow history drops responses under concurrent load (seen with 8 clients): keep a deep one.
+SERVICE_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 DISCOVERY_TIMEOUT = 30.0  # s; discovery is usually 0.25 s but sometimes 3 s or more
 
 
@@ -33,10 +37,10 @@ class PlannerClient:
         self.executor = SingleThreadedExecutor()
         self.executor.add_node(self.node)
         self.distance_client = self.node.create_client(
-            ComputeDistance, f"{server}/compute_distance"
+            ComputeDistance, f"{server}/compute_distance", qos_profile=SERVICE_QOS
         )
         self.geodesic_client = self.node.create_client(
-            ComputeGeodesic, f"{server}/compute_geodesic"
+            ComputeGeodesic, f"{server}/compute_geodesic", qos_profile=SERVICE_QOS
         )
         self.plan_client = ActionClient(self.node, Plan, f"{server}/plan")
 

@@ -34,6 +34,7 @@ from msv_planner.ros.parameters import (
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
 
+SERVICE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(
     depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
 )
@@ -54,10 +55,18 @@ class MsvPlannerNode(Node):
 
         group = ReentrantCallbackGroup()
         self.create_service(
-            ComputeDistance, "~/compute_distance", self._compute_distance, callback_group=group
+            ComputeDistance,
+            "~/compute_distance",
+            self._compute_distance,
+            callback_group=group,
+            qos_profile=SERVICE_QOS,
         )
         self.create_service(
-            ComputeGeodesic, "~/compute_geodesic", self._compute_geodesic, callback_group=group
+            ComputeGeodesic,
+            "~/compute_geodesic",
+            self._compute_geodesic,
+            callback_group=group,
+            qos_profile=SERVICE_QOS,
         )
         self.trajectory_pub = self.create_publisher(JointTrajectory, "~/trajectory", LATCHED)
         self.multi_dof_pub = self.create_publisher(

@@ -34,7 +34,7 @@ Check = Callable[[Any], "str | None"]
 
 @dataclass(frozen=True)
 class Spec:
-    """One parameter: ROS name, type (``bool int float str str_list``), default, doc, check."""
+    """One parameter: ROS name, type (bool int float str str_list float_list), default, doc."""
 
     name: str
     type: str
@@ -68,6 +68,12 @@ def _non_empty_list(v: tuple[str, ...]) -> str | None:
         return "entries must be non-empty strings"
     if len(set(v)) != len(v):
         return f"entries must be distinct, got {list(v)}"
+    return None
+
+
+def _rectangle(v: tuple[float, ...]) -> str | None:
+    if len(v) != 4 or not (v[0] < v[2] and v[1] < v[3]):
+        return f"must be [x_min, y_min, x_max, y_max] with min < max, got {list(v)}"
     return None
 
 
@@ -129,7 +135,6 @@ SPECS: tuple[Spec, ...] = (
         "Seed of the MSV solver's perturbed guesses, >= 0.",
         _between(0, 2**31 - 1),
     ),
-    Spec("planner.timeout", "float", 10.0, "Default planning time limit (s), > 0.", _positive),
     Spec(
         "planner.max_timeout",
         "float",
@@ -137,7 +142,6 @@ SPECS: tuple[Spec, ...] = (
         "Largest planning time limit (s) a goal may ask for, > 0.",
         _positive,
     ),
-    Spec("planner.max_nodes", "int", 5000, "Default tree size limit, >= 1.", _between(1, 10**7)),
     Spec(
         "planner.max_nodes_limit",
         "int",
@@ -146,18 +150,48 @@ SPECS: tuple[Spec, ...] = (
         _between(1, 10**7),
     ),
     Spec(
-        "planner.step_size",
+        "planner.step_size.msv",
+        "float",
+        0.25,
+        "Largest RRT extension under msv (m^2 planar, m^3 spatial), > 0; scene-less goals only "
+        "(a scene brings its own).",
+        _positive,
+    ),
+    Spec(
+        "planner.step_size.riemannian",
         "float",
         0.5,
-        "Largest RRT extension, in the planner's steering units, > 0.",
+        "Largest RRT extension under riemannian (m and rad), > 0; scene-less goals only.",
         _positive,
     ),
     Spec(
         "planner.goal_bias",
         "float",
-        0.1,
-        "Probability of sampling the goal, in [0, 1].",
+        0.05,
+        "Probability of sampling the goal, in [0, 1]; scene-less goals only.",
         _between(0.0, 1.0),
+    ),
+    Spec(
+        "planner.resolution",
+        "float",
+        0.02,
+        "Collision-check resolution (m of vertex motion), in [1e-4, 1]; scene-less goals only.",
+        _between(1e-4, 1.0),
+    ),
+    Spec(
+        "planner.workspace",
+        "float_list",
+        [-5.0, -5.0, 5.0, 5.0],
+        "Workspace [x_min, y_min, x_max, y_max] (m) of scene-less goals.",
+        _rectangle,
+    ),
+    Spec(
+        "planner.estimator_grid",
+        "str",
+        "default",
+        "Grid of the d' tables that rank tree nodes under msv: default (about a minute to build "
+        "per model, cached) or coarse (seconds, less accurate).",
+        _one_of(("default", "coarse")),
     ),
     Spec(
         "planner.feedback_period",
@@ -176,7 +210,7 @@ SPECS: tuple[Spec, ...] = (
     Spec(
         "scenes",
         "str_list",
-        ["narrow_passage"],
+        ["narrow_passage", "crossroad", "random_boxes", "arm_tight", "arm_cluttered"],
         "Scenes to load at start-up: names of config/scenes/<name>.yaml or YAML paths.",
         _non_empty_list,
         read_only=True,
@@ -221,12 +255,14 @@ class NodeParameters:
     geodesic_perturbations: int
     geodesic_refine: int
     geodesic_seed: int
-    planner_timeout: float
     planner_max_timeout: float
-    planner_max_nodes: int
     planner_max_nodes_limit: int
-    planner_step_size: float
+    planner_step_size_msv: float
+    planner_step_size_riemannian: float
     planner_goal_bias: float
+    planner_resolution: float
+    planner_workspace: tuple[float, ...]
+    planner_estimator_grid: str
     planner_feedback_period: float
     planner_max_concurrent_goals: int
     scenes: tuple[str, ...]
@@ -273,7 +309,7 @@ class NodeParameters:
         out = {}
         for spec in SPECS:
             value = getattr(self, spec.field)
-            out[spec.name] = list(value) if spec.type == "str_list" else value
+            out[spec.name] = list(value) if spec.type.endswith("_list") else value
         return out
 
 
@@ -281,10 +317,6 @@ def _cross_checks(v: dict[str, Any]) -> list[str]:
     reasons = []
     if v["geodesic_steps"] > v["geodesic_max_steps"]:
         reasons.append("geodesic.steps must not exceed geodesic.max_steps")
-    if v["planner_timeout"] > v["planner_max_timeout"]:
-        reasons.append("planner.timeout must not exceed planner.max_timeout")
-    if v["planner_max_nodes"] > v["planner_max_nodes_limit"]:
-        reasons.append("planner.max_nodes must not exceed planner.max_nodes_limit")
     return reasons
 
 
@@ -308,6 +340,14 @@ def coerce(spec: Spec, value: Any) -> Any:
     elif kind == "str_list":
         if isinstance(value, list | tuple) and all(isinstance(s, str) for s in value):
             return tuple(value)
+    elif kind == "float_list":
+        numbers = isinstance(value, list | tuple) and all(
+            isinstance(x, int | float) and not isinstance(x, bool) for x in value
+        )
+        if numbers:
+            if not all(math.isfinite(x) for x in value):
+                raise ValueError(f"must be finite, got {list(value)}")
+            return tuple(float(x) for x in value)
     else:  # pragma: no cover - a spec table error
         raise AssertionError(f"unknown spec type {kind}")
     raise ValueError(f"expected {kind}, got {type(value).__name__} {value!r}")

@@ -1,10 +1,121 @@
-"""The Plan action's execute callback (placeholder until the planning layer lands)."""
+"""The Plan action's execute callback: check the goal, run the planner, publish, report.
 
+Cancellation and node shutdown reach the planner through ``should_stop`` (checked by the planner
+every iteration); both end the goal with PREEMPTED. A time limit without a path is TIMED_OUT, a
+node limit without a path PLANNING_FAILED.
+"""
+
+from __future__ import annotations
+
+import time
+
+from msv_planner.planning import PlanReport, PlanStatus
+from msv_planner.ros import planning_job
+from msv_planner.ros.conversions import FREE_BODY_KINDS, path_to_nav_path, trajectories
+from msv_planner.ros.errors import RequestError
+from msv_planner.ros.markers import plan_markers
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
 
+STATUS_CODES = {
+    PlanStatus.EXACT: ErrorCodes.SUCCESS,
+    PlanStatus.TIMEOUT: ErrorCodes.TIMED_OUT,
+    PlanStatus.NODE_LIMIT: ErrorCodes.PLANNING_FAILED,
+    PlanStatus.CANCELLED: ErrorCodes.PREEMPTED,
+}
+
 
 def execute(node, goal_handle) -> Plan.Result:
-    """Abort: planning is not available yet."""
-    goal_handle.abort()
-    return Plan.Result(success=False, error_code=ErrorCodes.FAILURE, message="not implemented")
+    """Run one Plan goal on ``node`` (an MsvPlannerNode) and return its result."""
+    result = Plan.Result()
+    started = time.perf_counter()
+    try:
+        job = planning_job.prepare(node.backend, goal_handle.request)
+    except RequestError as error:
+        result.error_code, result.message = error.code, str(error)
+        node.get_logger().info(f"Plan goal refused: {error}")
+        goal_handle.abort()
+        return result
+
+    def should_stop() -> bool:
+        return goal_handle.is_cancel_requested or node.stopping.is_set()
+
+    def progress(nodes: int, elapsed: float, best: float) -> None:
+        feedback = Plan.Feedback(
+            nodes=int(nodes), elapsed=time.perf_counter() - started, best_distance_to_goal=best
+        )
+        goal_handle.publish_feedback(feedback)
+
+    try:
+        report = planning_job.run(node.backend, job, should_stop, progress)
+    except Exception as error:  # noqa: BLE001 - a goal must never take the node down
+        node.get_logger().error(f"Plan goal failed: {type(error).__name__}: {error}")
+        result.error_code = ErrorCodes.FAILURE
+        result.message = f"internal error: {type(error).__name__}: {error}"
+        goal_handle.abort()
+        return result
+    fill_result(node, job, report, result)
+    if report.solved:
+        publish(node, job, report)
+        goal_handle.succeed()
+    elif report.status is PlanStatus.CANCELLED and goal_handle.is_cancel_requested:
+        goal_handle.canceled()
+    else:
+        goal_handle.abort()
+    node.get_logger().info(f"Plan {job.scene.name}/{job.model}/{job.metric}: {result.message}")
+    return result
+
+
+def fill_result(node, job: planning_job.PlanJob, report: PlanReport, result: Plan.Result) -> None:
+    """Copy a planning report into a Plan.Result (trajectories only when a path was found)."""
+    result.success = report.solved
+    result.error_code = STATUS_CODES[report.status]
+    result.status = report.status.value
+    result.nodes = int(report.nodes)
+    result.planning_time = float(report.planning_time)
+    result.swept_volume = float(report.swept_volume)
+    result.message = report.message
+    if report.status is PlanStatus.CANCELLED:
+        result.message = f"preempted after {report.nodes} nodes, {report.planning_time:.2f} s"
+    if report.solved:
+        system = job.scene.system
+        result.joint_trajectory, result.multi_dof_joint_trajectory = trajectories(
+            report.path,
+            system.kind,
+            system.joint_names,
+            job.model,
+            node.params.trajectory_time_step,
+            node.header(),
+        )
+
+
+def publish(node, job: planning_job.PlanJob, report: PlanReport) -> None:
+    """Latest plan on ``~/trajectory`` (arms) or ``~/path`` + ``~/multi_dof_trajectory``
+    (free bodies), and its markers on ``~/markers``."""
+    header = node.header()
+    system = job.scene.system
+    joint, multi = trajectories(
+        report.path,
+        system.kind,
+        system.joint_names,
+        job.model,
+        node.params.trajectory_time_step,
+        header,
+    )
+    if system.kind in FREE_BODY_KINDS:
+        node.path_pub.publish(path_to_nav_path(report.path, system.kind, header))
+        node.multi_dof_pub.publish(multi)
+    else:
+        node.trajectory_pub.publish(joint)
+    params = node.params
+    node.markers_pub.publish(
+        plan_markers(
+            header,
+            job.scene,
+            report,
+            job.start,
+            job.goal,
+            snapshots=params.markers_snapshots,
+            tree=params.markers_tree,
+        )
+    )
