@@ -59,9 +59,11 @@ def start_node(overrides: dict | None = None, tmp_dir: Path | None = None) -> No
 
 
 @pytest.fixture(scope="module")
-def planner_node(ros_context, tmp_path_factory):
-    """ONE node process for the whole module (default config)."""
-    process = start_node(tmp_dir=tmp_path_factory.mktemp("node"))
+def planner_node(request, ros_context, tmp_path_factory):
+    """ONE node process for the whole module: the default config plus the module's
+    ``NODE_OVERRIDES`` (a dict of parameters), if it has one."""
+    overrides = getattr(request.module, "NODE_OVERRIDES", None)
+    process = start_node(overrides, tmp_dir=tmp_path_factory.mktemp("node"))
     yield process
     alive = process.alive
     code = process.stop()

@@ -1,0 +1,113 @@
+"""Pure message <-> NumPy conversions (no node): round trips and refusals."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from geometry_msgs.msg import Pose
+from std_msgs.msg import Header
+
+from msv_planner.ros.conversions import (
+    as_vector,
+    configuration_to_pose,
+    duration_from_seconds,
+    joint_trajectory_to_path,
+    multi_dof_trajectory_to_path,
+    path_to_joint_trajectory,
+    path_to_multi_dof_trajectory,
+    path_to_nav_path,
+    pose_to_matrix,
+    seconds_from_duration,
+    trajectories,
+)
+from msv_planner.ros.process import format_value
+from msv_planner.systems import wrap_angle
+
+RNG = np.random.default_rng(0)
+
+
+def test_joint_trajectory_round_trip():
+    path = RNG.normal(size=(6, 2))
+    msg = path_to_joint_trajectory(path, ["joint1", "joint2"], 0.25)
+    np.testing.assert_array_equal(joint_trajectory_to_path(msg), path)
+    assert [seconds_from_duration(p.time_from_start) for p in msg.points] == pytest.approx(
+        [0.25 * k for k in range(6)]
+    )
+    with pytest.raises(ValueError, match="joints"):
+        path_to_joint_trajectory(path, ["joint1"], 0.1)
+
+
+def test_se2_multi_dof_round_trip_wraps_angles():
+    path = np.c_[RNG.normal(size=(5, 2)), np.linspace(0, 7, 5)]
+    msg = path_to_multi_dof_trajectory(path, "se2", "rod", 0.1)
+    back = multi_dof_trajectory_to_path(msg, "se2")
+    np.testing.assert_allclose(back[:, :2], path[:, :2])
+    np.testing.assert_allclose(wrap_angle(back[:, 2] - path[:, 2]), 0, atol=1e-12)
+    assert msg.joint_names == ["rod"]
+    assert all(p.transforms[0].translation.z == 0 for p in msg.points)
+
+
+def test_se3_multi_dof_round_trip():
+    quaternions = RNG.normal(size=(4, 4))
+    quaternions /= np.linalg.norm(quaternions, axis=1, keepdims=True)
+    path = np.c_[RNG.normal(size=(4, 3)), quaternions]
+    msg = path_to_multi_dof_trajectory(path, "se3", "rod3d", 0.1)
+    np.testing.assert_allclose(multi_dof_trajectory_to_path(msg, "se3"), path)
+
+
+def test_trajectories_fill_the_field_that_applies():
+    header = Header(frame_id="world")
+    joint, multi = trajectories(np.zeros((3, 2)), "arm", ["a", "b"], "arm", 0.1, header)
+    assert len(joint.points) == 3 and not multi.points and joint.header.frame_id == "world"
+    joint, multi = trajectories(np.zeros((3, 3)), "se2", ["root"], "rod", 0.1, header)
+    assert len(multi.points) == 3 and not joint.points
+
+
+def test_nav_path():
+    path = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, math.pi / 2]])
+    msg = path_to_nav_path(path, "se2", Header(frame_id="map"))
+    assert [(p.pose.position.x, p.pose.position.y) for p in msg.poses] == [(0, 0), (1, 2)]
+    assert msg.poses[1].pose.orientation.z == pytest.approx(math.sin(math.pi / 4))
+
+
+@pytest.mark.parametrize("seconds", [0.0, 0.1, 1.5, 2.999999999, 1e5])
+def test_duration_round_trip(seconds):
+    assert seconds_from_duration(duration_from_seconds(seconds)) == pytest.approx(seconds)
+
+
+@pytest.mark.parametrize("seconds", [-1.0, math.nan, math.inf])
+def test_duration_refuses(seconds):
+    with pytest.raises(ValueError):
+        duration_from_seconds(seconds)
+
+
+def test_pose_matrix():
+    pose = configuration_to_pose([1.0, 2.0, 0.5], "se2")
+    matrix = pose_to_matrix(pose)
+    np.testing.assert_allclose(matrix[:3, 3], [1, 2, 0])
+    np.testing.assert_allclose(
+        matrix[:2, :2], [[math.cos(0.5), -math.sin(0.5)], [math.sin(0.5), math.cos(0.5)]]
+    )
+    bad = Pose()
+    bad.orientation.w = 2.0
+    with pytest.raises(ValueError, match="unit quaternion"):
+        pose_to_matrix(bad)
+    bad.orientation.w, bad.position.x = 1.0, math.nan
+    with pytest.raises(ValueError, match="NaN"):
+        pose_to_matrix(bad)
+
+
+def test_as_vector():
+    np.testing.assert_array_equal(as_vector([1, 2]), [1.0, 2.0])
+    for values, words in (([], "empty"), ([1.0, math.nan], "NaN"), ([math.inf], "inf")):
+        with pytest.raises(ValueError, match=words):
+            as_vector(values)
+
+
+def test_format_value_for_command_line():
+    assert format_value(True) == "true"
+    assert format_value([1.0, 2]) == "[1.0, 2]"
+    assert format_value(["a", "b"]) == "[a, b]"
+    assert format_value("coarse") == "coarse"
