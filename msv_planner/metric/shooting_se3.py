@@ -116,6 +116,10 @@ class _ScaledShootingProblem:
     hits IPOPT's iteration limit on rod3d and UR5). Scaling does not move the minimisers.
     IPOPT gets the exact Hessian as a sum of per-step ``(2n, 2n)`` blocks (one mapped CasADi function).
     ``lower`` / ``upper`` bound every interior node (arms: the joint limits; ``inf`` where none).
+    With finite bounds IPOPT starts its barrier at ``mu = 1e-6`` from the warm start (the guesses
+    and the continuation's warm starts lie inside the limits, mostly far from them): from the default
+    ``mu = 0.1`` the barrier pushed UR5's warm-started last stage away and it hit the iteration
+    limit on 4 of 20 random pairs.
     """
 
     def __init__(
@@ -140,12 +144,16 @@ class _ScaledShootingProblem:
         nodes = [start] + [interior[k * n : (k + 1) * n] for k in range(steps - 1)] + [goal]
         objective = sum(step_f(ca.vertcat(qa, qb), eps, reg) for qa, qb in zip(nodes, nodes[1:]))
         params = ca.vertcat(start, goal, eps, reg)
-        hessian = _hessian_of_lagrangian(step_h, steps, n, params.numel())
+        options = dict(
+            IPOPT_OPTIONS, hess_lag=_hessian_of_lagrangian(step_h, steps, n, params.numel())
+        )
+        if np.isfinite(self._lower).any() or np.isfinite(self._upper).any():
+            options.update({"ipopt.mu_init": 1e-6, "ipopt.warm_start_init_point": "yes"})
         self._solver = ca.nlpsol(
             f"geodesic_{system.kind}",
             "ipopt",
             {"x": interior, "p": params, "f": objective},
-            dict(IPOPT_OPTIONS, hess_lag=hessian),
+            options,
         )
 
     def solve(
@@ -200,9 +208,9 @@ class SpatialArmShootingProblem(_ScaledShootingProblem):
 
     Same chart (joint coordinates), steps ``w_k = q_{k+1} - q_k`` and midpoint rule; F is divided by
     ``s = (sum_i V(B_i))^(2/3)`` as for SE(3) bodies (unscaled, UR5's last continuation stage hit the
-    iteration limit), and the interior nodes are bounded by the joint limits (unbounded, a solution
-    near UR5's +-2 pi limits left them and its action could not be evaluated). Planar arms keep the
-    unscaled, unbounded problem.
+    iteration limit); the interior nodes are bounded by the joint limits and clipped into them after
+    the solve (IPOPT relaxes bounds by ~1e-8, more than ``validate_configuration`` accepts near
+    UR5's +-2 pi). Planar arms keep ``ShootingProblem``.
     """
 
     def __init__(self, system: KinematicSystem, steps: int) -> None:

@@ -82,10 +82,8 @@ _FREE_BODIES = {
     "rod3d": lambda: RigidBody3D(bodies.rod3d(), "rod3d"),
 }
 _PLANAR_ARMS = ("double_pendulum", "triple_pendulum")
-BUILTIN_SYSTEMS = (*_FREE_BODIES, *_PLANAR_ARMS)
-# Loaded by name too; joins BUILTIN_SYSTEMS (and the per-system checks of test_systems.py) once
-# KinematicSystem.integrate stops wrapping revolute joints whose range exceeds 2 pi (test_3d.py).
 _SPATIAL_ARMS = ("ur5",)
+BUILTIN_SYSTEMS = (*_FREE_BODIES, *_PLANAR_ARMS, *_SPATIAL_ARMS)
 
 
 def load_system(name_or_path: str | Path, planar: bool | None = None) -> KinematicSystem:
@@ -107,8 +105,7 @@ def load_system(name_or_path: str | Path, planar: bool | None = None) -> Kinemat
     if key.endswith(".urdf") or key.lstrip().startswith("<") or Path(key).is_file():
         return arm_from_urdf(key, planar=bool(planar))
     raise ValueError(
-        f"unknown system {key!r}: expected one of "
-        f"{', '.join((*BUILTIN_SYSTEMS, *_SPATIAL_ARMS))} or a URDF path"
+        f"unknown system {key!r}: expected one of {', '.join(BUILTIN_SYSTEMS)} or a URDF path"
     )
 
 
