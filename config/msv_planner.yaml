@@ -3,7 +3,7 @@
 msv_planner:
   ros__parameters:
     # Built-in names (msv_planner.systems.BUILTIN_SYSTEMS) or URDF paths (package://pkg/... works).
-    models: [rod, arrowhead, bracket, polygon64, rod3d, double_pendulum, triple_pendulum]
+    models: [rod, arrowhead, bracket, polygon64, rod3d, double_pendulum, triple_pendulum, ur5]
     default_model: rod
     default_metric: msv          # msv | riemannian
     frame_id: map

@@ -22,6 +22,7 @@ DEFAULT_MODELS = (
     "rod3d",
     "double_pendulum",
     "triple_pendulum",
+    "ur5",
 )
 
 

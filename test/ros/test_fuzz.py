@@ -81,7 +81,7 @@ def bad_requests(draw):
     return service, fields, code
 
 
-_LOADED = {"bracket", "polygon64"}
+_LOADED = {"bracket", "polygon64", "ur5"}
 _SEEN = {"count": 0}
 
 
