@@ -8,8 +8,10 @@ ReentrantCallbackGroup under a MultiThreadedExecutor, so a running plan never bl
 
 from __future__ import annotations
 
+import signal
 import sys
 import threading
+import time
 
 import rclpy
 from nav_msgs.msg import Path
@@ -18,6 +20,7 @@ from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Header
 from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
@@ -34,6 +37,8 @@ from msv_planner.ros.parameters import (
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
 
+DRAIN_TIME = 3.0  # s: on shutdown, how long running goals get to report PREEMPTED
+RESULT_TIME = 0.5  # s: then, how long their result responses get to go out
 SERVICE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(
     depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
@@ -88,6 +93,12 @@ class MsvPlannerNode(Node):
         )
 
     @property
+    def active_goals(self) -> int:
+        """Plan goals executing now."""
+        with self._goals_lock:
+            return self._active_goals
+
+    @property
     def params(self) -> NodeParameters:
         """The validated parameters in force."""
         return self.backend.params
@@ -126,8 +137,18 @@ class MsvPlannerNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console script ``msv_planner_node``: spin until SIGINT/SIGTERM, then stop cleanly."""
-    rclpy.init(args=args if args is not None else sys.argv)
+    """Console script ``msv_planner_node``: spin until SIGINT/SIGTERM, then stop cleanly.
+
+    The node handles the signals itself (not rclpy's handler, which would invalidate the context
+    at once): running plans are told to stop and their PREEMPTED results are sent before shutdown.
+    """
+    rclpy.init(
+        args=args if args is not None else sys.argv,
+        signal_handler_options=SignalHandlerOptions.NO,
+    )
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
     node = None
     executor = None
     try:
@@ -139,8 +160,16 @@ def main(args: list[str] | None = None) -> int:
         executor = MultiThreadedExecutor(num_threads=node.params.threads)
         executor.add_node(node)
         # spin_once in a loop: executor.spin() sometimes ignores the first SIGINT (see notes).
-        while rclpy.ok():
+        while rclpy.ok() and not stop.is_set():
             executor.spin_once(timeout_sec=0.1)
+        node.get_logger().info("stopping")
+        node.stopping.set()
+        deadline = time.monotonic() + DRAIN_TIME
+        while rclpy.ok() and time.monotonic() < deadline and node.active_goals:
+            executor.spin_once(timeout_sec=0.05)  # running goals stop and report PREEMPTED
+        deadline = min(deadline, time.monotonic() + RESULT_TIME)
+        while rclpy.ok() and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)  # their result responses go out
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

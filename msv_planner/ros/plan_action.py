@@ -44,7 +44,8 @@ def execute(node, goal_handle) -> Plan.Result:
         feedback = Plan.Feedback(
             nodes=int(nodes), elapsed=time.perf_counter() - started, best_distance_to_goal=best
         )
-        goal_handle.publish_feedback(feedback)
+        if not node.stopping.is_set():  # the context may be going away
+            goal_handle.publish_feedback(feedback)
 
     try:
         report = planning_job.run(node.backend, job, should_stop, progress)
@@ -76,7 +77,10 @@ def fill_result(node, job: planning_job.PlanJob, report: PlanReport, result: Pla
     result.swept_volume = float(report.swept_volume)
     result.message = report.message
     if report.status is PlanStatus.CANCELLED:
-        result.message = f"preempted after {report.nodes} nodes, {report.planning_time:.2f} s"
+        why = "node shutting down" if node.stopping.is_set() else "cancelled"
+        result.message = (
+            f"preempted ({why}) after {report.nodes} nodes, {report.planning_time:.2f} s"
+        )
     if report.solved:
         system = job.scene.system
         result.joint_trajectory, result.multi_dof_joint_trajectory = trajectories(
