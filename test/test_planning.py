@@ -23,7 +23,8 @@ FINE = 0.005  # m, resolution of the independent re-check (the planner checks at
 
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory):
-    return tmp_path_factory.mktemp("cache")
+    """One d' table cache for the session (the coarse table is built once, by the first user)."""
+    return tmp_path_factory.getbasetemp() / "msv_planner_cache"
 
 
 @pytest.fixture(scope="module")

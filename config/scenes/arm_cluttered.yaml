@@ -20,8 +20,10 @@ obstacles:
   - {center: [1.623, -1.301], size: [0.213, 0.202], yaw: 3.073}
 
 planner:
+  # Equal reach for both metrics: one full step moves some vertex 0.45 m on average
+  # (python -m msv_planner.experiments.planning --calibrate).
   step_size: {msv: 0.33, riemannian: 0.4}   # msv: m^2 swept; riemannian: rad
   goal_bias: 0.05
   resolution: 0.02
-  time_limit: 120.0
+  time_limit: 300.0
   max_nodes: 20000

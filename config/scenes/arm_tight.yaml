@@ -11,8 +11,10 @@ obstacles:
   - {center: [0.0, 1.815], size: [5.2, 1.57], yaw: 0.0}
   - {center: [0.0, -1.35], size: [5.2, 2.5], yaw: 0.0}
 planner:
-  step_size: {msv: 0.33, riemannian: 0.4}
+  # Equal reach for both metrics: one full step moves some vertex 0.45 m on average
+  # (python -m msv_planner.experiments.planning --calibrate).
+  step_size: {msv: 0.33, riemannian: 0.4}   # msv: m^2 swept; riemannian: rad
   goal_bias: 0.05
   resolution: 0.02
-  time_limit: 120.0
+  time_limit: 300.0
   max_nodes: 20000

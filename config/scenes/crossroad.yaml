@@ -12,8 +12,10 @@ obstacles:
   - {center: [2.225, -2.225], size: [3.55, 3.55], yaw: 0.0}
   - {center: [-2.225, -2.225], size: [3.55, 3.55], yaw: 0.0}
 planner:
-  step_size: {msv: 0.3, riemannian: 0.5}
+  # Equal reach for both metrics: one full step moves some vertex 0.52 m on average
+  # (python -m msv_planner.experiments.planning --calibrate).
+  step_size: {msv: 0.3, riemannian: 0.5}   # msv: m^2 swept; riemannian: m and rad
   goal_bias: 0.05
   resolution: 0.02
-  time_limit: 120.0
+  time_limit: 300.0
   max_nodes: 20000

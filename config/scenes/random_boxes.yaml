@@ -1,5 +1,7 @@
-# Random boxes (paper Fig. "motion planning" a.): the arrowhead crosses a field of boxes drawn at
-# random once (30 boxes, sides 0.5-1.2 m, seed 7 of a uniform generator) and stored here.
+# Random boxes (paper Fig. "motion planning" a.): the arrowhead (1 m long, 0.7 m wide) crosses a
+# field of 45 boxes drawn once at random and stored here: centres uniform in [-4.7, 4.7]^2 (none
+# within 1 m of the start and goal positions), sides uniform in [0.3, 0.8] m, yaw uniform in
+# [0, pi], numpy default_rng(1) (the first of seeds 1..5 that RRT-Connect solved).
 name: random_boxes
 description: arrowhead across a field of random boxes
 system: arrowhead
@@ -7,40 +9,56 @@ bounds: [[-5.0, -5.0], [5.0, 5.0]]
 start: [-4.0, -4.0, 0.0]
 goal: [4.0, 4.0, 1.5708]
 obstacles:
-  - {center: [1.151, 3.654], size: [1.043, 0.658], yaw: 0.943}
-  - {center: [3.437, -4.552], size: [1.075, 1.058], yaw: 1.47}
-  - {center: [-1.812, -2.038], size: [0.678, 0.812], yaw: 1.585}
-  - {center: [0.492, 4.559], size: [1.055, 0.936], yaw: 3.107}
-  - {center: [-2.619, -3.126], size: [0.929, 0.531], yaw: 0.112}
-  - {center: [0.137, -0.311], size: [1.142, 0.94], yaw: 1.615}
-  - {center: [-0.029, -2.323], size: [0.508, 0.635], yaw: 2.174}
-  - {center: [-2.754, -1.2], size: [0.503, 1.081], yaw: 0.485}
-  - {center: [-2.138, 3.499], size: [0.857, 1.093], yaw: 2.01}
-  - {center: [2.224, -3.758], size: [0.879, 0.855], yaw: 2.737}
-  - {center: [-1.276, 0.903], size: [0.541, 0.771], yaw: 1.015}
-  - {center: [-3.218, 2.91], size: [0.766, 1.185], yaw: 1.854}
-  - {center: [0.967, 1.27], size: [0.974, 0.606], yaw: 1.383}
-  - {center: [-2.396, -0.897], size: [0.568, 1.177], yaw: 0.675}
-  - {center: [1.58, -1.836], size: [1.112, 0.964], yaw: 0.413}
-  - {center: [3.716, 0.641], size: [0.602, 0.635], yaw: 2.915}
-  - {center: [0.481, -2.939], size: [1.119, 0.949], yaw: 1.79}
-  - {center: [-1.138, -0.819], size: [0.668, 0.527], yaw: 2.753}
-  - {center: [-0.297, 0.438], size: [0.726, 1.026], yaw: 0.079}
-  - {center: [-1.176, -4.321], size: [0.586, 1.177], yaw: 2.066}
-  - {center: [-0.66, 0.218], size: [1.111, 0.741], yaw: 1.854}
-  - {center: [1.69, -1.33], size: [0.863, 1.036], yaw: 2.856}
-  - {center: [-3.21, 3.987], size: [0.504, 1.027], yaw: 2.546}
-  - {center: [-3.342, -0.746], size: [1.071, 0.51], yaw: 1.974}
-  - {center: [2.696, 0.12], size: [1.008, 0.658], yaw: 0.624}
-  - {center: [-1.259, -2.949], size: [0.742, 1.164], yaw: 1.801}
-  - {center: [-1.471, -2.102], size: [1.166, 0.811], yaw: 3.08}
-  - {center: [0.143, 0.195], size: [1.128, 1.02], yaw: 1.824}
-  - {center: [-0.675, 3.479], size: [0.788, 1.146], yaw: 0.216}
-  - {center: [-0.644, 0.18], size: [1.166, 0.676], yaw: 2.532}
-
+  - {center: [0.111, 4.234], size: [0.372, 0.774], yaw: 0.98}
+  - {center: [-0.721, 3.08], size: [0.505, 0.575], yaw: 0.087}
+  - {center: [2.383, 0.359], size: [0.465, 0.694], yaw: 0.953}
+  - {center: [-0.437, -3.44], size: [0.502, 0.402], yaw: 0.824}
+  - {center: [2.353, -2.064], size: [0.543, 0.79], yaw: 3.021}
+  - {center: [2.113, 0.388], size: [0.438, 0.38], yaw: 3.047}
+  - {center: [0.151, -3.611], size: [0.612, 0.688], yaw: 1.926}
+  - {center: [3.923, -4.328], size: [0.564, 0.53], yaw: 0.196}
+  - {center: [1.328, 3.315], size: [0.596, 0.43], yaw: 2.639}
+  - {center: [0.089, 0.102], size: [0.677, 0.374], yaw: 2.575}
+  - {center: [1.723, 2.699], size: [0.396, 0.701], yaw: 0.601}
+  - {center: [-3.933, 3.339], size: [0.731, 0.738], yaw: 1.483}
+  - {center: [-2.124, -4.633], size: [0.623, 0.66], yaw: 2.625}
+  - {center: [-2.05, -2.677], size: [0.62, 0.703], yaw: 3.027}
+  - {center: [-3.285, -0.167], size: [0.747, 0.511], yaw: 1.852}
+  - {center: [-4.47, 1.631], size: [0.76, 0.713], yaw: 2.782}
+  - {center: [1.507, -2.392], size: [0.684, 0.406], yaw: 2.612}
+  - {center: [-4.11, 3.06], size: [0.382, 0.488], yaw: 0.995}
+  - {center: [1.799, -3.021], size: [0.498, 0.303], yaw: 0.825}
+  - {center: [-0.741, -3.704], size: [0.617, 0.49], yaw: 2.279}
+  - {center: [1.446, -0.646], size: [0.734, 0.616], yaw: 2.546}
+  - {center: [-1.487, 0.41], size: [0.398, 0.798], yaw: 0.764}
+  - {center: [-2.285, -4.012], size: [0.429, 0.682], yaw: 2.192}
+  - {center: [-3.49, -1.163], size: [0.51, 0.632], yaw: 1.432}
+  - {center: [0.813, 3.193], size: [0.663, 0.483], yaw: 1.409}
+  - {center: [-1.244, -3.668], size: [0.402, 0.442], yaw: 0.987}
+  - {center: [-1.757, 0.721], size: [0.786, 0.687], yaw: 2.485}
+  - {center: [2.437, 0.912], size: [0.759, 0.645], yaw: 1.572}
+  - {center: [-3.975, -0.109], size: [0.406, 0.366], yaw: 1.59}
+  - {center: [2.68, -1.927], size: [0.684, 0.563], yaw: 0.468}
+  - {center: [4.371, -0.925], size: [0.448, 0.723], yaw: 0.391}
+  - {center: [2.196, -2.934], size: [0.496, 0.416], yaw: 2.643}
+  - {center: [-1.033, 4.462], size: [0.613, 0.647], yaw: 1.638}
+  - {center: [-1.796, -0.982], size: [0.77, 0.401], yaw: 3.105}
+  - {center: [2.428, -1.318], size: [0.621, 0.49], yaw: 1.198}
+  - {center: [0.036, -4.543], size: [0.547, 0.786], yaw: 0.897}
+  - {center: [2.333, -0.538], size: [0.405, 0.753], yaw: 0.053}
+  - {center: [-1.847, 4.691], size: [0.431, 0.725], yaw: 1.903}
+  - {center: [2.877, 1.225], size: [0.481, 0.68], yaw: 0.083}
+  - {center: [-0.5, -1.205], size: [0.539, 0.364], yaw: 0.699}
+  - {center: [0.583, -1.055], size: [0.696, 0.603], yaw: 2.706}
+  - {center: [2.184, 0.957], size: [0.444, 0.691], yaw: 0.789}
+  - {center: [-3.993, 4.351], size: [0.57, 0.687], yaw: 1.663}
+  - {center: [1.049, -4.381], size: [0.393, 0.637], yaw: 1.792}
+  - {center: [-3.21, 4.249], size: [0.377, 0.555], yaw: 0.452}
 planner:
-  step_size: {msv: 0.3, riemannian: 0.5}
+  # Equal reach for both metrics: one full step moves some vertex 0.52 m on average
+  # (python -m msv_planner.experiments.planning --calibrate).
+  step_size: {msv: 0.3, riemannian: 0.5}   # msv: m^2 swept; riemannian: m and rad
   goal_bias: 0.05
   resolution: 0.02
-  time_limit: 120.0
+  time_limit: 300.0
   max_nodes: 20000

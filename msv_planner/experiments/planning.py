@@ -7,6 +7,10 @@ Usage::
 
 Writes ``runs.csv`` (one row per scene, metric and seed), ``summary.csv`` (per scene and metric),
 and ``figure.png`` (the paper's planning figure: MSV top row, Riemannian bottom row, first seed).
+
+``--calibrate`` instead prints each scene's step sizes as a *reach*: the mean largest vertex
+displacement (m) of one full step toward a uniform sample, in free space. The scenes' steps are
+chosen so that both metrics have the same reach.
 """
 
 from __future__ import annotations
@@ -20,6 +24,7 @@ import numpy as np
 from tqdm import tqdm
 
 from msv_planner.planning import PlanReport, Scene, load_scene, planning_metric, scene_names
+from msv_planner.planning.motion import world_vertices
 from msv_planner.planning.space import MotionSpace
 
 METRICS = ("msv", "riemannian")
@@ -162,6 +167,37 @@ def planning_figure(path: Path, scenes: list[Scene], trials: list[Trial]) -> Non
     plt.close(fig)
 
 
+def step_reach(space: MotionSpace, step: float, pairs: int = 60, seed: int = 0) -> float:
+    """Mean largest vertex displacement (m) of a ``step``-long edge toward uniform samples."""
+    rng = np.random.default_rng(seed)
+    reach = []
+    for _ in range(pairs):
+        edge = space.steer(space.sample(rng), space.sample(rng), step)
+        vertices = world_vertices(space.system, edge.path)
+        reach.append(np.linalg.norm(vertices - vertices[0], axis=-1).max())
+    return float(np.mean(reach))
+
+
+def calibrate(scenes: list[Scene], runner: TrialRunner) -> None:
+    """Print the reach of each scene's step sizes (one row per system and metric)."""
+    rows, seen = [], set()
+    for scene in scenes:
+        for metric, step in scene.settings.step_size.items():
+            if (scene.system.name, metric, step) in seen:
+                continue
+            seen.add((scene.system.name, metric, step))
+            reach = step_reach(runner.space(scene, metric), step)
+            rows.append(
+                {
+                    "system": scene.system.name,
+                    "metric": metric,
+                    "step": step,
+                    "reach_m": round(reach, 3),
+                }
+            )
+    print_table(rows, ["system", "metric", "step", "reach_m"])
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", nargs="+", default=scene_names())
@@ -171,10 +207,14 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--time-limit", type=float, default=None, help="s, default per scene")
     parser.add_argument("--max-nodes", type=int, default=None, help="default per scene")
     parser.add_argument("--out", type=Path, default=Path("results/planning"))
+    parser.add_argument("--calibrate", action="store_true", help="print step reaches and exit")
     args = parser.parse_args(argv)
 
     scenes = [load_scene(name) for name in args.scenes]
     runner = TrialRunner(args.time_limit, args.max_nodes)
+    if args.calibrate:
+        calibrate(scenes, runner)
+        return
     jobs = [(s, m, seed) for s in scenes for m in args.metrics for seed in range(args.seeds)]
     trials = []
     for scene, metric, seed in tqdm(jobs, desc="planning", unit="run"):

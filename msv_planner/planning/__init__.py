@@ -28,7 +28,7 @@ from msv_planner.systems import KinematicSystem
 #: Metric options used for planning. One initial guess per lift and one refined candidate: on the
 #: arrowhead and the two-link arm this gave the same d' as the default (3 guesses, 2 refined) on
 #: every sampled pair, at a third of the cost.
-PLANNING_METRIC_OPTIONS = {"msv": {"perturbations": 0, "refine": 1}, "riemannian": {}}
+PLANNING_METRIC_OPTIONS = {"msv": {"steps": 12, "perturbations": 0, "refine": 1}, "riemannian": {}}
 
 
 def planning_metric(system: KinematicSystem, name: str):

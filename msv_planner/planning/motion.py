@@ -40,18 +40,34 @@ def world_vertices(system: KinematicSystem, configurations: np.ndarray) -> np.nd
         return np.stack([x, y], axis=-1)
     data = system.model.createData()
     dim = 2 if system.planar else 3
-    out = []
-    for row in q:
+    local = _homogeneous_vertices(system)
+    out = np.empty((len(q), sum(len(v) for _, v in local), dim))
+    for k, row in enumerate(q):
         pin.forwardKinematics(system.model, data, system.to_pinocchio(row))
-        points = []
+        start = 0
+        for joint_id, vertices in local:
+            world = vertices @ data.oMi[joint_id].homogeneous.T
+            out[k, start : start + len(vertices)] = world[:, :dim]
+            start += len(vertices)
+    return out
+
+
+_LOCAL_CACHE: dict[int, tuple[KinematicSystem, list[tuple[int, np.ndarray]]]] = {}
+
+
+def _homogeneous_vertices(system: KinematicSystem) -> list[tuple[int, np.ndarray]]:
+    """Per body: (joint id, vertices ``(n, 4)`` in homogeneous joint-frame coordinates), cached."""
+    cached = _LOCAL_CACHE.get(id(system))
+    if cached is None or cached[0] is not system:
+        bodies = []
         for body in system.bodies:
-            placement = data.oMi[body.joint_id]
-            local = body.shape.vertices
-            if local.shape[1] == 2:
-                local = np.c_[local, np.zeros(len(local))]
-            points.append(local @ placement.rotation.T + placement.translation)
-        out.append(np.vstack(points)[:, :dim])
-    return np.array(out)
+            vertices = body.shape.vertices
+            padded = np.zeros((len(vertices), 4))
+            padded[:, : vertices.shape[1]] = vertices
+            padded[:, 3] = 1.0
+            bodies.append((body.joint_id, padded))
+        cached = _LOCAL_CACHE[id(system)] = (system, bodies)
+    return cached[1]
 
 
 def interpolate_many(

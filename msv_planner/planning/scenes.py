@@ -123,7 +123,7 @@ def load_scene(name_or_path: str | Path, **overrides: Any) -> Scene:
     """Load a scene by name (``config/scenes/<name>.yaml``) or path, validate it, apply overrides.
 
     Overrides replace top-level keys (``start``, ``goal``, ``obstacles``, ``bounds``, ``system``,
-    ``planner``) or set ``tunnel_width`` (m). Raises ValueError naming the problem: unknown scene,
+    ``planner``) or set ``tunnel_width`` / ``tunnel_length`` (m). Raises ValueError naming the problem: unknown scene,
     empty or malformed file, bad obstacle, start or goal out of bounds or in collision.
     """
     path = _scene_path(name_or_path)
@@ -156,17 +156,16 @@ def _scene_path(name_or_path: str | Path) -> Path:
 
 def _apply_overrides(raw: dict, overrides: dict) -> dict:
     for key, value in overrides.items():
-        if key == "tunnel_width":
+        if key in ("tunnel_width", "tunnel_length"):
             if "tunnel" not in raw:
-                raise ValueError(
-                    f"scene {raw.get('name')!r} has no tunnel: tunnel_width is meaningless"
-                )
-            raw["tunnel"] = {**raw["tunnel"], "width": value}
+                raise ValueError(f"scene {raw.get('name')!r} has no tunnel: {key} is meaningless")
+            raw["tunnel"] = {**raw["tunnel"], key.removeprefix("tunnel_"): value}
         elif key in TOP_KEYS:
             raw[key] = value
         else:
             raise ValueError(
-                f"unknown scene override {key!r}: expected tunnel_width or one of {sorted(TOP_KEYS)}"
+                f"unknown scene override {key!r}: expected tunnel_width, tunnel_length or one "
+                f"of {sorted(TOP_KEYS)}"
             )
     return raw
 

@@ -16,7 +16,7 @@ import numpy as np
 from msv_planner.metric import step_twists
 from msv_planner.planning.estimators import make_estimator
 from msv_planner.planning.motion import interpolate_many
-from msv_planner.systems import KinematicSystem
+from msv_planner.systems import KinematicSystem, wrap_angle
 
 MEMO_SIZE = 16  # geodesics kept for reuse between the nearest-neighbour refine and the steer
 
@@ -161,7 +161,8 @@ class MotionSpace:
         """Metric length from ``path[0]`` to each row, ``(K,)``.
 
         MSV: per step the exact swept volume ``F(q_{k+1/2}, w_k)`` (midpoint rule, as the metric's
-        own ``length``); Riemannian: the distance between consecutive rows.
+        own ``length``); Riemannian: the distance between consecutive rows (the chart norm,
+        computed here at once for SE(2) and arms).
         """
         if len(path) < 2:
             return np.zeros(len(path))
@@ -169,6 +170,11 @@ class MotionSpace:
             twists = step_twists(self.system, path)
             midpoints = [self.system.integrate(q, 0.5 * w) for q, w in zip(path[:-1], twists)]
             steps = self.system.swept_volume_rates(np.array(midpoints), twists)
+        elif self.system.kind != "se3":  # the chart distance, angles the short way
+            delta = np.diff(path, axis=0)
+            circular = self.system.circular
+            delta[:, circular] = wrap_angle(delta[:, circular])
+            steps = np.linalg.norm(delta, axis=1)
         else:
             steps = [self.metric.dist(p, q) for p, q in zip(path[:-1], path[1:])]
         return np.r_[0.0, np.cumsum(steps)]

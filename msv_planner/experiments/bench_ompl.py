@@ -1,0 +1,152 @@
+"""Benchmark: MSV RRT vs OMPL's RRT and RRTConnect (default SE(2) metric) on the narrow passage.
+
+Usage::
+
+    python -m msv_planner.experiments.bench_ompl --width 0.68 --seeds 5 --out results/bench_ompl
+
+All planners run in the same process on the same scene with the same validity checker: OMPL gets
+``checker.is_valid`` as its state validity function and a motion validator that calls
+``checker.motion_valid`` on the straight SE(2) segment (the Riemannian edge, checked so that no
+vertex moves more than the scene's resolution between checks). OMPL uses its own SE(2) distance
+``|dp| + 0.5 |dtheta|`` and its default range (0.2 x the space's extent), and, as a second row,
+a range equal to our Riemannian step. OMPL's random generator can be seeded once per process, so
+its trials are a deterministic sequence rather than per-seed reproducible.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from msv_planner.experiments.planning import TrialRunner, print_table, write_csv
+from msv_planner.metric import RiemannianMetric
+from msv_planner.planning import Scene, load_scene
+
+
+def ompl_trial(scene: Scene, planner_name: str, time_limit: float, step: float | None) -> dict:
+    """One OMPL query; returns status, nodes (planner data vertices) and wall time (s)."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    checker = scene.checker()
+    line = RiemannianMetric(scene.system, steps=2)
+    space = ob.SE2StateSpace()
+    bounds = ob.RealVectorBounds(2)
+    for axis in range(2):
+        bounds.setLow(axis, float(scene.bounds[0, axis]))
+        bounds.setHigh(axis, float(scene.bounds[1, axis]))
+    space.setBounds(bounds)
+    info = ob.SpaceInformation(space)
+
+    def as_q(state) -> np.ndarray:
+        return np.array([state.getX(), state.getY(), state.getYaw()])
+
+    class MotionValidator(ob.MotionValidator):
+        def checkMotion(self, a, b) -> bool:  # noqa: N802 (OMPL's name)
+            return checker.motion_valid(line.geodesic(as_q(a), as_q(b)).path)
+
+    info.setStateValidityChecker(lambda state: checker.is_valid(as_q(state)))
+    validator = MotionValidator(info)
+    info.setMotionValidator(validator)
+    info.setup()
+    start, goal = info.allocState(), info.allocState()
+    for state, q in ((start, scene.start), (goal, scene.goal)):
+        state.setX(float(q[0]))
+        state.setY(float(q[1]))
+        state.setYaw(float(q[2]))
+    setup = og.SimpleSetup(info)
+    setup.setStartAndGoalStates(start, goal)
+    planner = og.RRT(info) if planner_name == "RRT" else og.RRTConnect(info)
+    if step is not None:
+        planner.setRange(step)
+    setup.setPlanner(planner)
+    started = time.perf_counter()
+    status = setup.solve(time_limit)
+    elapsed = time.perf_counter() - started
+    data = ob.PlannerData(info)
+    planner.getPlannerData(data)
+    exact = setup.haveExactSolutionPath()
+    return {
+        "status": "exact" if exact else str(status).lower().replace(" ", "_"),
+        "nodes": int(data.numVertices()),
+        "time_s": round(elapsed, 4),
+        "range": round(planner.getRange(), 3),
+    }
+
+
+def summary_rows(rows: list[dict]) -> list[dict]:
+    """Per planner: success rate, mean / median nodes and wall time."""
+    out = []
+    for name in dict.fromkeys(r["planner"] for r in rows):
+        group = [r for r in rows if r["planner"] == name]
+        nodes = np.array([r["nodes"] for r in group], dtype=float)
+        times = np.array([r["time_s"] for r in group], dtype=float)
+        out.append(
+            {
+                "planner": name,
+                "runs": len(group),
+                "success_rate": round(np.mean([r["status"] == "exact" for r in group]), 3),
+                "mean_nodes": round(float(nodes.mean()), 1),
+                "median_nodes": float(np.median(nodes)),
+                "mean_time_s": round(float(times.mean()), 3),
+                "median_time_s": round(float(np.median(times)), 3),
+            }
+        )
+    return out
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--width", type=float, default=0.68, help="tunnel width (m)")
+    parser.add_argument("--seeds", type=int, default=5)
+    parser.add_argument("--time-limit", type=float, default=120.0, help="s per query")
+    parser.add_argument("--ompl-seed", type=int, default=1)
+    parser.add_argument("--out", type=Path, default=Path("results/bench_ompl"))
+    args = parser.parse_args(argv)
+
+    from ompl import util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_WARN)
+    ou.RNG.setSeed(args.ompl_seed)
+    scene = load_scene("narrow_passage", tunnel_width=args.width)
+    ours_step = scene.settings.step_size["riemannian"]
+    runner = TrialRunner(time_limit=args.time_limit, max_nodes=10**7)
+    configurations = [
+        ("msv RRT", lambda s: runner.run(scene, "msv", s).report),
+        ("msv RRT-Connect", lambda s: runner.run(scene, "msv", s, connect=True).report),
+        ("ompl RRT (default range)", lambda s: ompl_trial(scene, "RRT", args.time_limit, None)),
+        (
+            "ompl RRT (range = our step)",
+            lambda s: ompl_trial(scene, "RRT", args.time_limit, ours_step),
+        ),
+        (
+            "ompl RRTConnect (default range)",
+            lambda s: ompl_trial(scene, "RRTConnect", args.time_limit, None),
+        ),
+    ]
+    rows = []
+    jobs = [(name, fn, seed) for name, fn in configurations for seed in range(args.seeds)]
+    for name, fn, seed in tqdm(jobs, desc=f"bench width {args.width:g}", unit="run"):
+        result = fn(seed)
+        if not isinstance(result, dict):
+            result = {
+                "status": result.status.value,
+                "nodes": result.nodes,
+                "time_s": round(result.planning_time, 4),
+                "range": scene.settings.step_size["msv"],
+            }
+        rows.append({"planner": name, "seed": seed, "width": args.width, **result})
+    write_csv(args.out / "runs.csv", rows)
+    summary = summary_rows(rows)
+    write_csv(args.out / "summary.csv", summary)
+    print(f"narrow passage, tunnel width {args.width:g} m, time limit {args.time_limit:g} s")
+    print_table(summary, list(summary[0]))
+    print(f"wrote {args.out}/runs.csv, summary.csv")
+
+
+if __name__ == "__main__":
+    main()

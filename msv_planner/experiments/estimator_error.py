@@ -1,0 +1,125 @@
+"""Accuracy and speed of the d' estimators used for nearest neighbours (table vs solved geodesics).
+
+Usage::
+
+    python -m msv_planner.experiments.estimator_error --pairs 100 --out results/estimator_error
+
+For each system: the relative error ``|estimate / d' - 1|`` on random pairs (median, 90th
+percentile, by distance band), the median nearest-neighbour query time on a 5000-node tree, and how
+often the estimated nearest node of a small tree is the true nearest one (all geodesics solved).
+The first run builds the tables (about 1 and 2.5 minutes on 2 cores) and caches them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+from tqdm import tqdm
+
+from msv_planner.experiments.planning import print_table, write_csv
+from msv_planner.planning import MotionSpace, make_estimator, planning_metric
+from msv_planner.planning.estimators import random_pair
+from msv_planner.systems import load_system
+
+BANDS = ((0.0, 0.5), (0.5, 2.0), (2.0, np.inf))  # d' bands, m^2
+
+
+def pair_errors(system, metric, estimator, pairs: int, rng) -> list[dict]:
+    """Estimate vs solved d' on random pairs (SE(2) positions within 4 m of each other)."""
+    rows = []
+    for _ in tqdm(range(pairs), desc=f"pairs {system.name}", unit="pair", leave=False):
+        a, b = random_pair(system, rng, 4.0)
+        result = metric.geodesic(a, b)
+        estimate = float(estimator(a[None], b)[0])
+        rows.append(
+            {
+                "system": system.name,
+                "true": result.length,
+                "estimate": estimate,
+                "relative_error": abs(estimate / result.length - 1) if result.length > 0 else 0.0,
+                "solve_time_s": result.solve_time,
+            }
+        )
+    return rows
+
+
+def query_time(space: MotionSpace, nodes: int, queries: int, rng) -> float:
+    """Median wall time (s) of one nearest-neighbour query on a tree of ``nodes`` random nodes."""
+    index = space.nearest_neighbors()
+    for _ in range(nodes):
+        index.add(space.sample(rng))
+    times = []
+    for _ in range(queries):
+        q = space.sample(rng)
+        started = time.perf_counter()
+        index.nearest(q)
+        times.append(time.perf_counter() - started)
+    return float(np.median(times))
+
+
+def nearest_agreement(space: MotionSpace, nodes: int, queries: int, rng) -> tuple[float, float]:
+    """Fraction of queries whose estimated nearest node is the true nearest, and the median
+    relative excess ``d'(chosen) / d'(true nearest) - 1`` (all geodesics solved)."""
+    tree = np.array([space.sample(rng) for _ in range(nodes)])
+    hits, excess = 0, []
+    for _ in tqdm(range(queries), desc="nearest check", unit="query", leave=False):
+        q = space.sample(rng)
+        chosen = int(np.argmin(space.estimate(tree, q)))
+        true = np.array([space.metric.geodesic(n, q).length for n in tree])
+        hits += int(chosen == int(np.argmin(true)))
+        excess.append(true[chosen] / true.min() - 1)
+    return hits / queries, float(np.median(excess))
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--systems", nargs="+", default=["arrowhead", "double_pendulum"])
+    parser.add_argument("--pairs", type=int, default=100)
+    parser.add_argument("--tree", type=int, default=5000, help="nodes of the timing tree")
+    parser.add_argument("--queries", type=int, default=200, help="timed queries")
+    parser.add_argument("--check-nodes", type=int, default=100, help="nodes of the exact check")
+    parser.add_argument("--check-queries", type=int, default=10)
+    parser.add_argument("--out", type=Path, default=Path("results/estimator_error"))
+    args = parser.parse_args(argv)
+
+    rng = np.random.default_rng(2)
+    all_rows, summary = [], []
+    for name in args.systems:
+        system = load_system(name)
+        metric = planning_metric(system, "msv")
+        estimator = make_estimator(system, metric)
+        box = (np.r_[-5.0, -5.0, -np.pi], np.r_[5.0, 5.0, np.pi]) if system.kind == "se2" else ()
+        space = MotionSpace(system, metric, *box, estimator=estimator)
+        rows = pair_errors(system, metric, estimator, args.pairs, rng)
+        all_rows += rows
+        errors = np.array([r["relative_error"] for r in rows])
+        true = np.array([r["true"] for r in rows])
+        hit_rate, excess = nearest_agreement(space, args.check_nodes, args.check_queries, rng)
+        entry = {
+            "system": name,
+            "pairs": len(rows),
+            "median_rel_error": round(float(np.median(errors)), 4),
+            "p90_rel_error": round(float(np.quantile(errors, 0.9)), 4),
+            "table_solves": estimator.table.info.get("solves", ""),
+            "table_build_s": round(estimator.table.info.get("build_time", np.nan), 1),
+            "median_solve_ms": round(1e3 * float(np.median([r["solve_time_s"] for r in rows])), 1),
+            "nn_query_ms_5000": round(1e3 * query_time(space, args.tree, args.queries, rng), 3),
+            "nn_true_nearest_rate": round(hit_rate, 3),
+            "nn_median_excess": round(excess, 4),
+        }
+        for low, high in BANDS:
+            band = errors[(true >= low) & (true < high)]
+            label = f"p90_err_d{low:g}-{high:g}"
+            entry[label] = round(float(np.quantile(band, 0.9)), 4) if len(band) else ""
+        summary.append(entry)
+    write_csv(args.out / "pairs.csv", all_rows)
+    write_csv(args.out / "summary.csv", summary)
+    print_table(summary, list(summary[0]))
+    print(f"wrote {args.out}/pairs.csv, summary.csv")
+
+
+if __name__ == "__main__":
+    main()

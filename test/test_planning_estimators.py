@@ -1,0 +1,152 @@
+"""Distance estimators and the motion space: tables, symmetries, the cache, steering, neighbours."""
+
+import time
+
+import numpy as np
+import pytest
+
+from msv_planner.metric import path_swept_volume
+from msv_planner.planning import (
+    ChartDistance,
+    MotionSpace,
+    TableGrid,
+    load_scene,
+    make_estimator,
+    planning_metric,
+)
+from msv_planner.planning import estimators as estimators_module
+from msv_planner.planning.estimators import random_pair, relative_coordinates, table_pair
+from msv_planner.planning.table import GridTable, periodic_axis
+from msv_planner.systems import load_system
+
+RNG = np.random.default_rng(11)
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    """One d' table cache for the session (the coarse table is built once, by the first user)."""
+    return tmp_path_factory.getbasetemp() / "msv_planner_cache"
+
+
+@pytest.fixture(scope="module")
+def arrowhead():
+    return load_system("arrowhead")
+
+
+@pytest.fixture(scope="module")
+def msv(arrowhead):
+    return planning_metric(arrowhead, "msv")
+
+
+@pytest.fixture(scope="module")
+def table_estimator(arrowhead, msv, cache):
+    return make_estimator(arrowhead, msv, TableGrid.coarse(), cache, progress=False)
+
+
+def test_grid_table_is_exact_on_multilinear_functions():
+    axes = (np.array([0.0, 0.5, 2.0]), periodic_axis(4))
+    x, y = np.meshgrid(*axes, indexing="ij")
+    table = GridTable(axes, (False, True), 2.0 * x + 1.0)
+    points = np.c_[RNG.uniform(0, 3, 50), RNG.uniform(-10, 10, 50)]
+    assert np.allclose(table(points), 2.0 * points[:, 0] + 1.0)  # extrapolated linearly past 2
+    periodic = GridTable(axes, (False, True), np.cos(y) + 0 * x)
+    assert np.allclose(periodic(np.array([[1.0, -np.pi], [1.0, np.pi], [1.0, 3 * np.pi]])), -1.0)
+
+
+def test_grid_table_round_trips_through_disk(tmp_path):
+    table = GridTable((np.arange(3.0), periodic_axis(4)), (False, True), RNG.normal(size=(3, 4)))
+    table.info = {"note": "x"}
+    table.save(tmp_path / "t.npz")
+    loaded = GridTable.load(tmp_path / "t.npz")
+    assert np.array_equal(loaded.values, table.values) and loaded.info == {"note": "x"}
+
+
+def test_chart_distance_is_the_riemannian_distance(arrowhead):
+    metric = planning_metric(arrowhead, "riemannian")
+    estimator = make_estimator(arrowhead, metric)
+    assert isinstance(estimator, ChartDistance) and estimator.relative_error == 0.0
+    nodes = np.array([arrowhead.random_configuration(RNG) for _ in range(20)])
+    nodes[:, 2] += 2 * np.pi * RNG.integers(-2, 3, 20)  # unwrapped angles, as in a tree
+    q = arrowhead.random_configuration(RNG)
+    assert np.allclose(estimator(nodes, q), [metric.dist(n, q) for n in nodes])
+
+
+def test_table_pairs_have_their_table_coordinates(arrowhead):
+    arm = load_system("double_pendulum")
+    for system, point in ((arrowhead, [1.2, -2.0, 0.7]), (arm, [0.5, -1.0, 2.5])):
+        a, b = table_pair(system, np.array(point))
+        assert np.allclose(relative_coordinates(system, a[None], b)[0], point)
+
+
+def test_table_values_respect_the_symmetries(arrowhead, msv, table_estimator):
+    """Grid values filled by symmetry equal direct solves up to the solver's local minima."""
+    table = table_estimator.table
+    points = table.grid_points()
+    ratios = []
+    for k in RNG.choice(len(points), 12, replace=False):
+        a, b = table_pair(arrowhead, points[k])
+        true = msv.geodesic(a, b).length
+        ratios.append(table.values.ravel()[k] / true if true > 1e-9 else 1.0)
+    assert np.all(np.array(ratios) <= 1 + 1e-6)  # never above a solve: d' is symmetric
+    assert np.median(ratios) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_table_estimator_error_is_measured_and_small(arrowhead, msv, table_estimator):
+    info = table_estimator.table.info
+    assert info["validation_pairs"] == TableGrid.coarse().validation_pairs
+    assert 0 < table_estimator.relative_error == info["p90_relative_error"] < 0.3
+    rng = np.random.default_rng(0)
+    errors = []
+    for _ in range(6):
+        a, b = random_pair(arrowhead, rng, 3.0)
+        errors.append(abs(table_estimator(a[None], b)[0] / msv.dist(a, b) - 1))
+    assert np.median(errors) < 0.2
+
+
+def test_the_table_comes_from_the_cache(arrowhead, msv, cache, table_estimator, monkeypatch):
+    def fail(*args, **kwargs):
+        raise AssertionError("the table was rebuilt")
+
+    monkeypatch.setattr(estimators_module, "build_table", fail)
+    again = make_estimator(arrowhead, msv, TableGrid.coarse(), cache, progress=False)
+    assert np.array_equal(again.table.values, table_estimator.table.values)
+
+
+def test_nearest_neighbour_query_on_5000_nodes_is_fast(arrowhead, msv, table_estimator):
+    space = load_scene("random_boxes").space(msv, estimator=table_estimator)
+    index = space.nearest_neighbors()
+    for _ in range(5000):
+        index.add(space.sample(RNG))
+    samples = [space.sample(RNG) for _ in range(50)]
+    started = time.perf_counter()
+    found = [index.nearest(q) for q in samples]
+    per_query = (time.perf_counter() - started) / len(samples)
+    assert per_query < 0.02  # target < 5 ms; loose here because the cores are shared
+    i, estimate = found[0]
+    assert estimate == pytest.approx(np.min(table_estimator(index.nodes, samples[0])))
+    assert i == int(np.argmin(table_estimator(index.nodes, samples[0])))
+
+
+def test_steer_truncates_by_metric_length(arrowhead, msv, table_estimator):
+    space = load_scene("random_boxes").space(msv, estimator=table_estimator)
+    a, b = np.array([0.0, 0.0, 0.0]), np.array([2.0, 1.0, 2.0])
+    edge = space.edge(a, b)
+    assert edge.length == pytest.approx(path_swept_volume(arrowhead, edge.path))
+    short = space.steer(a, b, 0.3)
+    assert not short.reached and short.length == pytest.approx(0.3)
+    assert path_swept_volume(arrowhead, short.path) == pytest.approx(0.3, rel=1e-6)
+    assert space.steer(a, b, 10.0) is edge and edge.reached
+    pieces = space.split(edge, 0.3)
+    assert sum(p.length for p in pieces) == pytest.approx(edge.length)
+    assert all(p.length <= 0.3 + 1e-9 for p in pieces) and pieces[-1].reached
+    for first, second in zip(pieces, pieces[1:]):
+        assert np.allclose(first.path[-1], second.path[0])
+    assert np.allclose(pieces[-1].path[-1], edge.path[-1])
+
+
+def test_unknown_systems_fall_back_to_refined_preselection():
+    arm = load_system("triple_pendulum")
+    estimator = make_estimator(arm, planning_metric(arm, "msv"))
+    assert np.isinf(estimator.relative_error)
+    space = MotionSpace(arm, planning_metric(arm, "msv"), estimator=estimator)
+    assert space.refine == 5
