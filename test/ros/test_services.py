@@ -12,6 +12,7 @@ from msv_planner.ros.conversions import joint_trajectory_to_path, multi_dof_traj
 from msv_planner.systems import load_system, wrap_angle
 from msv_planner_msgs.msg import ErrorCodes
 
+S, C = math.sin(0.4), math.cos(0.4)  # a rotation by 0.8 rad about z
 CASES = [
     # (model, metric, start, goal)
     ("rod", "msv", [0.0, 0.0, 0.0], [1.0, 0.5, 1.2]),
@@ -19,12 +20,8 @@ CASES = [
     ("arrowhead", "msv", [0.2, -0.1, 0.3], [-0.4, 0.6, -2.0]),
     ("double_pendulum", "msv", [0.0, 0.0], [1.0, -0.5]),
     ("double_pendulum", "riemannian", [0.0, 0.0], [1.0, -0.5]),
-    (
-        "rod3d",
-        "riemannian",
-        [0, 0, 0, 0, 0, 0, 1.0],
-        [1, 0.5, 0.2, 0, 0, math.sin(0.4), math.cos(0.4)],
-    ),
+    ("rod3d", "riemannian", [0, 0, 0, 0, 0, 0, 1.0], [1, 0.5, 0.2, 0, 0, S, C]),
+    ("rod3d", "msv", [0, 0, 0, 0, 0, 0, 1.0], [1, 0.5, 0.2, 0, 0, S, C]),
 ]
 
 
