@@ -10,6 +10,7 @@ from shapely import affinity
 from msv_planner.metric import path_swept_volume
 from msv_planner.planning import (
     RRT,
+    MotionSpace,
     PlanStatus,
     TableGrid,
     load_scene,
@@ -168,10 +169,19 @@ def test_unsolvable_problem_stops_at_its_time_limit(blocked):
     assert 0.5 <= report.planning_time < 0.8
 
 
-def test_should_stop_cancels_an_msv_query_quickly(blocked, msv_space):
+@pytest.mark.parametrize("tabulated", [True, False])
+def test_should_stop_cancels_an_msv_query_quickly(blocked, msv_space, tabulated):
+    space = MotionSpace(
+        msv_space.system,
+        msv_space.metric,
+        msv_space.lower,
+        msv_space.upper,
+        estimator=msv_space.estimator,
+        tabulated_edges=tabulated,
+    )
     started = time.perf_counter()
     report = solve(
-        blocked, msv_space, time_limit=60, should_stop=lambda: time.perf_counter() - started > 0.3
+        blocked, space, time_limit=60, should_stop=lambda: time.perf_counter() - started > 0.3
     )
     assert report.status is PlanStatus.CANCELLED
     assert time.perf_counter() - started < 0.3 + 0.2

@@ -15,9 +15,10 @@ from msv_planner.planning import (
     planning_metric,
 )
 from msv_planner.planning import estimators as estimators_module
-from msv_planner.planning.estimators import random_pair, relative_coordinates, table_pair
+from msv_planner.planning.estimators import random_pair
+from msv_planner.planning.relative import chart_line, relative_coordinates, table_pair
 from msv_planner.planning.table import GridTable, periodic_axis
-from msv_planner.systems import load_system
+from msv_planner.systems import load_system, wrap_angle
 
 RNG = np.random.default_rng(11)
 
@@ -89,6 +90,50 @@ def test_table_values_respect_the_symmetries(arrowhead, msv, table_estimator):
         ratios.append(table.values.ravel()[k] / true if true > 1e-9 else 1.0)
     assert np.all(np.array(ratios) <= 1 + 1e-6)  # never above a solve: d' is symmetric
     assert np.median(ratios) == pytest.approx(1.0, abs=1e-6)
+
+
+def test_tabulated_geodesics_match_their_lengths_and_ends(arrowhead, table_estimator):
+    """Paths filled through the symmetries still join their node's pair and sweep its d'."""
+    table = table_estimator.table
+    points = table.grid_points()
+    start, nominal = chart_line(arrowhead, points)
+    deviation, displacement = table.arrays["deviation"], table.arrays["displacement"]
+    fraction = np.linspace(0, 1, deviation.shape[1])[:, None]
+    for k in RNG.choice(len(points), 40, replace=False):
+        path = start[k] + fraction * displacement[k] + deviation[k]
+        end = path[-1] - start[k] - nominal[k]
+        assert np.allclose(end[:2], 0, atol=1e-9) and np.isclose(wrap_angle(end[2]), 0, atol=1e-9)
+        length = path_swept_volume(arrowhead, path) if np.ptp(path, axis=0).any() else 0.0
+        assert length == pytest.approx(table.values.ravel()[k], rel=1e-9, abs=1e-12)
+
+
+def test_blended_edges_join_the_pair_and_are_near_geodesic(arrowhead, msv, table_estimator):
+    rng = np.random.default_rng(1)
+    excess = []
+    for _ in range(8):
+        a, b = random_pair(arrowhead, rng, 2.0)
+        path, estimate = table_estimator.edge_path(a, b)
+        assert np.allclose(path[0], a)
+        end = path[-1] - b
+        assert np.allclose(end[:2], 0) and np.isclose(wrap_angle(end[2]), 0)
+        assert estimate == pytest.approx(table_estimator(a[None], b)[0])
+        excess.append(path_swept_volume(arrowhead, path) / msv.dist(a, b) - 1)
+    assert np.median(excess) < 0.1  # coarse test grid; the default grid gives ~1 %
+
+
+def test_space_uses_tabulated_edges_within_tolerance(arrowhead, msv, table_estimator):
+    space = MotionSpace(arrowhead, msv, estimator=table_estimator, edge_tolerance=0.05)
+    exact = MotionSpace(arrowhead, msv, estimator=table_estimator, tabulated_edges=False)
+    rng = np.random.default_rng(2)
+    for _ in range(6):
+        a, b = random_pair(arrowhead, rng, 2.0)
+        tabulated = space.stats["tabulated"]
+        edge = space.edge(a, b)
+        if space.stats["tabulated"] > tabulated:
+            assert edge.length <= 1.05 * table_estimator(a[None], b)[0] + 1e-6
+        assert edge.length <= exact.edge(a, b).length * 1.3
+    assert space.stats["tabulated"] + space.stats["solved"] == 6
+    assert exact.stats == {"tabulated": 0, "solved": 6}
 
 
 def test_table_estimator_error_is_measured_and_small(arrowhead, msv, table_estimator):

@@ -105,6 +105,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--time-limit", type=float, default=120.0, help="s per query")
     parser.add_argument("--ompl-seed", type=int, default=1)
+    parser.add_argument(
+        "--solved-edges", action="store_true", help="also MSV RRT with every edge a solved geodesic"
+    )
     parser.add_argument("--out", type=Path, default=Path("results/bench_ompl"))
     args = parser.parse_args(argv)
 
@@ -118,6 +121,7 @@ def main(argv: list[str] | None = None) -> None:
     configurations = [
         ("msv RRT", lambda s: runner.run(scene, "msv", s).report),
         ("msv RRT-Connect", lambda s: runner.run(scene, "msv", s, connect=True).report),
+        ("riemannian RRT (ours)", lambda s: runner.run(scene, "riemannian", s).report),
         ("ompl RRT (default range)", lambda s: ompl_trial(scene, "RRT", args.time_limit, None)),
         (
             "ompl RRT (range = our step)",
@@ -128,6 +132,14 @@ def main(argv: list[str] | None = None) -> None:
             lambda s: ompl_trial(scene, "RRTConnect", args.time_limit, None),
         ),
     ]
+    if args.solved_edges:
+        configurations.insert(
+            1,
+            (
+                "msv RRT, solved edges",
+                lambda s: runner.run(scene, "msv", s, solve_edges=True).report,
+            ),
+        )
     rows = []
     jobs = [(name, fn, seed) for name, fn in configurations for seed in range(args.seeds)]
     for name, fn, seed in tqdm(jobs, desc=f"bench width {args.width:g}", unit="run"):

@@ -63,13 +63,16 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--metrics", nargs="+", default=list(METRICS), choices=METRICS)
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--connect", action="store_true", help="RRT-Connect instead of RRT")
+    parser.add_argument("--solve-edges", action="store_true", help="no tabulated MSV edges")
+    parser.add_argument("--length", type=float, default=None, help="wall thickness (m)")
     parser.add_argument("--time-limit", type=float, default=None, help="s, default per scene")
     parser.add_argument("--max-nodes", type=int, default=None)
     parser.add_argument("--out", type=Path, default=Path("results/narrow_passage"))
     args = parser.parse_args(argv)
 
-    runner = TrialRunner(args.time_limit, args.max_nodes)
-    scenes = {w: load_scene("narrow_passage", tunnel_width=w) for w in args.widths}
+    runner = TrialRunner(args.time_limit, args.max_nodes, args.solve_edges)
+    extra = {} if args.length is None else {"tunnel_length": args.length}
+    scenes = {w: load_scene("narrow_passage", tunnel_width=w, **extra) for w in args.widths}
     jobs = [(w, m, s) for w in args.widths for m in args.metrics for s in range(args.seeds)]
     rows, trials = [], []
     for width, metric, seed in tqdm(jobs, desc="narrow passage", unit="run"):

@@ -50,6 +50,7 @@ class Trial:
     seed: int
     connect: bool
     report: PlanReport
+    edges: dict
 
     def row(self) -> dict:
         r = self.report
@@ -63,28 +64,48 @@ class Trial:
             "iterations": r.iterations,
             "time_s": round(r.planning_time, 4),
             "swept_volume": round(r.swept_volume, 5) if r.solved else "",
+            "edges_tabulated": self.edges.get("tabulated", 0),
+            "edges_solved": self.edges.get("solved", 0),
         }
 
 
 class TrialRunner:
-    """Runs queries, reusing one metric / motion space (and its d' table) per scene and metric."""
+    """Runs queries, reusing one metric / motion space (and its d' table) per scene and metric.
 
-    def __init__(self, time_limit: float | None = None, max_nodes: int | None = None) -> None:
+    ``solve_edges`` makes every MSV edge a solved geodesic (no tabulated edges).
+    """
+
+    def __init__(
+        self,
+        time_limit: float | None = None,
+        max_nodes: int | None = None,
+        solve_edges: bool = False,
+    ) -> None:
         self.time_limit, self.max_nodes = time_limit, max_nodes
-        self._spaces: dict[tuple[str, str], MotionSpace] = {}
+        self.solve_edges = solve_edges
+        self._spaces: dict[tuple, MotionSpace] = {}
 
-    def space(self, scene: Scene, metric_name: str) -> MotionSpace:
-        key = (scene.system.name, metric_name)
+    def space(self, scene: Scene, metric_name: str, solve_edges: bool | None = None) -> MotionSpace:
+        solve_edges = self.solve_edges if solve_edges is None else solve_edges
+        key = (scene.system.name, metric_name, solve_edges)
         if key not in self._spaces:
             metric = planning_metric(scene.system, metric_name)
-            self._spaces[key] = scene.space(metric)
+            self._spaces[key] = scene.space(metric, tabulated_edges=not solve_edges)
         space = self._spaces[key]
         lower, upper = scene.sampling_box()  # same system, maybe another workspace
         space.lower, space.upper = lower, upper
         return space
 
-    def run(self, scene: Scene, metric_name: str, seed: int, connect: bool = False) -> Trial:
-        space = self.space(scene, metric_name)
+    def run(
+        self,
+        scene: Scene,
+        metric_name: str,
+        seed: int,
+        connect: bool = False,
+        solve_edges: bool | None = None,
+    ) -> Trial:
+        space = self.space(scene, metric_name, solve_edges)
+        before = dict(space.stats)
         planner = scene.planner(space.metric, connect=connect, space=space)
         report = planner.solve(
             scene.start,
@@ -93,7 +114,8 @@ class TrialRunner:
             time_limit=self.time_limit or scene.settings.time_limit,
             max_nodes=self.max_nodes or scene.settings.max_nodes,
         )
-        return Trial(scene.name, metric_name, seed, connect, report)
+        edges = {k: v - before[k] for k, v in space.stats.items()}
+        return Trial(scene.name, metric_name, seed, connect, report, edges)
 
 
 def summarise(trials: list[Trial], keys=("scene", "metric", "planner")) -> list[dict]:
@@ -204,6 +226,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--metrics", nargs="+", default=list(METRICS), choices=METRICS)
     parser.add_argument("--seeds", type=int, default=5, help="seeds per scene and metric")
     parser.add_argument("--connect", action="store_true", help="RRT-Connect instead of RRT")
+    parser.add_argument("--solve-edges", action="store_true", help="no tabulated MSV edges")
     parser.add_argument("--time-limit", type=float, default=None, help="s, default per scene")
     parser.add_argument("--max-nodes", type=int, default=None, help="default per scene")
     parser.add_argument("--out", type=Path, default=Path("results/planning"))
@@ -211,7 +234,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
 
     scenes = [load_scene(name) for name in args.scenes]
-    runner = TrialRunner(args.time_limit, args.max_nodes)
+    runner = TrialRunner(args.time_limit, args.max_nodes, args.solve_edges)
     if args.calibrate:
         calibrate(scenes, runner)
         return

@@ -14,7 +14,8 @@ of milliseconds, so d' is read from a table of solved geodesics instead:
 Tables are built once per (body, grid, metric settings) with the metric's own solver, using the
 symmetries ``d'(a, b) = d'(b, a)`` and, when the bodies have one, a mirror symmetry, and cached to
 disk (:func:`msv_planner.planning.table.cache_dir`). Each table stores its relative error measured
-against fresh solves at random pairs (median and 90th percentile).
+against fresh solves at random pairs (median and 90th percentile), and the geodesic of every node,
+from which :meth:`TableEstimator.edge_path` blends approximate geodesics for steering.
 """
 
 from __future__ import annotations
@@ -25,6 +26,14 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm import tqdm
 
+from msv_planner.planning.relative import (
+    chart_circular,
+    chart_line,
+    relative_coordinates,
+    table_pair,
+    to_world,
+)
+from msv_planner.planning.symmetry import orbits
 from msv_planner.planning.table import (
     GridTable,
     cache_dir,
@@ -34,6 +43,7 @@ from msv_planner.planning.table import (
 )
 from msv_planner.systems import KinematicSystem, wrap_angle
 
+TABLE_FORMAT = 2  # bump when the stored arrays change (part of the cache key)
 DEFAULT_RADII = (0.0, 0.05, 0.15, 0.3, 0.5, 0.75, 1.0, 1.4, 2.0, 3.0, 4.5, 6.5, 9.0)  # m
 
 
@@ -86,26 +96,37 @@ class TableEstimator:
         """Estimated ``d'(node, q)`` for each row of ``nodes`` ``(N, nq)``, shape (N,)."""
         return self.table(relative_coordinates(self.system, nodes, q))
 
+    def edge_path(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float] | None:
+        """An approximate geodesic ``(M+1, nq)`` from ``a`` to ``b`` and the estimated d'.
 
-def relative_coordinates(system: KinematicSystem, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
-    """Table coordinates of the pairs ``(node, q)``, ``(N, 3)``.
-
-    SE(2): ``(r, phi, theta)`` of ``a^-1 b`` (translation in a's frame, polar). Arms:
-    ``(wrap(q1_b - q1_a), q_a[1:], q_b[1:])`` wrapped to ``[-pi, pi)``.
-    """
-    nodes = np.atleast_2d(nodes)
-    q = np.asarray(q, dtype=float)
-    if system.kind == "se2":
-        dx, dy = q[0] - nodes[:, 0], q[1] - nodes[:, 1]
-        c, s = np.cos(nodes[:, 2]), np.sin(nodes[:, 2])
-        x, y = c * dx + s * dy, -s * dx + c * dy
-        return np.c_[np.hypot(x, y), np.arctan2(y, x), wrap_angle(q[2] - nodes[:, 2])]
-    rest = nodes[:, 1:]
-    return np.c_[
-        wrap_angle(q[0] - nodes[:, 0]),
-        wrap_angle(rest),
-        np.broadcast_to(wrap_angle(q[1:]), rest.shape),
-    ]
+        The tabulated geodesics of the cell's corners are blended: the lift (winding of the
+        angles) of the heaviest corners is kept, their deviations from the straight chart line
+        are averaged with the interpolation weights, and the result is laid on the straight
+        chart line of the query, so the path ends exactly at ``b`` (up to 2 pi). None when the
+        table holds no paths.
+        """
+        if "deviation" not in self.table.arrays:
+            return None
+        point = relative_coordinates(self.system, a[None], b)
+        indices, weights, corners = self.table.cells(point)
+        indices, weights, corners = indices[0], weights[0], corners[0]
+        _, nominal = chart_line(self.system, corners)
+        circular = chart_circular(self.system)
+        shift = self.table.arrays["displacement"][indices] - nominal
+        lifts = np.where(circular, np.rint(shift / (2 * np.pi)), 0.0)
+        keys = [tuple(lift) for lift in lifts]
+        totals: dict[tuple, float] = {}
+        for key, weight in zip(keys, weights):
+            totals[key] = totals.get(key, 0.0) + weight
+        lift = max(totals, key=totals.get)
+        chosen = np.array([key == lift for key in keys])
+        blend = weights[chosen] / weights[chosen].sum()
+        deviation = np.tensordot(blend, self.table.arrays["deviation"][indices[chosen]], axes=1)
+        start, displacement = chart_line(self.system, point)
+        fraction = np.linspace(0.0, 1.0, len(deviation))[:, None]
+        chart = start + fraction * (displacement + 2 * np.pi * np.array(lift)) + deviation
+        estimate = float(np.dot(weights, self.table.values.ravel()[indices]))
+        return to_world(self.system, np.asarray(a, dtype=float), chart), estimate
 
 
 def supports_table(system: KinematicSystem) -> bool:
@@ -154,6 +175,7 @@ def table_path(system: KinematicSystem, metric, grid: TableGrid, directory=None)
         *[np.asarray(p) for p in placements],
         grid,
         settings,
+        TABLE_FORMAT,
     )
     return cache_dir(directory) / "estimators" / f"{system.name}-{key}.npz"
 
@@ -161,7 +183,11 @@ def table_path(system: KinematicSystem, metric, grid: TableGrid, directory=None)
 def build_table(
     system: KinematicSystem, metric, grid: TableGrid, workers: int = 2, progress: bool = True
 ) -> GridTable:
-    """Solve d' at one representative of each symmetry orbit of the grid and fill the table."""
+    """Solve the geodesic of one node per symmetry orbit of the grid; fill lengths and paths.
+
+    The table's ``arrays["displacement"]`` ``(nodes, nq)`` and ``arrays["deviation"]`` ``(nodes,
+    M+1, nq)`` hold each node's geodesic in chart form (see :mod:`msv_planner.planning.relative`).
+    """
     started = time.perf_counter()
     angles = periodic_axis(grid.angles)
     if system.kind == "se2":
@@ -171,43 +197,44 @@ def build_table(
         axes = (angles, angles, angles)
         periodic = (True, True, True)
     shape = tuple(len(a) for a in axes)
-    orbit = _orbit_labels(system, shape)
-    representatives = np.unique(orbit)
-    empty = GridTable(axes, periodic, np.zeros(shape))
-    points = empty.grid_points()[representatives]
+    roots, steps, copies = orbits(system, shape)
+    table = GridTable(axes, periodic, np.zeros(shape))
     solve = _Solver(system, metric)
-    bar = tqdm(total=len(points), desc=f"d' table {system.name}", disable=not progress, leave=False)
-    values = evaluate_points(solve, points, workers=workers, progress=bar.update)
+    bar = tqdm(total=len(roots), desc=f"d' table {system.name}", disable=not progress, leave=False)
+    solved = evaluate_points(
+        solve, table.grid_points()[roots], workers=workers, progress=bar.update
+    )
     bar.close()
-    lookup = np.zeros(orbit.max() + 1)
-    lookup[representatives] = values
-    table = GridTable(axes, periodic, lookup[orbit].reshape(shape))
-    table.info = {
-        "solves": len(points),
-        "build_time": time.perf_counter() - started,
-        "workers": workers,
+    values = np.zeros(table.values.size)
+    paths = np.zeros((table.values.size, (solved.shape[1] - 1) // system.nq, system.nq))
+    values[roots] = solved[:, 0]
+    paths[roots] = solved[:, 1:].reshape(len(roots), -1, system.nq)
+    for node, parent, path_map in steps:
+        values[node], paths[node] = values[parent], path_map(paths[parent])
+    for node, source in copies:
+        values[node], paths[node] = values[source], paths[source]
+    table.values = values.reshape(shape)
+    displacement = paths[:, -1] - paths[:, 0]
+    fraction = np.linspace(0.0, 1.0, paths.shape[1])[None, :, None]
+    table.arrays = {
+        "displacement": displacement,
+        "deviation": paths - paths[:, :1] - fraction * displacement[:, None, :],
     }
+    table.info = {"solves": len(roots), "build_time": time.perf_counter() - started}
     table.info.update(measure_error(system, metric, TableEstimator(system, table), grid))
     return table
 
 
 class _Solver:
-    """``grid point -> d'`` for the table (picklable-free: inherited by forked workers)."""
+    """``grid point -> [d', geodesic path (chart) flattened]`` (inherited by forked workers)."""
 
     def __init__(self, system: KinematicSystem, metric) -> None:
         self.system, self.metric = system, metric
 
-    def __call__(self, point: np.ndarray) -> float:
+    def __call__(self, point: np.ndarray) -> np.ndarray:
         a, b = table_pair(self.system, point)
-        return float(self.metric.geodesic(a, b).length)
-
-
-def table_pair(system: KinematicSystem, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """A configuration pair ``(a, b)`` whose table coordinates are ``point``."""
-    if system.kind == "se2":
-        r, phi, theta = point
-        return np.zeros(3), np.array([r * np.cos(phi), r * np.sin(phi), theta])
-    return np.array([0.0, point[1]]), np.array([point[0], point[2]])
+        result = self.metric.geodesic(a, b)
+        return np.r_[result.length, result.path.ravel()]
 
 
 def measure_error(system: KinematicSystem, metric, estimator, grid: TableGrid) -> dict:
@@ -236,64 +263,3 @@ def random_pair(
         r, phi = radius * np.sqrt(rng.uniform()), rng.uniform(-np.pi, np.pi)
         b[:2] = a[:2] + r * np.array([np.cos(phi), np.sin(phi)])
     return a, b
-
-
-# ---------------------------------------------------------------------- symmetries
-def _orbit_labels(system: KinematicSystem, shape: tuple[int, ...]) -> np.ndarray:
-    """Label of each flat grid index: the smallest flat index of its symmetry orbit."""
-    index = np.indices(shape).reshape(len(shape), -1).T
-    parent = np.arange(len(index))
-
-    def root(k: int) -> int:
-        while parent[k] != k:
-            parent[k] = parent[parent[k]]
-            k = parent[k]
-        return k
-
-    for image in _symmetry_maps(system, shape):
-        for k, target in enumerate(np.ravel_multi_index(tuple(image(index).T), shape)):
-            a, b = root(k), root(int(target))
-            parent[max(a, b)] = min(a, b)
-    return np.array([root(k) for k in range(len(index))])
-
-
-def _symmetry_maps(system: KinematicSystem, shape: tuple[int, ...]):
-    """Index maps of the grid that leave d' unchanged."""
-    n = shape[-1]
-    maps = []
-    if system.kind == "se2":
-        # d'(e, g) = d'(e, g^-1): (r, phi, theta) -> (r, phi - theta + pi, -theta)
-        maps.append(lambda i: np.c_[i[:, 0], (i[:, 1] - i[:, 2]) % n, (n - i[:, 2]) % n])
-        # r = 0: phi is meaningless
-        maps.append(lambda i: np.c_[i[:, 0], np.where(i[:, 0] == 0, 0, i[:, 1]), i[:, 2]])
-        if _mirror_symmetric(system, axis=1):  # (x, y, theta) -> (x, -y, -theta)
-            maps.append(lambda i: np.c_[i[:, 0], (n - i[:, 1]) % n, (n - i[:, 2]) % n])
-        if _mirror_symmetric(system, axis=0):  # (x, y, theta) -> (-x, y, -theta)
-            maps.append(lambda i: np.c_[i[:, 0], (n // 2 - i[:, 1]) % n, (n - i[:, 2]) % n])
-        return maps
-    # arms, (dq1, a2, b2): d'(a, b) = d'(b, a) -> (-dq1, b2, a2)
-    maps.append(lambda i: np.c_[(n - i[:, 0]) % n, i[:, 2], i[:, 1]])
-    if _mirror_symmetric(system, axis=1):  # q -> -q for the whole arm
-        maps.append(lambda i: (n - i) % n)
-    return maps
-
-
-def _mirror_symmetric(system: KinematicSystem, axis: int) -> bool:
-    """True when every body is symmetric under ``x_axis -> -x_axis`` in its frame (arms: axis 1,
-    joints on the x axes of their parents)."""
-    for body in system.bodies:
-        vertices = body.shape.vertices
-        flip = np.ones(vertices.shape[1])
-        flip[axis] = -1.0
-        mirrored = vertices * flip
-        distance = np.linalg.norm(vertices[:, None, :] - mirrored[None, :, :], axis=-1)
-        if not np.all(distance.min(axis=1) < 1e-9):
-            return False
-    if system.kind == "arm":
-        for j in range(1, system.model.njoints):
-            placement = system.model.jointPlacements[j]
-            if abs(placement.translation[1]) > 1e-9 or not np.allclose(
-                placement.rotation, np.eye(3)
-            ):
-                return False
-    return True

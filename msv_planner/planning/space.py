@@ -64,6 +64,17 @@ class MotionSpace:
     refine : int, optional
         Nearest-neighbour candidates re-ranked with true distances; default 0 when the estimator
         has a measured error (a table, or exact) and 5 when its error is unknown.
+    tabulated_edges : bool
+        Use the estimator's tabulated geodesics (``estimator.edge_path``) as edges when their
+        exact swept volume is within ``edge_tolerance`` of the tabulated d'; otherwise, or when
+        False, every edge is a geodesic solved by the metric.
+    edge_tolerance : float
+        Relative excess over the tabulated d' accepted for a tabulated edge.
+
+    Attributes
+    ----------
+    stats : dict
+        Counts of edges taken from the table ("tabulated") and solved by the metric ("solved").
     """
 
     def __init__(
@@ -74,6 +85,8 @@ class MotionSpace:
         upper=None,
         estimator=None,
         refine: int | None = None,
+        tabulated_edges: bool = True,
+        edge_tolerance: float = 0.03,
     ) -> None:
         self.system = system
         self.metric = metric
@@ -86,6 +99,9 @@ class MotionSpace:
         self.refine = 0 if error == 0.0 else int(refine)
         self._memo: OrderedDict[bytes, Edge] = OrderedDict()
         self._swept = getattr(metric, "name", "") == "msv"
+        self.tabulated_edges = bool(tabulated_edges) and hasattr(self.estimator, "edge_path")
+        self.edge_tolerance = float(edge_tolerance)
+        self.stats = {"tabulated": 0, "solved": 0}
 
     @property
     def metric_name(self) -> str:
@@ -109,17 +125,34 @@ class MotionSpace:
 
     # ------------------------------------------------------------------ edges
     def edge(self, a: np.ndarray, b: np.ndarray) -> Edge:
-        """The metric's geodesic from ``a`` to ``b`` as an :class:`Edge`."""
+        """The metric's geodesic from ``a`` to ``b`` as an :class:`Edge` (see ``tabulated_edges``)."""
         key = np.r_[a, b].tobytes()
         if key in self._memo:
             self._memo.move_to_end(key)
             return self._memo[key]
-        result = self.metric.geodesic(a, b)
-        edge = Edge(result.path, self.cumulative_length(result.path), True, bool(result.success))
+        edge = self._tabulated_edge(a, b) if self.tabulated_edges else None
+        if edge is None:
+            result = self.metric.geodesic(a, b)
+            edge = Edge(
+                result.path, self.cumulative_length(result.path), True, bool(result.success)
+            )
+            self.stats["solved"] += 1
+        else:
+            self.stats["tabulated"] += 1
         self._memo[key] = edge
         if len(self._memo) > MEMO_SIZE:
             self._memo.popitem(last=False)
         return edge
+
+    def _tabulated_edge(self, a: np.ndarray, b: np.ndarray) -> Edge | None:
+        found = self.estimator.edge_path(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+        if found is None:
+            return None
+        path, estimate = found
+        cumulative = self.cumulative_length(path)
+        if cumulative[-1] > (1.0 + self.edge_tolerance) * estimate + 1e-6:
+            return None
+        return Edge(path, cumulative)
 
     def steer(self, a: np.ndarray, b: np.ndarray, step: float) -> Edge:
         """From ``a`` toward ``b`` along the geodesic, for at most ``step`` metric units."""

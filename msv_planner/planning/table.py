@@ -48,12 +48,15 @@ class GridTable:
     values : ndarray, shape ``tuple(len(a) for a in axes)``
     info : dict
         Free metadata (build time, measured errors, ...), JSON-serialisable.
+    arrays : dict of ndarray
+        Extra per-node data, first axis in the flat (C) order of the nodes (e.g. geodesic paths).
     """
 
     axes: tuple[np.ndarray, ...]
     periodic: tuple[bool, ...]
     values: np.ndarray
     info: dict = field(default_factory=dict)
+    arrays: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         shape = tuple(len(a) for a in self.axes)
@@ -62,36 +65,52 @@ class GridTable:
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
         """Interpolated values at ``points`` ``(N, dim)``, shape ``(N,)``."""
+        indices, weights, _ = self.cells(points)
+        return np.sum(weights * self.values.ravel()[indices], axis=1)
+
+    def cells(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The ``2^dim`` grid nodes around each point and their multilinear weights.
+
+        Returns
+        -------
+        indices : ndarray of int, shape (N, 2^dim)
+            Flat indices of the corner nodes (C order).
+        weights : ndarray, shape (N, 2^dim)
+            Interpolation weights (sum 1; beyond the last node of a non-periodic axis the
+            weights extrapolate linearly and may be negative).
+        coordinates : ndarray, shape (N, 2^dim, dim)
+            Coordinates of each corner, periodic axes unwrapped to lie next to the point.
+        """
         points = np.atleast_2d(points)
-        lower_idx, upper_idx, fractions = [], [], []
+        lower, fractions, spacing = [], [], []
         for d, (axis, periodic) in enumerate(zip(self.axes, self.periodic)):
-            n = len(axis)
             x = points[:, d]
             if periodic:
                 u = (x - axis[0]) / (axis[1] - axis[0])
-                base = np.floor(u)
-                i0 = base.astype(int) % n
-                lower_idx.append(i0)
-                upper_idx.append((i0 + 1) % n)
-                fractions.append(u - base)
+                lower.append(np.floor(u).astype(int))
+                fractions.append(u - np.floor(u))
+                spacing.append(np.full(len(x), axis[1] - axis[0]))
             else:
-                i0 = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, n - 2)
-                lower_idx.append(i0)
-                upper_idx.append(i0 + 1)
-                fractions.append(np.maximum((x - axis[i0]) / (axis[i0 + 1] - axis[i0]), 0.0))
-        out = np.zeros(len(points))
-        for corner in range(2 ** len(self.axes)):
-            weight = np.ones(len(points))
+                i0 = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, len(axis) - 2)
+                lower.append(i0)
+                spacing.append(axis[i0 + 1] - axis[i0])
+                fractions.append(np.maximum((x - axis[i0]) / spacing[-1], 0.0))
+        count, dim = 2 ** len(self.axes), len(self.axes)
+        indices = np.empty((len(points), count), dtype=int)
+        weights = np.ones((len(points), count))
+        coordinates = np.empty((len(points), count, dim))
+        for corner in range(count):
             index = []
-            for d in range(len(self.axes)):
-                if corner >> d & 1:
-                    weight = weight * fractions[d]
-                    index.append(upper_idx[d])
-                else:
-                    weight = weight * (1.0 - fractions[d])
-                    index.append(lower_idx[d])
-            out += weight * self.values[tuple(index)]
-        return out
+            for d, (axis, periodic) in enumerate(zip(self.axes, self.periodic)):
+                bit = corner >> d & 1
+                weights[:, corner] *= fractions[d] if bit else 1.0 - fractions[d]
+                i = lower[d] + bit
+                coordinates[:, corner, d] = (
+                    points[:, d] + (bit - fractions[d]) * spacing[d] if periodic else axis[i]
+                )
+                index.append(i % len(axis))
+            indices[:, corner] = np.ravel_multi_index(tuple(index), self.values.shape)
+        return indices, weights, coordinates
 
     def grid_points(self) -> np.ndarray:
         """All grid nodes, ``(prod(shape), dim)`` in C order (matching ``values.ravel()``)."""
@@ -103,6 +122,7 @@ class GridTable:
         """Write the table to ``path`` (.npz), atomically."""
         path.parent.mkdir(parents=True, exist_ok=True)
         arrays = {f"axis{d}": a for d, a in enumerate(self.axes)}
+        arrays.update({f"array_{k}": v for k, v in self.arrays.items()})
         tmp = path.with_suffix(".tmp.npz")
         np.savez(
             tmp,
@@ -119,7 +139,8 @@ class GridTable:
         with np.load(path) as data:
             periodic = tuple(bool(p) for p in data["periodic"])
             axes = tuple(data[f"axis{d}"] for d in range(len(periodic)))
-            return cls(axes, periodic, data["values"], json.loads(str(data["info"])))
+            arrays = {k[6:]: data[k] for k in data.files if k.startswith("array_")}
+            return cls(axes, periodic, data["values"], json.loads(str(data["info"])), arrays)
 
 
 def cache_key(*parts: object) -> str:
@@ -134,33 +155,33 @@ def cache_key(*parts: object) -> str:
 
 
 # ---------------------------------------------------------------------- parallel evaluation
-_WORKER_FN: Callable[[np.ndarray], float] | None = None
+_WORKER_FN: Callable[[np.ndarray], float | np.ndarray] | None = None
 
 
-def _init_worker(fn: Callable[[np.ndarray], float]) -> None:
+def _init_worker(fn: Callable[[np.ndarray], float | np.ndarray]) -> None:
     global _WORKER_FN
     _WORKER_FN = fn
 
 
-def _run_chunk(points: np.ndarray) -> list[float]:
+def _run_chunk(points: np.ndarray) -> list:
     assert _WORKER_FN is not None
     return [_WORKER_FN(p) for p in points]
 
 
 def evaluate_points(
-    fn: Callable[[np.ndarray], float],
+    fn: Callable[[np.ndarray], float | np.ndarray],
     points: Sequence[np.ndarray],
     workers: int = 2,
     progress: Callable[[int], None] | None = None,
     chunk: int = 8,
 ) -> np.ndarray:
-    """``[fn(p) for p in points]``, over ``workers`` forked processes (``fn`` is inherited).
+    """``np.array([fn(p) for p in points])`` over ``workers`` forked processes (``fn`` inherited).
 
     ``progress(k)`` is called with the number of points finished in each completed chunk.
     """
     points = np.asarray(points, dtype=float)
     chunks = [points[i : i + chunk] for i in range(0, len(points), chunk)]
-    results: list[float] = []
+    results: list = []
     if workers <= 1 or len(chunks) <= 1:
         for part in chunks:
             results.extend(fn(p) for p in part)
