@@ -79,7 +79,8 @@ def paper_style_geodesic(
                 path, status = np.asarray(solution.value(q)).T, opti.stats()["return_status"]
                 opti.set_initial(q, solution.value(q))
                 opti.set_initial(w, solution.value(w))
-            length = path_swept_volume(system, metric._from_chart(a, path))
+            # Arms: the chart is the joint space; free bodies: the action is left invariant.
+            length = path_swept_volume(system, path)
             if status in CONVERGED and length < best[0]:
                 best = (length, path)
     return best
