@@ -5,6 +5,8 @@ The baseline is eq. (EM) as written: unknowns ``q_0..q_M`` and ``w_0..w_{M-1}``,
 ``Opti`` problem (and IPOPT instance) per pair, the same M, the same lifts, the same initial guesses
 (straight line plus the same perturbations) and the same smoothing continuation. Both sides are
 measured in the same run, on the same pairs; d' of each is the exact action of its returned path.
+The d' excess (ours / baseline - 1, negative = ours shorter) is averaged over the pairs where the
+baseline converged for at least one guess; the others are counted as "baseline failed".
 
     python -m msv_planner.experiments.bench_geodesic --pairs 50
 """
@@ -116,11 +118,13 @@ def main(argv: list[str] | None = None) -> None:
             started = time.perf_counter()
             baseline, _ = paper_style_geodesic(metric, a, b)
             theirs.append(time.perf_counter() - started)
-            excess.append(result.length / baseline - 1)
+            excess.append(result.length / baseline - 1)  # -1 when the baseline failed (inf)
         ratio = np.median(theirs) / np.median(ours)
+        converged = np.array(excess) > -1
         print(
             f"{name:16s} {1000 * np.median(ours):9.1f} {1000 * np.median(theirs):15.1f} "
-            f"{ratio:8.1f}x {100 * np.mean(excess):+14.3f}%"
+            f"{ratio:8.1f}x {100 * np.mean(np.array(excess)[converged]):+14.3f}% "
+            f"{int((~converged).sum()):9d} of {args.pairs}"
         )
 
 
