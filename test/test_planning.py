@@ -132,10 +132,12 @@ def test_msv_rrt_connect_path_is_collision_free(wide, msv_space):
     assert report.metric == "msv"
 
 
-def test_msv_rrt_steps_are_at_most_the_step_size(msv_space, wide):
+def test_msv_rrt_is_reproducible_and_steps_are_at_most_the_step_size(msv_space, wide):
     scene = load_scene("narrow_passage", start=[-2.0, 0.0, 0.0], goal=[-2.0, 1.5, 1.0])
     report = solve(scene, msv_space, seed=1, time_limit=60)
     assert report.solved, report.message
+    again = solve(scene, msv_space, seed=1, time_limit=60)
+    assert again.nodes == report.nodes and np.array_equal(again.path, report.path)
     assert_ends(scene, report.path)
     assert_collision_free(scene, report.path)
     tree = report.trees[0]
@@ -215,3 +217,18 @@ def test_bad_start_goal_or_settings_raise(wide, riemannian_space):
         RRT(riemannian_space, wide.checker(), step_size=0.0)
     with pytest.raises(ValueError, match="time_limit"):
         planner.solve(wide.start, wide.goal, time_limit=0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("metric", ["msv", "riemannian"])
+@pytest.mark.parametrize(
+    "name", ["random_boxes", "narrow_passage", "crossroad", "arm_cluttered", "arm_tight"]
+)
+def test_every_shipped_scene_is_solved(name, metric):
+    """Default tables (built and cached on first use: minutes), RRT, one seed per scene."""
+    scene = load_scene(name)
+    space = scene.space(planning_metric(scene.system, metric))
+    report = solve(scene, space, seed=0, time_limit=300)
+    assert report.solved, report.message
+    assert_ends(scene, report.path)
+    assert_collision_free(scene, report.path)

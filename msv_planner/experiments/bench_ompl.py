@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from msv_planner.experiments.planning import TrialRunner, print_table, write_csv
+from msv_planner.experiments.planning import CsvLog, TrialRunner, print_table, write_csv
 from msv_planner.metric import RiemannianMetric
 from msv_planner.planning import Scene, load_scene
 
@@ -142,17 +142,18 @@ def main(argv: list[str] | None = None) -> None:
         )
     rows = []
     jobs = [(name, fn, seed) for name, fn in configurations for seed in range(args.seeds)]
-    for name, fn, seed in tqdm(jobs, desc=f"bench width {args.width:g}", unit="run"):
-        result = fn(seed)
-        if not isinstance(result, dict):
-            result = {
-                "status": result.status.value,
-                "nodes": result.nodes,
-                "time_s": round(result.planning_time, 4),
-                "range": scene.settings.step_size["msv"],
-            }
-        rows.append({"planner": name, "seed": seed, "width": args.width, **result})
-    write_csv(args.out / "runs.csv", rows)
+    with CsvLog(args.out / "runs.csv") as log:
+        for name, fn, seed in tqdm(jobs, desc=f"bench width {args.width:g}", unit="run"):
+            result = fn(seed)
+            if not isinstance(result, dict):
+                result = {
+                    "status": result.status.value,
+                    "nodes": result.nodes,
+                    "time_s": round(result.planning_time, 4),
+                    "range": scene.settings.step_size[result.metric],
+                }
+            rows.append({"planner": name, "seed": seed, "width": args.width, **result})
+            log.write(rows[-1])
     summary = summary_rows(rows)
     write_csv(args.out / "summary.csv", summary)
     print(f"narrow passage, tunnel width {args.width:g} m, time limit {args.time_limit:g} s")

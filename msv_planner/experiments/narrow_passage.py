@@ -19,6 +19,7 @@ from tqdm import tqdm
 
 from msv_planner.experiments.planning import (
     METRICS,
+    CsvLog,
     TrialRunner,
     print_table,
     summarise,
@@ -75,12 +76,13 @@ def main(argv: list[str] | None = None) -> None:
     scenes = {w: load_scene("narrow_passage", tunnel_width=w, **extra) for w in args.widths}
     jobs = [(w, m, s) for w in args.widths for m in args.metrics for s in range(args.seeds)]
     rows, trials = [], []
-    for width, metric, seed in tqdm(jobs, desc="narrow passage", unit="run"):
-        trial = runner.run(scenes[width], metric, seed, args.connect)
-        trial.scene = f"width={width:g}"
-        trials.append(trial)
-        rows.append({"width": width, **trial.row()})
-    write_csv(args.out / "runs.csv", rows)
+    with CsvLog(args.out / "runs.csv") as log:
+        for width, metric, seed in tqdm(jobs, desc="narrow passage", unit="run"):
+            trial = runner.run(scenes[width], metric, seed, args.connect)
+            trial.scene = f"width={width:g}"
+            trials.append(trial)
+            rows.append({"width": width, **trial.row()})
+            log.write(rows[-1])
     summary = summarise(trials)
     for row in summary:
         row["width"] = float(row.pop("scene").split("=")[1])

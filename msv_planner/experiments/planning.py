@@ -148,11 +148,31 @@ def summarise(trials: list[Trial], keys=("scene", "metric", "planner")) -> list[
 
 def write_csv(path: Path, rows: list[dict]) -> None:
     """Write dict rows (same keys) to ``path``."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    with CsvLog(path) as log:
+        for row in rows:
+            log.write(row)
+
+
+class CsvLog:
+    """A CSV file written row by row and flushed, so long runs can be inspected while they go."""
+
+    def __init__(self, path: Path) -> None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self._handle = path.open("w", newline="")
+        self._writer: csv.DictWriter | None = None
+
+    def write(self, row: dict) -> None:
+        if self._writer is None:
+            self._writer = csv.DictWriter(self._handle, fieldnames=list(row))
+            self._writer.writeheader()
+        self._writer.writerow(row)
+        self._handle.flush()
+
+    def __enter__(self) -> CsvLog:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self._handle.close()
 
 
 def print_table(rows: list[dict], columns: list[str]) -> None:
@@ -240,9 +260,10 @@ def main(argv: list[str] | None = None) -> None:
         return
     jobs = [(s, m, seed) for s in scenes for m in args.metrics for seed in range(args.seeds)]
     trials = []
-    for scene, metric, seed in tqdm(jobs, desc="planning", unit="run"):
-        trials.append(runner.run(scene, metric, seed, args.connect))
-    write_csv(args.out / "runs.csv", [t.row() for t in trials])
+    with CsvLog(args.out / "runs.csv") as log:
+        for scene, metric, seed in tqdm(jobs, desc="planning", unit="run"):
+            trials.append(runner.run(scene, metric, seed, args.connect))
+            log.write(trials[-1].row())
     summary = summarise(trials)
     write_csv(args.out / "summary.csv", summary)
     planning_figure(args.out / "figure.png", scenes, trials)

@@ -114,7 +114,7 @@ class MotionSpace:
         return self.system.random_configuration(rng, self.lower, self.upper)
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> float:
-        """The metric's distance (MSV: the length of a solved geodesic, reused by :meth:`edge`)."""
+        """The metric's distance (MSV: the length of :meth:`edge`, tabulated or solved)."""
         if not self._swept:
             return float(self.metric.dist(a, b))
         return self.edge(a, b).length
