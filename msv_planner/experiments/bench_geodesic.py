@@ -100,14 +100,13 @@ def main(argv: list[str] | None = None) -> None:
         f"M = {args.steps}, {args.pairs} random pairs per system, medians; both measured in this run"
     )
     print(
-        f"{'system':16s} {'ours ms':>9s} {'paper-style ms':>15s} {'speed-up':>9s} {'d-prime excess':>15s}"
+        f"{'system':16s} {'ours ms':>9s} {'paper-style ms':>15s} {'speed-up':>9s} "
+        f"{'d-prime excess':>15s} {'baseline failed':>16s}"
     )
     for name in args.systems:
         system = load_system(name)
         metric = SweptVolumeMetric(system, steps=args.steps)
-        metric.geodesic(
-            system.neutral(), system.neutral() + 0.1
-        )  # build the NLP outside the timing
+        metric.geodesic(system.neutral(), system.neutral() + 0.1)  # build the NLPs before timing
         rng = np.random.default_rng(42)
         ours, theirs, excess = [], [], []
         for _ in range(args.pairs):
