@@ -82,5 +82,7 @@ class ShootingProblem:
         params = np.r_[start, goal, eps, reg]
         solution = self._solver(x0=guess[1:-1].ravel(), p=params, lbx=self._lower, ubx=self._upper)
         stats = self._solver.stats()
-        interior = np.asarray(solution["x"]).reshape(self.steps - 1, self.dimension)
+        # IPOPT relaxes bounds by ~1e-8: clip so the path validates against the joint limits.
+        interior = np.clip(np.asarray(solution["x"]).ravel(), self._lower, self._upper)
+        interior = interior.reshape(self.steps - 1, self.dimension)
         return np.vstack([start, interior, goal]), stats["return_status"], stats["iter_count"]

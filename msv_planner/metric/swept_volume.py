@@ -15,7 +15,9 @@ Defaults and why:
 - lifts: for each circular coordinate the short way and the long way round (2^k lifts for k
   circular coordinates; joints with limits keep only the lifts inside their limits). Every
   (lift, guess) pair is screened by the first continuation stage on a coarse problem
-  (``SCREENING_STEPS``); only the ``refine`` best are resampled to M and solved in full.
+  (``SCREENING_STEPS``); only the ``refine`` best are resampled to M and solved in full. With more
+  than ``MAX_SCREENED_LIFTS`` lifts (a UR5 has up to 64) only those whose straight line sweeps
+  least are screened: a heuristic, unlike the exhaustive search of the planar systems.
 - rigid bodies use left invariance: the problem solved is always ``e -> a^-1 b``. SE(3) bodies use
   the chart ``[p, rotation vector]`` of ``shooting_se3.py``; their two lifts are the rotation turned
   the short way and the long way (``|r| -> 2 pi - |r|`` about the opposite axis).
@@ -38,6 +40,7 @@ from msv_planner.metric.shooting import CONVERGED, ShootingProblem
 from msv_planner.systems import KinematicSystem
 
 SMOOTHING_SCHEDULE = ((1e-1, 1e-2), (1e-2, 1e-4), (1e-3, 0.0))  # (eps / s_ref, reg)
+MAX_SCREENED_LIFTS = 8  # more lifts than this are pre-ranked by their straight line's sweep
 SCREENING_STEPS = 6  # M of the coarse problem on which every (lift, guess) pair is screened
 
 
@@ -103,7 +106,7 @@ class SweptVolumeMetric:
         rng = np.random.default_rng(self.seed)
         screen = self._problem(min(SCREENING_STEPS, steps))
         candidates = []
-        for goal in self._lifts(start_chart, goal_chart):
+        for goal in self._ranked_lifts(start_chart, goal_chart, screen.steps):
             line = self._chart_line(start_chart, goal, screen.steps)
             scale = self._reference_speed(line)
             for name, guess in self._guesses(line, rng):
@@ -172,6 +175,15 @@ class SweptVolumeMetric:
             q[2] = a[2] + g[2]  # keep theta continuous (the lift)
             out.append(q)
         return np.array(out)
+
+    def _ranked_lifts(self, start: np.ndarray, goal: np.ndarray, steps: int) -> list[np.ndarray]:
+        """The lifts to screen: all of them, or the ``MAX_SCREENED_LIFTS`` whose straight line
+        sweeps least when there are more (a 6-joint arm with 4 pi ranges has up to 64)."""
+        lifts = list(self._lifts(start, goal))
+        if len(lifts) <= MAX_SCREENED_LIFTS:
+            return lifts
+        sweep = [self._action(self._chart_line(start, lifted, steps)) for lifted in lifts]
+        return [lifts[i] for i in np.argsort(sweep)[:MAX_SCREENED_LIFTS]]
 
     def _lifts(self, start: np.ndarray, goal: np.ndarray):
         """Lifted goals: the short and the long way round each circular coordinate (SE(3): rotation)."""
