@@ -22,7 +22,13 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from msv_planner.experiments.planning import CsvLog, TrialRunner, print_table, write_csv
+from msv_planner.experiments.planning import (
+    CsvLog,
+    TrialRunner,
+    print_table,
+    summarise_rows,
+    write_csv,
+)
 from msv_planner.metric import RiemannianMetric
 from msv_planner.planning import Scene, load_scene
 
@@ -78,27 +84,6 @@ def ompl_trial(scene: Scene, planner_name: str, time_limit: float, step: float |
     }
 
 
-def summary_rows(rows: list[dict]) -> list[dict]:
-    """Per planner: success rate, mean / median nodes and wall time."""
-    out = []
-    for name in dict.fromkeys(r["planner"] for r in rows):
-        group = [r for r in rows if r["planner"] == name]
-        nodes = np.array([r["nodes"] for r in group], dtype=float)
-        times = np.array([r["time_s"] for r in group], dtype=float)
-        out.append(
-            {
-                "planner": name,
-                "runs": len(group),
-                "success_rate": round(np.mean([r["status"] == "exact" for r in group]), 3),
-                "mean_nodes": round(float(nodes.mean()), 1),
-                "median_nodes": float(np.median(nodes)),
-                "mean_time_s": round(float(times.mean()), 3),
-                "median_time_s": round(float(np.median(times)), 3),
-            }
-        )
-    return out
-
-
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--width", type=float, default=0.68, help="tunnel width (m)")
@@ -107,6 +92,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--ompl-seed", type=int, default=1)
     parser.add_argument(
         "--solved-edges", action="store_true", help="also MSV RRT with every edge a solved geodesic"
+    )
+    parser.add_argument(
+        "--planners", nargs="+", default=None, help="keep planners whose name contains one of these"
     )
     parser.add_argument("--out", type=Path, default=Path("results/bench_ompl"))
     args = parser.parse_args(argv)
@@ -140,6 +128,8 @@ def main(argv: list[str] | None = None) -> None:
                 lambda s: runner.run(scene, "msv", s, solve_edges=True).report,
             ),
         )
+    if args.planners:
+        configurations = [c for c in configurations if any(p in c[0] for p in args.planners)]
     rows = []
     jobs = [(name, fn, seed) for name, fn in configurations for seed in range(args.seeds)]
     with CsvLog(args.out / "runs.csv") as log:
@@ -154,7 +144,7 @@ def main(argv: list[str] | None = None) -> None:
                 }
             rows.append({"planner": name, "seed": seed, "width": args.width, **result})
             log.write(rows[-1])
-    summary = summary_rows(rows)
+    summary = summarise_rows(rows, ("planner",))
     write_csv(args.out / "summary.csv", summary)
     print(f"narrow passage, tunnel width {args.width:g} m, time limit {args.time_limit:g} s")
     print_table(summary, list(summary[0]))

@@ -27,11 +27,14 @@ from msv_planner.systems import load_system
 BANDS = ((0.0, 0.5), (0.5, 2.0), (2.0, np.inf))  # d' bands, m^2
 
 
+RADII = (0.5, 2.0, 4.0)  # m, SE(2) pairs are drawn within each radius in turn
+
+
 def pair_errors(system, metric, estimator, pairs: int, rng) -> list[dict]:
-    """Estimate vs solved d' on random pairs (SE(2) positions within 4 m of each other)."""
+    """Estimate vs solved d' on random pairs (SE(2): positions within 0.5, 2 or 4 m in turn)."""
     rows = []
-    for _ in tqdm(range(pairs), desc=f"pairs {system.name}", unit="pair", leave=False):
-        a, b = random_pair(system, rng, 4.0)
+    for k in tqdm(range(pairs), desc=f"pairs {system.name}", unit="pair", leave=False):
+        a, b = random_pair(system, rng, RADII[k % len(RADII)])
         result = metric.geodesic(a, b)
         estimate = float(estimator(a[None], b)[0])
         rows.append(

@@ -119,30 +119,35 @@ class TrialRunner:
 
 
 def summarise(trials: list[Trial], keys=("scene", "metric", "planner")) -> list[dict]:
-    """Per group: success rate, mean / median nodes and time, mean swept volume of solved runs."""
+    """:func:`summarise_rows` of the trials' rows."""
+    return summarise_rows([t.row() for t in trials], keys)
+
+
+def summarise_rows(rows: list[dict], keys: tuple[str, ...]) -> list[dict]:
+    """Per group of ``keys``: success rate, mean / median nodes and wall time, and the mean swept
+    volume of the solved runs (when the rows have one). Failed runs count with their nodes and
+    time at the limit."""
     groups: dict[tuple, list[dict]] = {}
-    for trial in trials:
-        row = trial.row()
+    for row in rows:
         groups.setdefault(tuple(row[k] for k in keys), []).append(row)
     out = []
-    for key, rows in groups.items():
-        solved = [r for r in rows if r["status"] == "exact"]
-        nodes = np.array([r["nodes"] for r in rows], dtype=float)
-        times = np.array([r["time_s"] for r in rows], dtype=float)
-        out.append(
-            {
-                **dict(zip(keys, key)),
-                "runs": len(rows),
-                "success_rate": round(len(solved) / len(rows), 3),
-                "mean_nodes": round(float(nodes.mean()), 1),
-                "median_nodes": float(np.median(nodes)),
-                "mean_time_s": round(float(times.mean()), 3),
-                "median_time_s": round(float(np.median(times)), 3),
-                "mean_swept_volume": round(float(np.mean([r["swept_volume"] for r in solved])), 4)
-                if solved
-                else "",
-            }
-        )
+    for key, group in groups.items():
+        solved = [r for r in group if r["status"] == "exact"]
+        nodes = np.array([r["nodes"] for r in group], dtype=float)
+        times = np.array([r["time_s"] for r in group], dtype=float)
+        entry = {
+            **dict(zip(keys, key)),
+            "runs": len(group),
+            "success_rate": round(len(solved) / len(group), 3),
+            "mean_nodes": round(float(nodes.mean()), 1),
+            "median_nodes": float(np.median(nodes)),
+            "mean_time_s": round(float(times.mean()), 3),
+            "median_time_s": round(float(np.median(times)), 3),
+        }
+        if "swept_volume" in group[0]:
+            volumes = [r["swept_volume"] for r in solved]
+            entry["mean_swept_volume"] = round(float(np.mean(volumes)), 4) if solved else ""
+        out.append(entry)
     return out
 
 

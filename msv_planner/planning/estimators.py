@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
@@ -140,7 +141,7 @@ def make_estimator(
     system: KinematicSystem,
     metric,
     grid: TableGrid | None = None,
-    directory=None,
+    directory: str | Path | None = None,
     workers: int = 2,
     progress: bool = True,
 ):
@@ -163,7 +164,9 @@ def make_estimator(
     return TableEstimator(system, table)
 
 
-def table_path(system: KinematicSystem, metric, grid: TableGrid, directory=None):
+def table_path(
+    system: KinematicSystem, metric, grid: TableGrid, directory: str | Path | None = None
+) -> Path:
     """Cache file of the table of ``(system bodies, joint placements, grid, metric settings)``."""
     settings = [
         getattr(metric, k, None) for k in ("name", "steps", "perturbations", "refine", "seed")

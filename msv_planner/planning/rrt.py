@@ -12,6 +12,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
+from typing import Protocol
 
 import numpy as np
 
@@ -19,6 +20,16 @@ from msv_planner.metric import path_swept_volume
 from msv_planner.planning.space import Edge, MotionSpace
 
 ProgressFn = Callable[[int, float, float], None]  # (nodes, elapsed s, best distance to goal)
+
+
+class ValidityChecker(Protocol):
+    """What the planner needs from a checker (see :mod:`msv_planner.planning.collision`)."""
+
+    def explain(self, q: np.ndarray) -> str | None:
+        """Why ``q`` is invalid, or None when it is valid."""
+
+    def motion_valid(self, path: np.ndarray) -> bool:
+        """True when the motion along ``path`` ``(K, nq)`` is valid."""
 
 
 class PlanStatus(StrEnum):
@@ -121,7 +132,7 @@ class RRT:
     Parameters
     ----------
     space : MotionSpace
-    checker : object
+    checker : ValidityChecker
         ``explain(q) -> str | None`` (why ``q`` is invalid) and ``motion_valid(path) -> bool``.
     step_size : float
         Longest edge, in the metric's units (m^2 of swept area for MSV on planar systems).
@@ -134,7 +145,7 @@ class RRT:
     def __init__(
         self,
         space: MotionSpace,
-        checker,
+        checker: ValidityChecker,
         step_size: float,
         goal_bias: float = 0.05,
         connect: bool = False,
@@ -161,6 +172,8 @@ class RRT:
         progress_period: float = 0.1,
     ) -> PlanReport:
         """Plan from ``start`` to ``goal``; deterministic for a given ``seed`` (up to the limits).
+
+        One query at a time per planner (the query state lives on the planner while it runs).
 
         ``should_stop`` is called every iteration (and between the pieces of a connection), so
         cancellation takes effect within one geodesic solve. ``progress(nodes, elapsed,

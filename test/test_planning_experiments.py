@@ -1,0 +1,74 @@
+"""Smoke tests of the experiment commands on tiny, fast settings (Riemannian and OMPL only)."""
+
+import csv
+
+import pytest
+
+from msv_planner.experiments import bench_ompl, narrow_passage, planning
+
+
+def read(path):
+    with path.open() as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_planning_command_writes_runs_summary_and_figure(tmp_path, capsys):
+    planning.main(
+        [
+            "--scenes",
+            "narrow_passage",
+            "--metrics",
+            "riemannian",
+            "--seeds",
+            "2",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    runs = read(tmp_path / "runs.csv")
+    assert [r["seed"] for r in runs] == ["0", "1"] and all(r["status"] == "exact" for r in runs)
+    (summary,) = read(tmp_path / "summary.csv")
+    assert summary["success_rate"] == "1.0" and float(summary["mean_swept_volume"]) > 0
+    assert (tmp_path / "figure.png").stat().st_size > 10_000
+    assert "narrow_passage" in capsys.readouterr().out
+
+
+def test_narrow_passage_command_sweeps_widths(tmp_path):
+    narrow_passage.main(
+        [
+            "--widths",
+            "1.0",
+            "1.2",
+            "--metrics",
+            "riemannian",
+            "--seeds",
+            "1",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert [r["width"] for r in read(tmp_path / "summary.csv")] == ["1.0", "1.2"]
+    assert (tmp_path / "nodes_vs_width.png").is_file()
+
+
+def test_bench_runs_ompl_with_our_checker(tmp_path, capsys):
+    pytest.importorskip("ompl")
+    bench_ompl.main(
+        [
+            "--width",
+            "1.2",
+            "--seeds",
+            "1",
+            "--time-limit",
+            "20",
+            "--planners",
+            "ompl RRTConnect",
+            "riemannian",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    rows = {r["planner"]: r for r in read(tmp_path / "runs.csv")}
+    assert set(rows) == {"ompl RRTConnect (default range)", "riemannian RRT (ours)"}
+    assert all(r["status"] == "exact" and int(r["nodes"]) >= 2 for r in rows.values())
+    assert "tunnel width 1.2 m" in capsys.readouterr().out
