@@ -1,10 +1,10 @@
 # Narrow passage (paper Fig. "motion planning" b.): the arrowhead crosses a full-height wall through
 # one straight gap. The arrowhead's smallest width is 0.66 m (translating 19.3 deg off its axis),
 # its width across its axis 0.70 m: gaps narrower than ~0.66 m are infeasible. The wall is 0.5 m
-# thick; with a long tunnel (tunnel_length=2.0) MSV geodesics, which drift sideways while they
-# rotate, lose their advantage (msv_planner/experiments/narrow_passage.py).
+# thick; in a long tunnel (tunnel_length=2.0) the MSV advantage is smaller, since MSV geodesics
+# drift sideways while they rotate (see msv_planner/experiments/narrow_passage.py --length).
 name: narrow_passage
-description: arrowhead through a straight tunnel in a full-height wall
+description: arrowhead through a narrow gap in a full-height wall
 system: arrowhead
 bounds: [[-4.0, -3.0], [4.0, 3.0]]      # workspace [[x_min, y_min], [x_max, y_max]] (m)
 start: [-2.5, 0.0, 1.5708]              # [x (m), y (m), theta (rad)]
