@@ -4,12 +4,12 @@ from msv_planner.systems.builders import (
     BUILTIN_SYSTEMS,
     RigidBody2D,
     RigidBody3D,
-    UrdfError,
     load_system,
     planar_arm,
     planar_arm_urdf,
 )
 from msv_planner.systems.system import KinematicSystem, LinkBody, wrap_angle
+from msv_planner.systems.urdf import UrdfError
 
 __all__ = [
     "BUILTIN_SYSTEMS",

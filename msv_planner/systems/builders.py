@@ -11,7 +11,7 @@ import pinocchio as pin
 
 from msv_planner.geometry import Polygon, Polyhedron, bodies
 from msv_planner.systems.system import KinematicSystem, LinkBody
-from msv_planner.systems.urdf import UrdfError, arm_from_urdf
+from msv_planner.systems.urdf import arm_from_urdf
 
 PLANAR_ARM_THICKNESS = 0.1  # m, thickness h of the shipped planar-arm URDF boxes (along z)
 
@@ -115,14 +115,3 @@ def write_builtin_urdfs(directory: Path | None = None) -> None:
     for name, links in (("double_pendulum", 2), ("triple_pendulum", 3)):
         text = planar_arm_urdf(np.ones(links), 0.1, name=name)
         (directory / f"{name}.urdf").write_text(text + "\n")
-
-
-__all__ = [
-    "BUILTIN_SYSTEMS",
-    "RigidBody2D",
-    "RigidBody3D",
-    "UrdfError",
-    "load_system",
-    "planar_arm",
-    "planar_arm_urdf",
-]
