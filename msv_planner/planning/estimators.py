@@ -116,12 +116,13 @@ class TableEstimator:
         shift = self.table.arrays["displacement"][indices] - nominal
         lifts = np.where(circular, np.rint(shift / (2 * np.pi)), 0.0)
         keys = [tuple(lift) for lift in lifts]
+        positive = np.clip(weights, 0.0, None)  # extrapolated cells have negative weights
         totals: dict[tuple, float] = {}
-        for key, weight in zip(keys, weights):
+        for key, weight in zip(keys, positive):
             totals[key] = totals.get(key, 0.0) + weight
         lift = max(totals, key=totals.get)
-        chosen = np.array([key == lift for key in keys])
-        blend = weights[chosen] / weights[chosen].sum()
+        chosen = np.array([key == lift for key in keys]) & (positive > 0)
+        blend = positive[chosen] / positive[chosen].sum()
         deviation = np.tensordot(blend, self.table.arrays["deviation"][indices[chosen]], axes=1)
         start, displacement = chart_line(self.system, point)
         fraction = np.linspace(0.0, 1.0, len(deviation))[:, None]
