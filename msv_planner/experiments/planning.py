@@ -6,7 +6,7 @@ Usage::
     python -m msv_planner.experiments.planning --seeds 50 --out results/planning_full   # full run
 
 Writes ``runs.csv`` (one row per scene, metric and seed), ``summary.csv`` (per scene and metric),
-and ``figure.png`` (the paper's planning figure: MSV top row, Riemannian bottom row, first seed).
+and ``figure.png`` (the paper's planning figure: MSV top row, Riemannian bottom row, the median run).
 
 ``--calibrate`` instead prints each scene's step sizes as a *reach*: the mean largest vertex
 displacement (m) of one full step toward a uniform sample, in free space. The scenes' steps are
@@ -188,8 +188,18 @@ def print_table(rows: list[dict], columns: list[str]) -> None:
         print("  ".join(str(row[c]).ljust(w) for c, w in zip(columns, widths)))
 
 
-def planning_figure(path: Path, scenes: list[Scene], trials: list[Trial]) -> None:
-    """The paper's figure: one column per scene, MSV on the top row, Riemannian on the bottom."""
+def median_trial(trials: list[Trial]) -> Trial:
+    """The trial whose node count is closest to the median (the first of ties)."""
+    nodes = np.array([t.report.nodes for t in trials])
+    return trials[int(np.argmin(np.abs(nodes - np.median(nodes))))]
+
+
+def planning_figure(
+    path: Path, scenes: list[Scene], trials: list[Trial], runs: dict | None = None
+) -> None:
+    """The paper's figure: one column per scene, MSV on the top row, Riemannian on the bottom;
+    each panel shows the run with the median node count of its scene and metric (``runs`` gives
+    the size of each (scene, metric) group when ``trials`` holds only the median runs)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -202,12 +212,15 @@ def planning_figure(path: Path, scenes: list[Scene], trials: list[Trial]) -> Non
         for row, metric in enumerate(METRICS):
             ax = axes[row, column]
             found = [t for t in trials if t.scene == scene.name and t.metric == metric]
+            title = f"{scene.name}\n{metric}: no run"
             if found:
-                draw_report(ax, scene, found[0].report)
-            ax.set_title(
-                f"{scene.name}\n{metric}: {found[0].report.nodes if found else '-'} nodes",
-                fontsize=8,
-            )
+                shown = median_trial(found)
+                draw_report(ax, scene, shown.report)
+                count = (runs or {}).get((scene.name, metric), len(found))
+                title = (
+                    f"{scene.name}\n{metric}: {shown.report.nodes} nodes (median run of {count})"
+                )
+            ax.set_title(title, fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
@@ -245,6 +258,29 @@ def calibrate(scenes: list[Scene], runner: TrialRunner) -> None:
     print_table(rows, ["system", "metric", "step", "reach_m"])
 
 
+def redraw(runs_csv: Path, scenes: list[Scene], runner: TrialRunner, path: Path) -> None:
+    """Re-run the median seed of each scene and metric listed in ``runs_csv`` and draw them."""
+    with runs_csv.open() as handle:
+        rows = list(csv.DictReader(handle))
+    trials, counts = [], {}
+    for scene in scenes:
+        for metric in METRICS:
+            group = [r for r in rows if r["scene"] == scene.name and r["metric"] == metric]
+            if not group:
+                continue
+            counts[(scene.name, metric)] = len(group)
+            nodes = np.array([int(r["nodes"]) for r in group])
+            row = group[int(np.argmin(np.abs(nodes - np.median(nodes))))]
+            trial = runner.run(scene, metric, int(row["seed"]), row["planner"] == "rrt_connect")
+            trials.append(trial)
+            print(
+                f"{scene.name} {metric}: seed {row['seed']}, {trial.report.nodes} nodes "
+                f"(csv: {row['nodes']}), median of {len(group)}"
+            )
+    planning_figure(path, scenes, trials, counts)
+    print(f"wrote {path}")
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scenes", nargs="+", default=scene_names())
@@ -256,12 +292,21 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--max-nodes", type=int, default=None, help="default per scene")
     parser.add_argument("--out", type=Path, default=Path("results/planning"))
     parser.add_argument("--calibrate", action="store_true", help="print step reaches and exit")
+    parser.add_argument(
+        "--figure-from",
+        type=Path,
+        default=None,
+        help="redraw figure.png from a runs.csv: re-run each median seed (runs are deterministic)",
+    )
     args = parser.parse_args(argv)
 
     scenes = [load_scene(name) for name in args.scenes]
     runner = TrialRunner(args.time_limit, args.max_nodes, args.solve_edges)
     if args.calibrate:
         calibrate(scenes, runner)
+        return
+    if args.figure_from is not None:
+        redraw(args.figure_from, scenes, runner, args.out / "figure.png")
         return
     jobs = [(s, m, seed) for s in scenes for m in args.metrics for seed in range(args.seeds)]
     trials = []
