@@ -28,3 +28,37 @@ def test_triplets_are_reproducible():
     first, again = triangle.triplet(system, 0, 17), triangle.triplet(system, 0, 17)
     assert all((x == y).all() for x, y in zip(first, again))
     assert not (triangle.triplet(system, 0, 18)[0] == first[0]).all()
+
+
+def test_pool_triplets_check_all_three_sides():
+    # Points on a line at 0, 1, 3 and one distance made too long: d(0, 2) = 5 > 1 + 2.
+    rows = [
+        {"i": "0", "j": "1", "distance": "1"},
+        {"i": "1", "j": "2", "distance": "2"},
+        {"i": "0", "j": "2", "distance": "3"},
+        {"i": "0", "j": "3", "distance": "1"},
+        {"i": "1", "j": "3", "distance": "1"},
+        {"i": "2", "j": "3", "distance": "2.5"},
+    ]
+    assert triangle.pool_triplets(rows, 4) == (4, 4, [])
+    rows[2]["distance"] = "5"  # now (0, 1, 2) fails on its longest side, (0, 2, 3) on 5 > 1 + 2.5
+    assert triangle.pool_triplets(rows, 4) == (4, 2, [(0, 1, 2), (0, 2, 3)])
+    assert triangle.pool_triplets(rows[:3], 4) == (1, 0, [(0, 1, 2)])  # incomplete triplets skipped
+
+
+def test_pool_run_solves_each_pair_once_and_resumes(tmp_path):
+    args = ["--out", str(tmp_path), "--systems", "rod", "--steps", "6", "--workers", "1"]
+    triangle.main([*args, "--pool", "3"])
+    assert len(read_rows(tmp_path / "pairs.csv")) == 3
+    triangle.main([*args, "--pool", "4"])  # grows the pool: only the 3 new pairs are solved
+    pairs = read_rows(tmp_path / "pairs.csv")
+    assert sorted((int(r["i"]), int(r["j"])) for r in pairs) == [
+        (0, 1),
+        (0, 2),
+        (0, 3),
+        (1, 2),
+        (1, 3),
+        (2, 3),
+    ]
+    (rate,) = read_rows(tmp_path / "pool_rates.csv")
+    assert int(rate["triplets"]) == 4 and float(rate["rate_percent"]) == 100.0

@@ -9,6 +9,14 @@ over-estimated one distance (missed the global geodesic). Triplet ``i`` of a sys
 
 Writes ``triplets.csv`` (one row per triplet, appended as results come), ``rates.csv`` and
 ``rates.png`` (rates beside the paper's).
+
+``--pool N`` instead draws N configurations once, solves the N(N-1)/2 geodesics between them
+(``pairs.csv``) and checks every triplet ``i < j < k`` of the pool, all three of its inequalities:
+C(N, 3) triplets for N(N-1)/2 solves instead of 3 per triplet. The triplets share configurations, so
+they are not independent draws; this is for systems whose geodesics are slow (UR5: N = 16 gives 560
+triplets from 120 solves). Written to ``pool_rates.csv``.
+
+    python -m msv_planner.experiments.triangle --systems ur5 --pool 16 --out results/triangle_pool
 """
 
 from __future__ import annotations
@@ -32,7 +40,9 @@ PAPER_RATES = {
     "triple_pendulum": 87.2,
 }
 COLUMNS = ("system", "index", "d_ab", "d_bc", "d_ac", "holds", "converged", "seconds")
+PAIR_COLUMNS = ("system", "i", "j", "distance", "converged", "seconds")
 TOLERANCE = 1e-6
+POOL_STREAM = 7  # separates the pool's random stream from the independent triplets'
 
 
 def triplet(system, seed: int, index: int) -> list[np.ndarray]:
@@ -41,6 +51,97 @@ def triplet(system, seed: int, index: int) -> list[np.ndarray]:
     lower = np.where(system.circular, -np.pi, -1.0)
     upper = np.where(system.circular, np.pi, 1.0)
     return [system.random_configuration(rng, lower, upper) for _ in range(3)]
+
+
+def pool_configuration(system, seed: int, index: int) -> np.ndarray:
+    """The ``index``-th configuration of a system's pool (same box as :func:`triplet`)."""
+    rng = np.random.default_rng([seed, POOL_STREAM, index])
+    lower = np.where(system.circular, -np.pi, -1.0)
+    upper = np.where(system.circular, np.pi, 1.0)
+    return system.random_configuration(rng, lower, upper)
+
+
+def solve_pairs(name: str, seed: int, pairs: list[tuple[int, int]], steps: int) -> list[dict]:
+    """Worker task: d' between pool configurations ``i < j`` for each pair."""
+    import time
+
+    from msv_planner.metric import make_metric
+    from msv_planner.systems import load_system
+
+    system = load_system(name)
+    metric = make_metric(system, "msv", steps=steps)
+    rows = []
+    for i, j in pairs:
+        started = time.perf_counter()
+        result = metric.geodesic(
+            pool_configuration(system, seed, i), pool_configuration(system, seed, j)
+        )
+        rows.append(
+            {
+                "system": name,
+                "i": str(i),
+                "j": str(j),
+                "distance": result.length,
+                "converged": int(result.success),
+                "seconds": time.perf_counter() - started,
+            }
+        )
+    return rows
+
+
+def pool_triplets(rows: list[dict], size: int) -> tuple[int, int, list[tuple[int, int, int]]]:
+    """``(triplets, holding, violated)`` over all ``i < j < k`` of a pool of ``size``.
+
+    A triplet holds when each of its three distances is at most the sum of the other two (up to
+    :data:`TOLERANCE`); triplets with a missing pair are skipped.
+    """
+    d = np.full((size, size), np.nan)
+    for row in rows:
+        i, j = int(row["i"]), int(row["j"])
+        d[i, j] = d[j, i] = float(row["distance"])
+    triplets, violated = 0, []
+    for i in range(size):
+        for j in range(i + 1, size):
+            for k in range(j + 1, size):
+                sides = np.array([d[i, j], d[j, k], d[i, k]])
+                if np.isnan(sides).any():
+                    continue
+                triplets += 1
+                if np.any(sides > (sides.sum() - sides) * (1 + TOLERANCE)):
+                    violated.append((i, j, k))
+    return triplets, triplets - len(violated), violated
+
+
+def summarise_pool(out, systems: list[str], size: int) -> list[dict]:
+    """Pool rates per system from ``pairs.csv``; writes ``pool_rates.csv``."""
+    import csv
+
+    rows = read_rows(out / "pairs.csv")
+    table = []
+    for name in systems:
+        mine = [r for r in rows if r["system"] == name and int(r["j"]) < size]
+        if not mine:
+            continue
+        triplets, holding, violated = pool_triplets(mine, size)
+        table.append(
+            {
+                "system": name,
+                "pool": size,
+                "pairs": len(mine),
+                "triplets": triplets,
+                "rate_percent": round(100 * holding / max(triplets, 1), 2),
+                "violated": " ".join(f"{i}-{j}-{k}" for i, j, k in violated),
+                "not_converged": sum(1 - int(r["converged"]) for r in mine),
+                "median_seconds_per_geodesic": round(
+                    float(np.median([float(r["seconds"]) for r in mine])), 3
+                ),
+            }
+        )
+    with (out / "pool_rates.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(table[0]))
+        writer.writeheader()
+        writer.writerows(table)
+    return table
 
 
 def check_triplets(name: str, seed: int, indices: list[int], steps: int) -> list[dict]:
@@ -127,7 +228,13 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--steps", type=int, default=20, help="shooting steps M")
     parser.add_argument("--chunk", type=int, default=10, help="triplets per task")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--pool", type=int, default=0, help="check all triplets of a pool of this many (0: off)"
+    )
     args = parser.parse_args(argv)
+    if args.pool:
+        run_pool(args)
+        return
     tasks = [
         (
             (name, str(i)),
@@ -150,6 +257,34 @@ def main(argv: list[str] | None = None) -> None:
         print(
             f"{row['system']:16s} {row['triplets']:6d} triplets  {row['rate_percent']:6.2f} %  "
             f"(paper {row['paper_percent']} %)  not converged: {row['not_converged']}"
+        )
+
+
+def run_pool(args: argparse.Namespace) -> None:
+    """``--pool``: solve the pool's pairs (resumable), then rate all its triplets."""
+    if args.pool < 3:
+        raise SystemExit(f"--pool needs at least 3 configurations, got {args.pool}")
+    pairs = [(i, j) for j in range(args.pool) for i in range(j)]  # pool can grow on resume
+    tasks = [
+        ((name, str(i), str(j)), (name, args.seed, [(i, j)], args.steps))
+        for name in args.systems
+        for i, j in pairs
+    ]
+    with dask_client(args.scheduler, args.workers) as client:
+        run_resumable(
+            client,
+            solve_pairs,
+            tasks,
+            args.out / "pairs.csv",
+            PAIR_COLUMNS,
+            ("system", "i", "j"),
+            "pool pairs",
+        )
+    for row in summarise_pool(args.out, args.systems, args.pool):
+        print(
+            f"{row['system']:16s} pool {row['pool']}: {row['triplets']} triplets "
+            f"({row['pairs']} geodesics)  {row['rate_percent']:6.2f} % hold  "
+            f"not converged: {row['not_converged']}  violated: {row['violated'] or '-'}"
         )
 
 
