@@ -7,6 +7,7 @@ import pytest
 
 from msv_planner.metric import RiemannianMetric, SweptVolumeMetric, distance, geodesic
 from msv_planner.metric.bounds import union_lower_bound_3d
+from msv_planner.metric.riemannian import coordinate_difference
 from msv_planner.metric.shooting_se3 import (
     SE3ShootingProblem,
     configurations_from_chart,
@@ -16,6 +17,7 @@ from msv_planner.metric.shooting_se3 import (
     se3_log,
 )
 from msv_planner.systems import load_system, planar_arm_urdf
+from msv_planner.systems.batched import link_twists_many, swept_volume_rates_many
 from msv_planner.systems.symbolic import symbolic_link_twists, symbolic_swept_volume_rate
 from msv_planner.systems.urdf import arm_from_urdf
 
@@ -246,3 +248,29 @@ def test_ur5_geodesic_ends_exactly_and_its_length_is_its_action(ur5):
     assert np.array_equal(result.path[0], a) and np.array_equal(result.path[-1], b)
     assert result.length == pytest.approx(_action(ur5, result.path), rel=1e-12)
     assert result.length <= RiemannianMetric(ur5, steps=8).geodesic(a, b).length * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("name", ["ur5", "double_pendulum", "triple_pendulum"])
+def test_batched_twists_and_f_match_pinocchio(name):
+    system = load_system(name)
+    q = np.array([system.random_configuration(RNG) for _ in range(40)])
+    v = RNG.normal(size=(40, system.nv))
+    expected = np.array([system.link_twists(qi, vi) for qi, vi in zip(q, v)])
+    assert np.allclose(link_twists_many(system, q, v), expected, atol=1e-12)
+    rates = swept_volume_rates_many(system, q, v)
+    assert np.allclose(rates, system.swept_volume_rates(q, v), rtol=1e-12)
+    with pytest.raises(ValueError, match="expected q"):
+        link_twists_many(system, q[:, :-1], v)
+
+
+def test_ur5_straight_lines_stay_inside_the_joint_limits(ur5):
+    a = np.array([6.0, -6.0, 0.0, 3.0, -3.0, 0.0])
+    b = np.array([-6.0, 6.0, 0.5, -3.0, 3.0, 2.0])
+    delta = coordinate_difference(ur5, a, b)
+    # joints 0, 1: the short way round (0.28 rad) would leave +-2 pi, so the direct way (12 rad);
+    # joints 3, 4: the short way round stays inside the limits, so it is taken
+    short = 2 * np.pi - 6.0
+    assert np.allclose(delta, [-12.0, 12.0, 0.5, short, -short, 2.0])
+    result = RiemannianMetric(ur5, steps=8).geodesic(a, b)  # used to raise (limits) at a + wrap
+    assert np.all(np.abs(result.path) <= 2 * np.pi + 1e-12)
+    assert np.allclose(result.path[-1], a + delta)

@@ -18,15 +18,31 @@ from msv_planner.systems import KinematicSystem, wrap_angle
 def coordinate_difference(system: KinematicSystem, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Per-coordinate difference ``b - a`` (angles wrapped) in the Riemannian chart, shape (nv,).
 
-    SE(3): ``[p_b - p_a, log3(R_a^T R_b) expressed in the world frame]``.
+    SE(3): ``[p_b - p_a, log3(R_a^T R_b) expressed in the world frame]``. Other systems: see
+    :func:`coordinate_differences`.
     """
     if system.kind == "se3":
         rotation_a = pin.Quaternion(*_wxyz(a[3:7])).toRotationMatrix()
         rotation_b = pin.Quaternion(*_wxyz(b[3:7])).toRotationMatrix()
         return np.r_[b[:3] - a[:3], rotation_a @ pin.log3(rotation_a.T @ rotation_b)]
-    delta = np.asarray(b, dtype=float) - np.asarray(a, dtype=float)
+    return coordinate_differences(system, np.asarray(a, dtype=float)[None], b)[0]
+
+
+def coordinate_differences(system: KinematicSystem, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``q - node`` for each row of ``nodes`` ``(N, nq)`` (SE(2) and arms), shape ``(N, nq)``.
+
+    Circular coordinates go the short way round (wrapped into ``[-pi, pi)``), except where that
+    would leave the limits of a bounded circular joint (a revolute joint whose range exceeds 2 pi,
+    such as the UR5's +-2 pi): there the difference is the direct ``q - node``, which stays inside
+    the limits because both ends do. Unbounded angles (continuous joints, SE(2) theta) always wrap.
+    """
+    nodes = np.atleast_2d(np.asarray(nodes, dtype=float))
+    delta = np.asarray(q, dtype=float)[None, :] - nodes
     circular = system.circular
-    delta[circular] = wrap_angle(delta[circular])
+    wrapped = wrap_angle(delta[:, circular])
+    end = nodes[:, circular] + wrapped
+    inside = (end >= system.lower[circular] - 1e-12) & (end <= system.upper[circular] + 1e-12)
+    delta[:, circular] = np.where(inside, wrapped, delta[:, circular])
     return delta
 
 

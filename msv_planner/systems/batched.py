@@ -1,0 +1,82 @@
+"""Vectorised arm kinematics: link body twists and F for many ``(q, qdot)`` pairs at once.
+
+The forward velocity recursion of :mod:`msv_planner.systems.symbolic` (the Pinocchio model's own
+``jointPlacements``, ``parents`` and joint axes), written over NumPy arrays of ``N`` rows, so that F
+at thousands of configurations costs one pass over the joints instead of one Pinocchio call per
+row (``KinematicSystem.swept_volume_rates`` loops over rows). The planning layer's straight-line
+estimator for spatial arms uses it; a test checks it against Pinocchio. With ``pMi = M_j X_J(q_j)
+= (R, t)`` the joint's placement in its parent's frame::
+
+    omega_i = R^T omega_p + S_omega qdot_j
+    v_i     = R^T (v_p + omega_p x t) + S_v qdot_j
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from msv_planner.systems.symbolic import _joint_motion
+from msv_planner.systems.system import KinematicSystem
+
+
+def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
+    """Rodrigues' rotations about a constant unit axis, ``(N, 3, 3)``."""
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
+    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+
+
+def link_twists_many(system: KinematicSystem, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Body twists of every body of an arm, ``(N, n_bodies, 6)`` (linear first, joint frames).
+
+    Parameters
+    ----------
+    system : KinematicSystem
+        An arm (``kind == "arm"``).
+    q : ndarray, shape (N, nq)
+        Joint coordinates (rad, m).
+    v : ndarray, shape (N, nv)
+        Joint rates.
+    """
+    if system.kind != "arm":
+        raise ValueError(f"link_twists_many needs an arm, {system.name!r} is a {system.kind}")
+    q, v = np.atleast_2d(np.asarray(q, dtype=float)), np.atleast_2d(np.asarray(v, dtype=float))
+    if q.shape[1] != system.nq or v.shape != (len(q), system.nv):
+        raise ValueError(
+            f"expected q (N, {system.nq}) and v (N, {system.nv}), got {q.shape}, {v.shape}"
+        )
+    model = system.model
+    n = len(q)
+    zeros = np.zeros((n, 3))
+    velocity: list[tuple[np.ndarray, np.ndarray]] = [(zeros, zeros)]
+    for j in range(1, model.njoints):
+        placement = model.jointPlacements[j]
+        kind, axis = _joint_motion(model.joints[j])
+        translation = np.broadcast_to(placement.translation, (n, 3))
+        if kind == "revolute":
+            rotation = placement.rotation @ _rotations(axis, q[:, j - 1])
+        else:
+            rotation = np.broadcast_to(placement.rotation, (n, 3, 3))
+            translation = translation + np.outer(q[:, j - 1], placement.rotation @ axis)
+        v_parent, w_parent = velocity[model.parents[j]]
+        w = np.einsum("nji,nj->ni", rotation, w_parent)
+        lin = np.einsum("nji,nj->ni", rotation, v_parent + np.cross(w_parent, translation))
+        if kind == "revolute":
+            w = w + np.outer(v[:, j - 1], axis)
+        else:
+            lin = lin + np.outer(v[:, j - 1], axis)
+        velocity.append((lin, w))
+    return np.stack([np.hstack(velocity[b.joint_id]) for b in system.bodies], axis=1)
+
+
+def swept_volume_rates_many(system: KinematicSystem, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``F(q_k, v_k)`` for each row of an arm's ``q (N, nq)``, ``v (N, nv)``, shape ``(N,)``.
+
+    The same values as ``system.swept_volume_rates`` (up to rounding), without its per-row loop and
+    without its configuration checks (the caller passes configurations it made itself).
+    """
+    twists = link_twists_many(system, q, v)
+    if system.planar:
+        twists = twists[..., [0, 1, 5]]
+    moving = [(i, b) for i, b in enumerate(system.bodies) if b.joint_id > 0]  # the base sweeps 0
+    return sum(b.shape.swept_volume_rate(twists[:, i]) for i, b in moving)
