@@ -1,11 +1,13 @@
 """Collision checking: boxes, bodies in the world, motion subdivision, shapely vs coal."""
 
+import coal
 import numpy as np
+import pinocchio as pin
 import pytest
 import shapely
 from shapely import affinity
 
-from msv_planner.planning import Box, make_checker
+from msv_planner.planning import Box, Box3D, make_checker
 from msv_planner.planning.motion import (
     interpolate_many,
     max_vertex_steps,
@@ -124,3 +126,126 @@ def test_bad_arguments_raise(arrowhead):
         make_checker(arrowhead, [], [[1, 1], [0, 0]])
     with pytest.raises(ValueError, match="backend"):
         make_checker(arrowhead, [], BOUNDS, backend="fcl")
+
+
+# ----------------------------------------------------------------------------- 3D boxes, UR5
+BOUNDS_3D = np.array([[-2.0, -2.0, -1.0], [2.0, 2.0, 2.0]])
+UR5_Q = np.array([0.9, -1.0, 1.7, -2.27, -1.5708, 0.0])
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return load_system("ur5")
+
+
+def rpy_matrix(roll, pitch, yaw):
+    """R = Rz(yaw) Ry(pitch) Rx(roll), written out (independent of Box3D and Pinocchio)."""
+    cr, sr, cp, sp, cy, sy = (f(a) for a in (roll, pitch, yaw) for f in (np.cos, np.sin))
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx
+
+
+def links_overlap(ur5, q, center, size, rotation):
+    """True when coal says some link box of the UR5 at q overlaps the box (pairwise coal.collide
+    on Pinocchio's geometry placements, without the planner's checker)."""
+    model, geometry = ur5.model, ur5.geometry_model
+    data, geometry_data = model.createData(), pin.GeometryData(geometry)
+    pin.framesForwardKinematics(model, data, ur5.to_pinocchio(q))
+    pin.updateGeometryPlacements(model, data, geometry, geometry_data)
+    box = coal.Box(*size)
+    placement = coal.Transform3s(rotation, np.asarray(center, dtype=float))
+    for k, obj in enumerate(geometry.geometryObjects):
+        link = coal.Transform3s(geometry_data.oMg[k].rotation, geometry_data.oMg[k].translation)
+        result = coal.CollisionResult()
+        if coal.collide(obj.geometry, link, box, placement, coal.CollisionRequest(), result):
+            return True
+    return False
+
+
+def tool_position(ur5, q):
+    model, data = ur5.model, ur5.model.createData()
+    pin.framesForwardKinematics(model, data, ur5.to_pinocchio(q))
+    return data.oMf[model.getFrameId("tool0")].translation.copy()
+
+
+def test_box3d_corners_follow_the_pose():
+    box = Box3D.from_rpy((1.0, 2.0, 3.0), (2.0, 1.0, 0.5), (0.0, 0.0, np.pi / 2))
+    corners = box.corners()
+    assert np.allclose(corners.mean(axis=0), [1.0, 2.0, 3.0])
+    assert np.allclose(np.ptp(corners, axis=0), [1.0, 2.0, 0.5])  # long side now along y
+    rpy = (0.3, -0.7, 2.0)
+    assert np.allclose(Box3D.from_rpy((0, 0, 0), (1, 1, 1), rpy).rotation(), rpy_matrix(*rpy))
+    with pytest.raises(ValueError, match="positive"):
+        Box3D((0.0, 0.0, 0.0), (1.0, 0.0, 1.0))
+    with pytest.raises(ValueError, match="unit quaternion"):
+        Box3D((0.0, 0.0, 0.0), (1.0, 1.0, 1.0), (0.0, 0.0, 0.0, 2.0))
+
+
+def test_a_box_at_the_end_effector_collides_one_above_it_does_not(ur5):
+    tool = tool_position(ur5, UR5_Q)
+    at_tool = Box3D(tuple(tool), (0.05, 0.05, 0.05))
+    above = Box3D(tuple(tool + [0.0, 0.0, 0.6]), (0.05, 0.05, 0.05))  # inside a planar extrusion
+    far = Box3D((1.5, -1.5, 1.5), (0.3, 0.3, 0.3))
+    checker = make_checker(ur5, [at_tool, above, far], BOUNDS_3D)
+    assert type(checker).__name__ == "CoalChecker"
+    assert checker.colliding_obstacles(UR5_Q) == [0]
+    assert not checker.is_valid(UR5_Q)
+    assert "obstacle 0" in checker.explain(UR5_Q)
+    assert make_checker(ur5, [above, far], BOUNDS_3D).is_valid(UR5_Q)
+
+
+def test_a_rotated_slab_collides_only_at_its_pose(ur5):
+    tool = tool_position(ur5, UR5_Q)
+    size = (0.6, 0.02, 0.6)  # a thin slab through the tool point, its normal along y ...
+    slab = Box3D.from_rpy(tuple(tool + [0.0, 0.15, 0.0]), size, (0.0, 0.0, 0.0))
+    turned = Box3D.from_rpy(tuple(tool + [0.0, 0.15, 0.0]), size, (0.0, 0.0, np.pi / 2))
+    for box in (slab, turned):  # ... 15 cm beside it: misses; turned about z: crosses the wrist
+        expected = links_overlap(ur5, UR5_Q, box.center, box.size, box.rotation())
+        assert make_checker(ur5, [box], BOUNDS_3D).is_valid(UR5_Q) == (not expected)
+    assert not links_overlap(ur5, UR5_Q, slab.center, size, np.eye(3))
+    assert links_overlap(ur5, UR5_Q, turned.center, size, rpy_matrix(0, 0, np.pi / 2))
+
+
+def test_coal_checker_places_random_3d_boxes_where_coal_says(ur5):
+    rng = np.random.default_rng(5)
+    boxes = [
+        Box3D.from_rpy(
+            rng.uniform([-0.8, -0.8, 0.0], [0.8, 0.8, 1.0]),
+            rng.uniform(0.05, 0.3, 3),
+            rng.uniform(-np.pi, np.pi, 3),
+        )
+        for _ in range(60)
+    ]
+    checker = make_checker(ur5, boxes, BOUNDS_3D)
+    hits = 0
+    for _ in range(4):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        expected = [
+            i
+            for i, b in enumerate(boxes)
+            if links_overlap(
+                ur5, q, b.center, b.size, rpy_matrix(*pin.rpy.matrixToRpy(b.rotation()))
+            )
+        ]
+        assert checker.colliding_obstacles(q) == expected
+        hits += len(expected)
+    assert 0 < hits < 4 * len(boxes) / 2
+
+
+def test_spatial_workspace_is_a_3d_box(ur5):
+    q = np.array([0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0])  # upright: tool at z = 1.0
+    assert make_checker(ur5, [], BOUNDS_3D).is_valid(q)
+    low_ceiling = np.array([[-2.0, -2.0, -1.0], [2.0, 2.0, 0.8]])
+    reason = make_checker(ur5, [], low_ceiling).explain(q)
+    assert "out of bounds" in reason and "[-1, 0.8]" in reason
+
+
+def test_obstacles_and_bounds_must_fit_the_system(ur5, arm):
+    with pytest.raises(ValueError, match="takes Box3D"):
+        make_checker(ur5, [Box((0.5, 0.5), (0.2, 0.2))], BOUNDS_3D)
+    with pytest.raises(ValueError, match="takes 2D Box"):
+        make_checker(arm, [Box3D((0.5, 0.5, 0.0), (0.2, 0.2, 0.2))], BOUNDS)
+    with pytest.raises(ValueError, match="z_min"):
+        make_checker(ur5, [], BOUNDS)

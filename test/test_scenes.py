@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from msv_planner.planning import load_scene, scene_names
+from msv_planner.metric.riemannian import coordinate_difference, straight_line
+from msv_planner.planning import Box3D, load_scene, scene_names
 
 SHIPPED = {"random_boxes", "narrow_passage", "crossroad", "arm_cluttered", "arm_tight"}
 GOOD = """
@@ -36,6 +37,53 @@ def test_shipped_scene_is_valid(name):
     assert set(scene.settings.step_size) == {"msv", "riemannian"}
     lower, upper = scene.sampling_box()
     assert np.all(np.isfinite(lower)) and np.all(upper > lower)
+
+
+GOOD_3D = """
+system: ur5
+bounds: [[-1, -1, -0.05], [1, 1, 1.2]]
+start: [0.9, -1.0, 1.7, -2.27, -1.5708, 0.0]
+goal: [-0.9, -1.0, 1.7, -2.27, -1.5708, 0.0]
+obstacles:
+  - {center: [-0.5, 0.0, 0.3], size: [0.1, 0.4, 0.6], rpy: [0, 0, 0.1]}
+"""
+
+
+def test_ur5_boxes_is_a_3d_scene_whose_straight_line_collides():
+    scene = load_scene("ur5_boxes")
+    assert "ur5_boxes" in scene_names()
+    assert scene.system.name == "ur5" and not scene.system.planar
+    assert scene.bounds.shape == (2, 3)
+    assert 3 <= len(scene.obstacles) <= 5 and all(isinstance(b, Box3D) for b in scene.obstacles)
+    checker = scene.checker()
+    assert checker.is_valid(scene.start) and checker.is_valid(scene.goal)
+    delta = coordinate_difference(scene.system, scene.start, scene.goal)
+    line = straight_line(scene.system, scene.start, delta, 20)
+    assert not checker.motion_valid(line)
+    assert set(scene.settings.step_size) == {"msv", "riemannian"}
+
+
+def test_a_3d_scene_loads_boxes_with_rpy(tmp_path):
+    scene = load_scene(write(tmp_path, GOOD_3D))
+    (box,) = scene.obstacles
+    assert box.center == (-0.5, 0.0, 0.3) and box.size == (0.1, 0.4, 0.6)
+    assert np.allclose(box.quaternion, [0.0, 0.0, np.sin(0.05), np.cos(0.05)])
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message"),
+    [
+        ("center: [-0.5, 0.0, 0.3]", "center: [-0.5, 0.0]", "obstacle 0 center"),
+        ("rpy: [0, 0, 0.1]", "yaw: 0.1", "unknown keys"),
+        ("[[-1, -1, -0.05], [1, 1, 1.2]]", "[[-1, -1], [1, 1]]", "bounds must be"),
+        ("[[-1, -1, -0.05], [1, 1, 1.2]]", "[[-1, -1, 1], [1, 1, 0]]", "z_min"),
+        ("obstacles:", "tunnel: {center: [0, 0], width: 1, length: 1}\nobstacles:", "planar"),
+        ("center: [-0.5, 0.0, 0.3]", "center: [0.3, 0.55, 0.2]", "start .* collision"),
+    ],
+)
+def test_bad_3d_scene_files_raise_a_clear_error(tmp_path, old, new, message):
+    with pytest.raises(ValueError, match=message):
+        load_scene(write(tmp_path, GOOD_3D.replace(old, new)))
 
 
 def test_tunnel_width_override_moves_the_walls():

@@ -8,6 +8,7 @@ validity checker (:func:`make_checker`). Scenes are YAML files under ``config/sc
 from msv_planner.metric import make_metric
 from msv_planner.planning.collision import (
     Box,
+    Box3D,
     CoalChecker,
     CollisionChecker,
     PolygonChecker,
@@ -44,6 +45,7 @@ __all__ = [
     "PLANNING_METRIC_OPTIONS",
     "RRT",
     "Box",
+    "Box3D",
     "ChartDistance",
     "CoalChecker",
     "CollisionChecker",

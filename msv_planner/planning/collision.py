@@ -1,16 +1,19 @@
-"""Validity checkers: bodies against box obstacles inside a rectangular workspace.
+"""Validity checkers: bodies against box obstacles inside a box-shaped workspace.
 
 Two back ends behind one interface (OMPL's ``StateValidityChecker`` plus a motion check):
 
 - :class:`PolygonChecker` (planar systems): shapely polygons of the bodies against the prepared
   union of the obstacle boxes, vectorised over many configurations.
 - :class:`CoalChecker` (arms): Pinocchio's ``GeometryModel`` of the system plus one ``coal.Box`` per
-  obstacle (extruded along z for planar arms), through ``pin.computeCollisions``.
+  obstacle, through ``pin.computeCollisions``. Planar arms take 2D :class:`Box` obstacles, extruded
+  along z; spatial arms (UR5) take :class:`Box3D` obstacles, placed at their full 3D pose.
 
 A configuration is valid when it respects the system's coordinate limits, every body vertex lies in
-the workspace rectangle ``bounds`` and no body touches an obstacle. Self-collision is not checked.
-A motion (a discrete path, see :mod:`msv_planner.planning.motion`) is valid when every
-configuration on it is, checked at least every ``resolution`` metres of vertex motion.
+the workspace ``bounds`` (a rectangle ``(2, 2)`` for planar systems, an axis-aligned box ``(2, 3)``
+for spatial arms) and no body touches an obstacle. Self-collision is not checked (links of an arm
+may pass through each other). A motion (a discrete path, see :mod:`msv_planner.planning.motion`) is
+valid when every configuration on it is, checked at least every ``resolution`` metres of vertex
+motion.
 """
 
 from __future__ import annotations
@@ -46,15 +49,61 @@ class Box:
         return local @ np.array([[c, s], [-s, c]]) + np.asarray(self.center, dtype=float)
 
 
+@dataclass(frozen=True)
+class Box3D:
+    """A box obstacle in space: ``center`` (m, world xyz), ``size`` (m, full side lengths along its
+    own axes), ``quaternion`` ``(x, y, z, w)`` of its orientation (ROS order, unit norm)."""
+
+    center: tuple[float, float, float]
+    size: tuple[float, float, float]
+    quaternion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 1.0)
+
+    def __post_init__(self) -> None:
+        center, size = np.asarray(self.center, float), np.asarray(self.size, float)
+        quaternion = np.asarray(self.quaternion, float)
+        if center.shape != (3,) or size.shape != (3,) or quaternion.shape != (4,):
+            raise ValueError(
+                f"Box3D needs center (3,), size (3,), quaternion (4,), got {self.center!r}, "
+                f"{self.size!r}, {self.quaternion!r}"
+            )
+        if not np.all(np.isfinite(np.r_[center, size, quaternion])) or np.any(size <= 0):
+            raise ValueError(f"Box3D needs finite values and a positive size, got {self!r}")
+        if abs(np.linalg.norm(quaternion) - 1.0) > 1e-6:
+            raise ValueError(f"Box3D quaternion {self.quaternion!r} is not a unit quaternion")
+
+    @classmethod
+    def from_rpy(cls, center, size, rpy=(0.0, 0.0, 0.0)) -> Box3D:
+        """A box rotated by roll, pitch, yaw (rad, fixed axes x then y then z, as URDF)."""
+        x, y, z, w = pin.Quaternion(pin.rpy.rpyToMatrix(*map(float, rpy))).coeffs()
+        as_tuple = lambda v: tuple(float(c) for c in v)  # noqa: E731
+        return cls(as_tuple(center), as_tuple(size), (float(x), float(y), float(z), float(w)))
+
+    def rotation(self) -> np.ndarray:
+        """Rotation matrix ``(3, 3)`` of the box axes in the world frame."""
+        x, y, z, w = self.quaternion
+        return pin.Quaternion(w, x, y, z).normalized().toRotationMatrix()
+
+    def placement(self) -> pin.SE3:
+        """The box frame in the world (its centre, its axes)."""
+        return pin.SE3(self.rotation(), np.asarray(self.center, dtype=float))
+
+    def corners(self) -> np.ndarray:
+        """The 8 corners in the world frame, ``(8, 3)`` (m); index bits 0/1/2 = -/+ x, y, z."""
+        signs = np.array([[(k >> i & 1) * 2 - 1 for i in range(3)] for k in range(8)])
+        local = signs * 0.5 * np.asarray(self.size, dtype=float)
+        return local @ self.rotation().T + np.asarray(self.center, dtype=float)
+
+
 class CollisionChecker:
     """Common part of the checkers: limits, workspace bounds, motion subdivision.
 
     Parameters
     ----------
     system : KinematicSystem
-    obstacles : sequence of Box
-    bounds : array_like, shape (2, 2)
-        Workspace rectangle ``[[x_min, y_min], [x_max, y_max]]`` (m); bodies must stay inside.
+    obstacles : sequence of Box (planar systems) or Box3D (spatial arms)
+    bounds : array_like, shape (2, 2) or (2, 3)
+        Workspace ``[[x_min, y_min], [x_max, y_max]]`` (m; planar systems) or
+        ``[[x_min, y_min, z_min], [x_max, y_max, z_max]]`` (spatial arms); bodies must stay inside.
     resolution : float
         Largest vertex displacement (m) between two checks along a motion.
     """
@@ -62,7 +111,7 @@ class CollisionChecker:
     def __init__(
         self,
         system: KinematicSystem,
-        obstacles: Sequence[Box],
+        obstacles: Sequence[Box | Box3D],
         bounds: np.ndarray,
         resolution: float = DEFAULT_RESOLUTION,
     ) -> None:
@@ -71,8 +120,20 @@ class CollisionChecker:
         self.system = system
         self.obstacles = tuple(obstacles)
         self.bounds = np.asarray(bounds, dtype=float)
-        if self.bounds.shape != (2, 2) or np.any(self.bounds[1] <= self.bounds[0]):
-            raise ValueError(f"bounds must be [[x_min, y_min], [x_max, y_max]], got {bounds!r}")
+        dim = workspace_dimension(system)
+        if self.bounds.shape != (2, dim) or np.any(self.bounds[1] <= self.bounds[0]):
+            expected = "[[x_min, y_min], [x_max, y_max]]"
+            if dim == 3:
+                expected = "[[x_min, y_min, z_min], [x_max, y_max, z_max]]"
+            raise ValueError(f"bounds of {system.name!r} must be {expected}, got {bounds!r}")
+        kind = Box if dim == 2 else Box3D
+        for i, obstacle in enumerate(self.obstacles):
+            if not isinstance(obstacle, kind):
+                raise ValueError(
+                    f"obstacle {i} is a {type(obstacle).__name__}: system {system.name!r} "
+                    f"{'is planar and takes 2D Box' if dim == 2 else 'moves in space and takes Box3D'}"
+                    " obstacles"
+                )
         self.resolution = float(resolution)
         self.checks = 0  # configurations checked so far (statistics)
 
@@ -100,10 +161,8 @@ class CollisionChecker:
         vertices = world_vertices(self.system, q)
         if not self._in_workspace(vertices)[0]:
             lo, hi = self.bounds
-            return (
-                f"is out of bounds: the body leaves the workspace [{lo[0]:g}, {hi[0]:g}] x "
-                f"[{lo[1]:g}, {hi[1]:g}] m"
-            )
+            box = " x ".join(f"[{a:g}, {b:g}]" for a, b in zip(lo, hi))
+            return f"is out of bounds: the body leaves the workspace {box} m"
         hits = self.colliding_obstacles(q)
         if hits:
             return f"is in collision with obstacle {hits[0]} ({self.obstacles[hits[0]]})"
@@ -140,9 +199,9 @@ class CollisionChecker:
         return np.all((q >= lower - 1e-9) & (q <= upper + 1e-9), axis=1)
 
     def _in_workspace(self, vertices: np.ndarray) -> np.ndarray:
-        xy = vertices[..., :2]
+        points = vertices[..., : self.bounds.shape[1]]
         lo, hi = self.bounds
-        return np.all((xy >= lo) & (xy <= hi), axis=(1, 2))
+        return np.all((points >= lo) & (points <= hi), axis=(1, 2))
 
 
 class PolygonChecker(CollisionChecker):
@@ -179,9 +238,11 @@ class PolygonChecker(CollisionChecker):
 class CoalChecker(CollisionChecker):
     """Arms against obstacle boxes through Pinocchio's GeometryModel and coal.
 
-    Obstacles are ``coal.Box(size_x, size_y, height)`` fixed to the universe, centred at z = 0
-    (``height`` = :data:`OBSTACLE_HEIGHT` for planar arms). One checker owns one ``GeometryData``:
-    use one checker per thread.
+    Obstacles are ``coal.Box`` objects fixed to the universe: for planar arms
+    ``coal.Box(size_x, size_y, height)`` centred at z = 0 (``height`` = :data:`OBSTACLE_HEIGHT`),
+    for spatial arms ``coal.Box(*size)`` at the :class:`Box3D`'s pose. Every link (the fixed base
+    link included) is paired with every obstacle; links are not paired with each other. One checker
+    owns one ``GeometryData``: use one checker per thread.
     """
 
     def __init__(
@@ -194,8 +255,11 @@ class CoalChecker(CollisionChecker):
         links = list(range(model.ngeoms))
         self._first_obstacle = model.ngeoms
         for i, box in enumerate(self.obstacles):
-            placement = pin.SE3(pin.utils.rotate("z", box.yaw), np.r_[box.center, 0.0])
-            shape = coal.Box(float(box.size[0]), float(box.size[1]), float(height))
+            if isinstance(box, Box3D):
+                placement, shape = box.placement(), coal.Box(*map(float, box.size))
+            else:
+                placement = pin.SE3(pin.utils.rotate("z", box.yaw), np.r_[box.center, 0.0])
+                shape = coal.Box(float(box.size[0]), float(box.size[1]), float(height))
             obstacle = model.addGeometryObject(
                 pin.GeometryObject(f"obstacle_{i}", 0, 0, placement, shape)
             )
@@ -230,9 +294,14 @@ class CoalChecker(CollisionChecker):
         return sorted(hits)
 
 
+def workspace_dimension(system: KinematicSystem) -> int:
+    """2 for systems moving in the plane, 3 for spatial ones (bounds, obstacles, vertices)."""
+    return 2 if system.planar else 3
+
+
 def make_checker(
     system: KinematicSystem,
-    obstacles: Sequence[Box],
+    obstacles: Sequence[Box | Box3D],
     bounds: np.ndarray,
     resolution: float = DEFAULT_RESOLUTION,
     backend: str | None = None,

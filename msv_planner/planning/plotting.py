@@ -22,8 +22,8 @@ def body_outlines(system: KinematicSystem, q: np.ndarray) -> list[np.ndarray]:
 
 
 def reference_points(system: KinematicSystem, configurations: np.ndarray) -> np.ndarray:
-    """Explored positions ``(K, 2)``: the body origin (free bodies) or the end effector (arms),
-    taken as the centre of the far edge of the last link."""
+    """Explored positions ``(K, 2)`` (``(K, 3)`` for spatial arms): the body origin (free bodies)
+    or the end effector (arms), taken as the centre of the far edge (face) of the last link."""
     configurations = np.atleast_2d(configurations)
     if system.kind == "se2":
         return configurations[:, :2]
@@ -31,7 +31,7 @@ def reference_points(system: KinematicSystem, configurations: np.ndarray) -> np.
     far = np.isclose(last[:, 0], last[:, 0].max())
     offset = sum(len(b.shape.vertices) for b in system.bodies[:-1])
     vertices = world_vertices(system, configurations)
-    return vertices[:, offset + np.flatnonzero(far), :2].mean(axis=1)
+    return vertices[:, offset + np.flatnonzero(far)].mean(axis=1)  # planar: already 2D
 
 
 def draw_scene(ax, scene: Scene) -> None:

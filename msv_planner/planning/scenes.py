@@ -1,9 +1,12 @@
-"""Planning scenes: a system, a rectangular workspace with box obstacles, a start and a goal.
+"""Planning scenes: a system, a box-shaped workspace with box obstacles, a start and a goal.
 
-Scenes are YAML files under ``config/scenes/`` (see ``narrow_passage.yaml`` for every key). A scene
-may declare a ``tunnel`` (a wall across the workspace, along x, pierced by one straight tunnel),
-which is expanded into two wall boxes; ``load_scene("narrow_passage", tunnel_width=0.7)`` changes its
-width.
+Scenes are YAML files under ``config/scenes/`` (see ``narrow_passage.yaml`` for every key). Planar
+systems have a rectangular workspace ``bounds: [[x_min, y_min], [x_max, y_max]]`` and 2D boxes
+``{center: [x, y], size: [sx, sy], yaw}``; spatial arms (``ur5_boxes.yaml``) an axis-aligned
+``bounds: [[x_min, y_min, z_min], [x_max, y_max, z_max]]`` and 3D boxes ``{center: [x, y, z],
+size: [sx, sy, sz], rpy: [roll, pitch, yaw]}`` (rpy optional). A planar scene may declare a
+``tunnel`` (a wall across the workspace, along x, pierced by one straight tunnel), which is
+expanded into two wall boxes; ``load_scene("narrow_passage", tunnel_width=0.7)`` changes its width.
 """
 
 from __future__ import annotations
@@ -17,7 +20,14 @@ from typing import Any
 import numpy as np
 import yaml
 
-from msv_planner.planning.collision import DEFAULT_RESOLUTION, Box, CollisionChecker, make_checker
+from msv_planner.planning.collision import (
+    DEFAULT_RESOLUTION,
+    Box,
+    Box3D,
+    CollisionChecker,
+    make_checker,
+    workspace_dimension,
+)
 from msv_planner.planning.rrt import RRT
 from msv_planner.planning.space import MotionSpace
 from msv_planner.systems import KinematicSystem, load_system
@@ -57,7 +67,7 @@ class Scene:
     name: str
     system: KinematicSystem
     bounds: np.ndarray
-    obstacles: tuple[Box, ...]
+    obstacles: tuple[Box | Box3D, ...]
     start: np.ndarray
     goal: np.ndarray
     settings: PlannerSettings
@@ -179,11 +189,18 @@ def _build(raw: dict, path: Path) -> Scene:
             raise ValueError(f"scene {path.name}: missing key {key!r}")
     name = str(raw.get("name", path.stem))
     system = load_system(str(raw["system"]))
-    bounds = _array(raw["bounds"], (2, 2), "bounds")
+    dim = workspace_dimension(system)
+    bounds = _array(raw["bounds"], (2, dim), "bounds")
     if np.any(bounds[1] <= bounds[0]):
-        raise ValueError(f"scene {name}: bounds must be [[x_min, y_min], [x_max, y_max]]")
-    obstacles = [_box(item, i) for i, item in enumerate(raw.get("obstacles") or [])]
+        corner = "x_{0}, y_{0}" + (", z_{0}" if dim == 3 else "")
+        raise ValueError(
+            f"scene {name}: bounds must be [[{corner.format('min')}], [{corner.format('max')}]]"
+        )
+    make_box = _box if dim == 2 else _box3d
+    obstacles = [make_box(item, i) for i, item in enumerate(raw.get("obstacles") or [])]
     if raw.get("tunnel") is not None:
+        if dim == 3:
+            raise ValueError(f"scene {name}: a tunnel is only for planar scenes")
         obstacles += _tunnel_walls(raw["tunnel"], bounds)
     scene = Scene(
         name=name,
@@ -229,6 +246,24 @@ def _box(item: Any, index: int) -> Box:
         raise ValueError(f"{what}: size must be positive, got {size.tolist()}")
     yaw = float(_array(item.get("yaw", 0.0), (), f"{what} yaw"))
     return Box(tuple(center.tolist()), tuple(size.tolist()), yaw)
+
+
+def _box3d(item: Any, index: int) -> Box3D:
+    what = f"obstacle {index}"
+    if not isinstance(item, dict) or not {"center", "size"} <= set(item):
+        raise ValueError(
+            f"{what} must be a mapping with center [x, y, z], size [sx, sy, sz] and optional "
+            f"rpy, got {item!r}"
+        )
+    extra = set(item) - {"center", "size", "rpy"}
+    if extra:
+        raise ValueError(f"{what}: unknown keys {sorted(extra)} (3D boxes take center, size, rpy)")
+    center = _array(item["center"], (3,), f"{what} center")
+    size = _array(item["size"], (3,), f"{what} size")
+    if np.any(size <= 0):
+        raise ValueError(f"{what}: size must be positive, got {size.tolist()}")
+    rpy = _array(item.get("rpy", [0.0, 0.0, 0.0]), (3,), f"{what} rpy")
+    return Box3D.from_rpy(center, size, rpy)
 
 
 def _tunnel_walls(tunnel: Any, bounds: np.ndarray) -> list[Box]:
