@@ -2,7 +2,9 @@
 
 import time
 
+import coal
 import numpy as np
+import pinocchio as pin
 import pytest
 import shapely
 from shapely import affinity
@@ -10,6 +12,7 @@ from shapely import affinity
 from msv_planner.metric import path_swept_volume
 from msv_planner.planning import (
     RRT,
+    LineSweepEstimator,
     MotionSpace,
     PlanStatus,
     TableGrid,
@@ -217,6 +220,77 @@ def test_bad_start_goal_or_settings_raise(wide, riemannian_space):
         RRT(riemannian_space, wide.checker(), step_size=0.0)
     with pytest.raises(ValueError, match="time_limit"):
         planner.solve(wide.start, wide.goal, time_limit=0)
+
+
+# ----------------------------------------------------------------------------- UR5 among boxes
+UR5_REACH = 2.0  # m: no point of a UR5 link is farther than this from any joint axis
+
+
+def ur5_collider(scene):
+    """``q -> bool``: pairwise coal.collide of the UR5's link boxes (Pinocchio placements) against
+    the scene's boxes, without the planner's checker."""
+    system = scene.system
+    model, geometry = system.model, system.geometry_model
+    data, geometry_data = model.createData(), pin.GeometryData(geometry)
+    boxes = [
+        (coal.Box(*box.size), coal.Transform3s(box.rotation(), np.asarray(box.center)))
+        for box in scene.obstacles
+    ]
+    request = coal.CollisionRequest()
+
+    def collides(q) -> bool:
+        pin.framesForwardKinematics(model, data, system.to_pinocchio(q))
+        pin.updateGeometryPlacements(model, data, geometry, geometry_data)
+        for k, obj in enumerate(geometry.geometryObjects):
+            link = coal.Transform3s(geometry_data.oMg[k].rotation, geometry_data.oMg[k].translation)
+            for shape, placement in boxes:
+                result = coal.CollisionResult()
+                if coal.collide(obj.geometry, link, shape, placement, request, result):
+                    return True
+        return False
+
+    return collides
+
+
+def assert_ur5_collision_free(scene, path, resolution=FINE):
+    """Re-check a UR5 path: each step is split joint-linearly so that no link point moves more
+    than ``resolution`` (sum_j |dq_j| * UR5_REACH per piece); limits and coal at every piece."""
+    collides, checked = ur5_collider(scene), 0
+    for q0, q1 in zip(path[:-1], path[1:]):
+        pieces = max(1, int(np.ceil(np.abs(q1 - q0).sum() * UR5_REACH / resolution)))
+        for t in np.arange(pieces) / pieces:
+            q = q0 + t * (q1 - q0)
+            assert np.all(np.abs(q) <= 2 * np.pi + 1e-9), f"{q} outside the joint limits"
+            assert not collides(q), f"configuration {q.tolist()} collides"
+            checked += 1
+    assert not collides(path[-1])
+    return checked + 1
+
+
+@pytest.fixture(scope="module")
+def ur5_boxes():
+    return load_scene("ur5_boxes")
+
+
+@pytest.mark.parametrize(("metric", "seed"), [("msv", 0), ("riemannian", 6)])
+def test_ur5_plan_among_boxes_is_collision_free_rechecked_with_coal(ur5_boxes, metric, seed):
+    space = ur5_boxes.space(planning_metric(ur5_boxes.system, metric))
+    report = solve(ur5_boxes, space, seed=seed, time_limit=60)
+    assert report.solved, report.message
+    assert_ends(ur5_boxes, report.path)
+    checked = assert_ur5_collision_free(ur5_boxes, report.path)
+    assert checked > 10 * len(report.path)
+    assert report.swept_volume == pytest.approx(path_swept_volume(ur5_boxes.system, report.path))
+    assert space.stats["solved" if metric == "riemannian" else "line"] > 0
+    if metric == "msv":  # straight segments measured in m^3, no geodesic solved
+        assert isinstance(space.estimator, LineSweepEstimator) and set(space.stats) == {"line"}
+    print(f"ur5_boxes {metric} seed {seed}: {report.message}, {report.swept_volume:.4f} m^3")
+
+
+def test_the_recheck_finds_the_straight_line_collision(ur5_boxes):
+    line = np.array([ur5_boxes.start, ur5_boxes.goal])
+    with pytest.raises(AssertionError, match="collides"):
+        assert_ur5_collision_free(ur5_boxes, line)
 
 
 @pytest.mark.slow

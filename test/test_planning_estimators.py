@@ -195,3 +195,64 @@ def test_unknown_systems_fall_back_to_refined_preselection():
     assert np.isinf(estimator.relative_error)
     space = MotionSpace(arm, planning_metric(arm, "msv"), estimator=estimator)
     assert space.refine == 5
+
+
+# ----------------------------------------------------------------------------- spatial arms
+@pytest.fixture(scope="module")
+def ur5():
+    return load_system("ur5")
+
+
+def segment_pair(system, rng, length):
+    a = rng.uniform(-np.pi, np.pi, system.nq)
+    direction = rng.normal(size=system.nq)
+    return a, a + length * direction / np.linalg.norm(direction)
+
+
+def test_ur5_gets_the_line_estimator_and_straight_steering(ur5):
+    msv_space = MotionSpace(ur5, planning_metric(ur5, "msv"))
+    assert isinstance(msv_space.estimator, estimators_module.LineSweepEstimator)
+    assert msv_space.steering == "line" and msv_space.refine == 0
+    assert 0 < msv_space.estimator.relative_error < 0.1  # quadrature, K = 2 vs 64 steps
+    riemannian_space = MotionSpace(ur5, planning_metric(ur5, "riemannian"))
+    assert isinstance(riemannian_space.estimator, ChartDistance)
+    assert riemannian_space.steering == "geodesic"
+    with pytest.raises(ValueError, match="steering"):
+        MotionSpace(ur5, planning_metric(ur5, "msv"), steering="spline")
+
+
+def test_line_estimate_is_the_swept_volume_of_the_line_edge(ur5):
+    space = MotionSpace(ur5, planning_metric(ur5, "msv"))
+    rng = np.random.default_rng(4)
+    q = rng.uniform(-np.pi, np.pi, 6)
+    directions = rng.normal(size=(6, 6))
+    lengths = np.array([0.1, 0.3, 1.0] * 2)[:, None]  # rad: the K = 2 rule is within 0.2 % here
+    nodes = q - lengths * directions / np.linalg.norm(directions, axis=1, keepdims=True)
+    estimates = space.estimate(nodes, q)
+    for node, estimate in zip(nodes, estimates):
+        edge = space.edge(node, q)
+        assert np.allclose(edge.path[0], node) and edge.reached
+        assert np.allclose(wrap_angle(edge.path[-1] - q), 0.0, atol=1e-12)
+        assert np.allclose(np.diff(edge.path, 2, axis=0), 0.0, atol=1e-12)  # a straight line
+        assert edge.length == pytest.approx(path_swept_volume(ur5, edge.path), rel=1e-9)
+        assert estimate == pytest.approx(edge.length, rel=0.005)
+    assert space.stats == {"line": len(nodes)}
+    step = space.steer(nodes[1], q, 0.3 * estimates[1])
+    assert not step.reached and step.length == pytest.approx(0.3 * estimates[1])
+
+
+def test_line_estimate_bounds_the_solved_d_prime_from_above_and_nearly_meets_it(ur5):
+    """Measured error of the line estimate against solved d' (planning options, M = 12)."""
+    metric = planning_metric(ur5, "msv")
+    estimator = estimators_module.LineSweepEstimator(ur5)
+    rng = np.random.default_rng(8)
+    for length in (0.1, 0.3):  # RRT step lengths (rad)
+        a, b = segment_pair(ur5, rng, length)
+        solved = metric.geodesic(a, b)
+        fine = estimator.segment_sweep(a[None], b, 64)[0]
+        excess = fine / solved.length - 1
+        print(
+            f"chart length {length} rad: d' {solved.length:.5f} m^3, line {fine:.5f} ({excess:+.2%})"
+        )
+        assert solved.success
+        assert -0.01 < excess < 0.10

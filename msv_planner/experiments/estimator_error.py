@@ -5,8 +5,9 @@ Usage::
     python -m msv_planner.experiments.estimator_error --pairs 100 --out results/estimator_error
 
 For each system: the relative error ``|estimate / d' - 1|`` on random pairs (median, 90th
-percentile, by distance band), the median nearest-neighbour query time on a 5000-node tree, and how
-often the estimated nearest node of a small tree is the true nearest one (all geodesics solved).
+percentile, by distance band; spatial arms also the signed error ``estimate / d' - 1`` by chart
+length of the pair), the median nearest-neighbour query time on a 5000-node tree, and how often
+the estimated nearest node of a small tree is the true nearest one (all geodesics solved).
 The first run builds the tables (about 1 and 2.5 minutes on 2 cores) and caches them.
 """
 
@@ -28,13 +29,27 @@ BANDS = ((0.0, 0.5), (0.5, 2.0), (2.0, np.inf))  # d' bands, m^2
 
 
 RADII = (0.5, 2.0, 4.0)  # m, SE(2) pairs are drawn within each radius in turn
+ARM_LENGTHS = (0.1, 0.3, 1.0, 3.0)  # rad, chart lengths of the spatial-arm pairs, in turn
+
+
+def spatial_arm_pair(system, rng, length: float) -> tuple[np.ndarray, np.ndarray]:
+    """``a`` uniform in [-pi, pi]^n, ``b = a + length * u`` (``u`` a random unit direction)."""
+    a = rng.uniform(-np.pi, np.pi, system.nq)
+    direction = rng.normal(size=system.nq)
+    return a, a + length * direction / np.linalg.norm(direction)
 
 
 def pair_errors(system, metric, estimator, pairs: int, rng) -> list[dict]:
-    """Estimate vs solved d' on random pairs (SE(2): positions within 0.5, 2 or 4 m in turn)."""
+    """Estimate vs solved d' on random pairs (SE(2): positions within 0.5, 2 or 4 m in turn;
+    spatial arms: chart lengths 0.1, 0.3, 1 and 3 rad in turn)."""
     rows = []
     for k in tqdm(range(pairs), desc=f"pairs {system.name}", unit="pair", leave=False):
-        a, b = random_pair(system, rng, RADII[k % len(RADII)])
+        if system.kind == "arm" and not system.planar:
+            length = ARM_LENGTHS[k % len(ARM_LENGTHS)]
+            a, b = spatial_arm_pair(system, rng, length)
+        else:
+            length = np.nan
+            a, b = random_pair(system, rng, RADII[k % len(RADII)])
         result = metric.geodesic(a, b)
         estimate = float(estimator(a[None], b)[0])
         rows.append(
@@ -43,6 +58,9 @@ def pair_errors(system, metric, estimator, pairs: int, rng) -> list[dict]:
                 "true": result.length,
                 "estimate": estimate,
                 "relative_error": abs(estimate / result.length - 1) if result.length > 0 else 0.0,
+                "signed_error": estimate / result.length - 1 if result.length > 0 else 0.0,
+                "chart_length": length,
+                "converged": bool(result.success),
                 "solve_time_s": result.solve_time,
             }
         )
@@ -99,6 +117,8 @@ def main(argv: list[str] | None = None) -> None:
         rows = pair_errors(system, metric, estimator, args.pairs, rng)
         all_rows += rows
         errors = np.array([r["relative_error"] for r in rows])
+        table = getattr(estimator, "table", None)
+        info = table.info if table is not None else {}
         true = np.array([r["true"] for r in rows])
         hit_rate, excess = nearest_agreement(space, args.check_nodes, args.check_queries, rng)
         entry = {
@@ -106,8 +126,8 @@ def main(argv: list[str] | None = None) -> None:
             "pairs": len(rows),
             "median_rel_error": round(float(np.median(errors)), 4),
             "p90_rel_error": round(float(np.quantile(errors, 0.9)), 4),
-            "table_solves": estimator.table.info.get("solves", ""),
-            "table_build_s": round(estimator.table.info.get("build_time", np.nan), 1),
+            "table_solves": info.get("solves", ""),
+            "table_build_s": round(info.get("build_time", np.nan), 1),
             "median_solve_ms": round(1e3 * float(np.median([r["solve_time_s"] for r in rows])), 1),
             "nn_query_ms_5000": round(1e3 * query_time(space, args.tree, args.queries, rng), 3),
             "nn_true_nearest_rate": round(hit_rate, 3),
@@ -117,6 +137,11 @@ def main(argv: list[str] | None = None) -> None:
             band = errors[(true >= low) & (true < high)]
             label = f"p90_err_d{low:g}-{high:g}"
             entry[label] = round(float(np.quantile(band, 0.9)), 4) if len(band) else ""
+        lengths = np.array([r["chart_length"] for r in rows])
+        for length in np.unique(lengths[np.isfinite(lengths)]):
+            signed = np.array([r["signed_error"] for r in rows])[lengths == length]
+            entry[f"median_signed_err_{length:g}rad"] = round(float(np.median(signed)), 4)
+            entry[f"max_signed_err_{length:g}rad"] = round(float(np.max(signed)), 4)
         summary.append(entry)
     write_csv(args.out / "pairs.csv", all_rows)
     write_csv(args.out / "summary.csv", summary)

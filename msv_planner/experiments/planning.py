@@ -66,6 +66,7 @@ class Trial:
             "swept_volume": round(r.swept_volume, 5) if r.solved else "",
             "edges_tabulated": self.edges.get("tabulated", 0),
             "edges_solved": self.edges.get("solved", 0),
+            "edges_line": self.edges.get("line", 0),
         }
 
 
@@ -199,7 +200,11 @@ def planning_figure(
 ) -> None:
     """The paper's figure: one column per scene, MSV on the top row, Riemannian on the bottom;
     each panel shows the run with the median node count of its scene and metric (``runs`` gives
-    the size of each (scene, metric) group when ``trials`` holds only the median runs)."""
+    the size of each (scene, metric) group when ``trials`` holds only the median runs). Only
+    planar scenes are drawn (``ur5_plan`` draws the spatial one)."""
+    scenes = [scene for scene in scenes if scene.system.planar]
+    if not scenes:
+        return
     import matplotlib
 
     matplotlib.use("Agg")

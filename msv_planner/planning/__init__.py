@@ -16,6 +16,7 @@ from msv_planner.planning.collision import (
 )
 from msv_planner.planning.estimators import (
     ChartDistance,
+    LineSweepEstimator,
     PreselectEstimator,
     TableEstimator,
     TableGrid,
@@ -50,6 +51,7 @@ __all__ = [
     "CoalChecker",
     "CollisionChecker",
     "Edge",
+    "LineSweepEstimator",
     "MotionSpace",
     "NearestNeighbors",
     "PlanReport",

@@ -8,6 +8,9 @@ of milliseconds, so d' is read from a table of solved geodesics instead:
   radial grid and linear extrapolation past the last radius;
 - planar arms: F does not depend on the base angle, so d' depends on ``(q1_b - q1_a, q_a[1:],
   q_b[1:])`` only (a 3-D periodic table for two links);
+- spatial arms (UR5): :class:`LineSweepEstimator`, the exact swept volume of the straight chart
+  segment (an upper bound of d'; no table: a 6-D table is out of reach and one UR5 geodesic costs
+  seconds), with the space steering along those same segments (``steering = "line"``);
 - anything else: the Riemannian chart distance, marked inexact (relative error ``inf``), so the
   nearest-neighbour index refines its few best candidates with true solves.
 
@@ -27,6 +30,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from msv_planner.metric.riemannian import coordinate_differences
 from msv_planner.planning.relative import (
     chart_circular,
     chart_line,
@@ -42,8 +46,12 @@ from msv_planner.planning.table import (
     evaluate_points,
     periodic_axis,
 )
-from msv_planner.systems import KinematicSystem, wrap_angle
+from msv_planner.systems import KinematicSystem
+from msv_planner.systems.batched import swept_volume_rates_many
 
+LINE_ESTIMATE_STEPS = (
+    2  # midpoint-rule steps of the straight-segment estimate (see LineSweepEstimator)
+)
 TABLE_FORMAT = 2  # bump when the stored arrays change (part of the cache key)
 DEFAULT_RADII = (0.0, 0.05, 0.15, 0.3, 0.5, 0.75, 1.0, 1.4, 2.0, 3.0, 4.5, 6.5, 9.0)  # m
 
@@ -70,13 +78,11 @@ class ChartDistance:
     def __init__(self, system: KinematicSystem) -> None:
         if system.kind == "se3":
             raise ValueError("ChartDistance handles SE(2) and arms (SE(3) is not vectorised)")
-        self.circular = system.circular
+        self.system = system
 
     def __call__(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Chart distance from each row of ``nodes`` ``(N, nq)`` to ``q`` ``(nq,)``, shape (N,)."""
-        delta = np.asarray(q)[None, :] - nodes
-        delta[:, self.circular] = wrap_angle(delta[:, self.circular])
-        return np.linalg.norm(delta, axis=1)
+        return np.linalg.norm(coordinate_differences(self.system, nodes, q), axis=1)
 
 
 class PreselectEstimator(ChartDistance):
@@ -131,6 +137,72 @@ class TableEstimator:
         return to_world(self.system, np.asarray(a, dtype=float), chart), estimate
 
 
+class LineSweepEstimator:
+    """Swept volume of the straight chart segment from each node to ``q`` (spatial arms).
+
+    ``estimate(a, b) = sum_k F(a + (k + 1/2) delta / K, delta / K)`` with ``delta`` the joint
+    difference (:func:`~msv_planner.metric.riemannian.coordinate_differences`: angles the short way
+    inside the joint limits) and ``K`` = :data:`LINE_ESTIMATE_STEPS`: the midpoint rule
+    of the swept volume of the segment, evaluated for all nodes at once with the vectorised
+    kinematics of :mod:`msv_planner.systems.batched` (about 5 us per F on the UR5, so a query on
+    1000 nodes costs about 10 ms, against about 2 s for one solved UR5 geodesic).
+
+    Why it is principled: the segment is a path from ``a`` to ``b``, so its swept volume is an upper
+    bound of d'; and for short segments it is nearly tight, because in a fixed normed space straight
+    lines are shortest (the triangle inequality of the norm ``F(q, .)``) and F varies slowly with
+    ``q``. Measured on the UR5 (``python -m msv_planner.experiments.estimator_error --systems ur5
+    --pairs 40 --tree 2000 --queries 50 --check-nodes 20 --check-queries 3``: 10 random pairs per
+    chart length, d' solved with the planning options, M = 12), ``segment / d' - 1`` was never
+    negative and had median (max) +0.5 % (1.4 %) at 0.1 rad, +3.4 % (11 %) at 0.3 rad, +5.1 %
+    (13 %) at 1 rad and +16 % (55 %) at 3 rad; a full RRT step of the ``ur5_boxes`` scene
+    (0.022 m^3) toward a uniform sample is 0.8 rad long (median; quartiles 0.57 and 1.2 rad). The estimated nearest node was the true one in 3 of 3 queries
+    on 20 nodes; a query on 2000 nodes took 18 ms (median, machine under load).
+
+    The space that uses this estimator steers along the same segments (``steering = "line"``), so
+    the estimate is the length of the edge it ranks, up to quadrature: ``relative_error`` is the
+    90th percentile of ``|estimate / fine - 1|`` against the same segment with 64 steps, measured
+    on ``validation_pairs`` uniform random pairs at construction (5.2 % on the UR5, whose random
+    pairs are 4 to 5 rad apart; at 1 rad the 90th percentile is 0.2 %, at 3 rad 1.5 %).
+    """
+
+    steering = "line"
+
+    def __init__(
+        self,
+        system: KinematicSystem,
+        steps: int = LINE_ESTIMATE_STEPS,
+        validation_pairs: int = 32,
+    ) -> None:
+        if system.kind != "arm":
+            raise ValueError(f"LineSweepEstimator needs an arm, {system.name!r} is a {system.kind}")
+        if int(steps) < 1:
+            raise ValueError(f"steps must be >= 1, got {steps}")
+        self.system = system
+        self.steps = int(steps)
+        rng = np.random.default_rng(12345)
+        errors = []
+        for _ in range(validation_pairs):
+            a, b = random_pair(system, rng)
+            fine = self.segment_sweep(a[None], b, 64)[0]
+            errors.append(abs(self(a[None], b)[0] / fine - 1.0) if fine > 0 else 0.0)
+        self.relative_error = float(np.quantile(errors, 0.9)) if errors else float("inf")
+        self.info = {"median_relative_error": float(np.median(errors)) if errors else np.nan}
+
+    def __call__(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Estimated ``d'(node, q)`` (m^3) for each row of ``nodes`` ``(N, nq)``, shape (N,)."""
+        return self.segment_sweep(nodes, q, self.steps)
+
+    def segment_sweep(self, nodes: np.ndarray, q: np.ndarray, steps: int) -> np.ndarray:
+        """Midpoint-rule swept volume of the segments ``node -> q`` with ``steps`` steps, (N,)."""
+        nodes = np.atleast_2d(np.asarray(nodes, dtype=float))
+        delta = coordinate_differences(self.system, nodes, q)
+        fractions = (np.arange(steps) + 0.5) / steps
+        midpoints = nodes[:, None, :] + fractions[None, :, None] * delta[:, None, :]
+        rates = np.repeat(delta / steps, steps, axis=0)
+        values = swept_volume_rates_many(self.system, midpoints.reshape(-1, nodes.shape[1]), rates)
+        return values.reshape(len(nodes), steps).sum(axis=1)
+
+
 def supports_table(system: KinematicSystem) -> bool:
     """True when d' of the system reduces to a 3-D table (SE(2) bodies, planar 2-joint arms)."""
     if system.kind == "se2":
@@ -150,10 +222,13 @@ def make_estimator(
 
     Riemannian metrics get :class:`ChartDistance`; MSV on SE(2) bodies and planar two-joint arms a
     :class:`TableEstimator` (loaded from the cache or built, which takes about a minute per system
-    on 2 cores with the default grid); others a :class:`PreselectEstimator`.
+    on 2 cores with the default grid); MSV on spatial arms a :class:`LineSweepEstimator`; others a
+    :class:`PreselectEstimator`.
     """
     if getattr(metric, "name", "") != "msv":
         return ChartDistance(system)
+    if system.kind == "arm" and not system.planar:
+        return LineSweepEstimator(system)
     if not supports_table(system):
         return PreselectEstimator(system)
     grid = grid or TableGrid()

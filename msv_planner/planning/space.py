@@ -4,6 +4,16 @@
 RRT needs (OMPL's ``StateSpace`` role); the planner never sees the metric. Edges are the metric's
 geodesics (straight lines for the Riemannian metric), and lengths along them are measured in the
 metric's own units: m^2 of swept area (m^3 in 3D) for MSV, chart units (m and rad) for Riemannian.
+
+Steering ``"line"`` (the default where the estimator says so: MSV on spatial arms, see
+:class:`~msv_planner.planning.estimators.LineSweepEstimator`) replaces the solved geodesic by the
+straight chart segment, still measured in the metric's units: under MSV an RRT step is then a
+straight joint-space step of ``step_size`` m^3 of swept volume, not a geodesic. The reason is cost:
+one UR5 geodesic takes about 2 s with the planning options (0.27 s with a single lift and M = 6,
+measured under load), against about a millisecond for a segment, whose swept volume exceeded the
+solved d' by a median 3.4 % (max 11 %) at 0.3 rad and 5.1 % (max 13 %) at 1 rad in the
+measurements quoted by ``LineSweepEstimator``; a path is thus a chain of straight joint-space steps
+whose swept volume is an upper bound of the sum of their d'.
 """
 
 from __future__ import annotations
@@ -14,11 +24,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from msv_planner.metric import step_twists
+from msv_planner.metric.riemannian import coordinate_difference, straight_line
 from msv_planner.planning.estimators import make_estimator
 from msv_planner.planning.motion import interpolate_many
 from msv_planner.systems import KinematicSystem, wrap_angle
 
 MEMO_SIZE = 16  # geodesics kept for reuse between the nearest-neighbour refine and the steer
+LINE_STEP = 0.1  # rad (m for prismatic joints): largest coordinate change per step of a line edge
+STEERINGS = ("geodesic", "line")
 
 
 @dataclass
@@ -70,11 +83,16 @@ class MotionSpace:
         False, every edge is a geodesic solved by the metric.
     edge_tolerance : float
         Relative excess over the tabulated d' accepted for a tabulated edge.
+    steering : {"geodesic", "line"}, optional
+        "geodesic": edges are the metric's geodesics (tabulated or solved); "line": straight chart
+        segments (angles the short way), in steps of at most :data:`LINE_STEP`, lengths still in the
+        metric's units. Default: the estimator's ``steering`` attribute, else "geodesic".
 
     Attributes
     ----------
     stats : dict
-        Counts of edges taken from the table ("tabulated") and solved by the metric ("solved").
+        Counts of edges taken from the table ("tabulated") and solved by the metric ("solved");
+        with steering "line", of the straight segments laid ("line").
     """
 
     def __init__(
@@ -87,6 +105,7 @@ class MotionSpace:
         refine: int | None = None,
         tabulated_edges: bool = True,
         edge_tolerance: float = 0.03,
+        steering: str | None = None,
     ) -> None:
         self.system = system
         self.metric = metric
@@ -101,7 +120,10 @@ class MotionSpace:
         self._swept = getattr(metric, "name", "") == "msv"
         self.tabulated_edges = bool(tabulated_edges) and hasattr(self.estimator, "edge_path")
         self.edge_tolerance = float(edge_tolerance)
-        self.stats = {"tabulated": 0, "solved": 0}
+        self.steering = steering or getattr(self.estimator, "steering", "geodesic")
+        if self.steering not in STEERINGS:
+            raise ValueError(f"unknown steering {self.steering!r}: expected one of {STEERINGS}")
+        self.stats = {"line": 0} if self.steering == "line" else {"tabulated": 0, "solved": 0}
 
     @property
     def metric_name(self) -> str:
@@ -125,24 +147,35 @@ class MotionSpace:
 
     # ------------------------------------------------------------------ edges
     def edge(self, a: np.ndarray, b: np.ndarray) -> Edge:
-        """The metric's geodesic from ``a`` to ``b`` as an :class:`Edge` (see ``tabulated_edges``)."""
+        """The metric's geodesic (or, steering "line", the straight segment) from ``a`` to ``b``."""
         key = np.r_[a, b].tobytes()
         if key in self._memo:
             self._memo.move_to_end(key)
             return self._memo[key]
-        edge = self._tabulated_edge(a, b) if self.tabulated_edges else None
-        if edge is None:
-            result = self.metric.geodesic(a, b)
-            edge = Edge(
-                result.path, self.cumulative_length(result.path), True, bool(result.success)
-            )
-            self.stats["solved"] += 1
+        if self.steering == "line":
+            edge = self._line_edge(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
+            self.stats["line"] += 1
         else:
-            self.stats["tabulated"] += 1
+            edge = self._tabulated_edge(a, b) if self.tabulated_edges else None
+            if edge is None:
+                result = self.metric.geodesic(a, b)
+                edge = Edge(
+                    result.path, self.cumulative_length(result.path), True, bool(result.success)
+                )
+                self.stats["solved"] += 1
+            else:
+                self.stats["tabulated"] += 1
         self._memo[key] = edge
         if len(self._memo) > MEMO_SIZE:
             self._memo.popitem(last=False)
         return edge
+
+    def _line_edge(self, a: np.ndarray, b: np.ndarray) -> Edge:
+        """The straight chart segment from ``a`` to ``b`` (angles the short way)."""
+        delta = coordinate_difference(self.system, a, b)
+        steps = max(2, int(np.ceil(np.max(np.abs(delta), initial=0.0) / LINE_STEP)))
+        path = straight_line(self.system, a, delta, steps)
+        return Edge(path, self.cumulative_length(path))
 
     def _tabulated_edge(self, a: np.ndarray, b: np.ndarray) -> Edge | None:
         found = self.estimator.edge_path(np.asarray(a, dtype=float), np.asarray(b, dtype=float))
