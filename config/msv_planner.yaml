@@ -20,11 +20,12 @@ msv_planner:
       max_nodes_limit: 200000    # largest tree size limit a goal may ask for (goals must set one)
       # Scene-less goals only (a scene brings its own step size, goal bias and resolution):
       step_size:
-        msv: 0.25                # m^2 of swept area per RRT extension
+        msv: 0.25                # m^2 of swept area (m^3 of volume for ur5) per RRT extension
         riemannian: 0.5          # m and rad per RRT extension
       goal_bias: 0.05            # probability of sampling the goal
       resolution: 0.02           # m of vertex motion between collision checks
       workspace: [-5.0, -5.0, 5.0, 5.0]   # [x_min, y_min, x_max, y_max] (m)
+      workspace_z: [-5.0, 5.0]   # [z_min, z_max] (m), spatial models (ur5) only
       # d' tables ranking tree nodes under msv: default (~1 min to build per model, cached in
       # ~/.cache/msv_planner or $MSV_PLANNER_CACHE) or coarse (seconds).
       estimator_grid: default
@@ -32,7 +33,7 @@ msv_planner:
       max_concurrent_goals: 2    # further goals are rejected
 
     # Names of config/scenes/<name>.yaml, or YAML paths.
-    scenes: [narrow_passage, crossroad, random_boxes, arm_tight, arm_cluttered]
+    scenes: [narrow_passage, crossroad, random_boxes, arm_tight, arm_cluttered, ur5_boxes]
 
     trajectory:
       time_step: 0.1             # s between waypoints in published trajectories

@@ -8,11 +8,11 @@ effector, with tree edges), ``path``, ``snapshots`` (body outlines along the pat
 from __future__ import annotations
 
 import numpy as np
-from geometry_msgs.msg import Point, Pose, Vector3
+from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from msv_planner.planning import PlanReport, Scene
+from msv_planner.planning import Box3D, PlanReport, Scene
 from msv_planner.planning.plotting import body_outlines, reference_points
 from msv_planner.ros.conversions import yaw_quaternion
 
@@ -45,16 +45,31 @@ def _outline(header, ns, index, outline: np.ndarray, color) -> Marker:
 
 
 def scene_markers(header: Header, scene: Scene) -> list[Marker]:
-    """Workspace border and obstacle boxes (flat cubes 0.1 m high for planar scenes)."""
-    (x0, y0), (x1, y1) = scene.bounds
-    border = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
-    markers = [_outline(header, "workspace", 0, border, BLACK)]
+    """Workspace border and obstacle boxes (flat cubes 0.1 m high for planar scenes; spatial
+    scenes: the workspace box's 12 edges and each Box3D at its pose)."""
+    lo, hi = scene.bounds
+    if len(lo) == 2:
+        (x0, y0), (x1, y1) = lo, hi
+        border = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
+        markers = [_outline(header, "workspace", 0, border, BLACK)]
+    else:
+        edges = _marker(header, "workspace", 0, Marker.LINE_LIST, BLACK)
+        corners = np.array([[(hi if k >> i & 1 else lo)[i] for i in range(3)] for k in range(8)])
+        pairs = [(a, a | 1 << i) for a in range(8) for i in range(3) if not a >> i & 1]
+        edges.points = _points(corners[np.array(pairs).ravel()])
+        markers = [edges]
     for i, box in enumerate(scene.obstacles):
         marker = _marker(header, "obstacles", i, Marker.CUBE, GREY)
         marker.pose = Pose()
-        marker.pose.position.x, marker.pose.position.y = map(float, box.center)
-        marker.pose.orientation = yaw_quaternion(box.yaw)
-        marker.scale = Vector3(x=float(box.size[0]), y=float(box.size[1]), z=0.1)
+        if isinstance(box, Box3D):
+            marker.pose.position = Point(**dict(zip("xyz", map(float, box.center))))
+            qx, qy, qz, qw = map(float, box.quaternion)
+            marker.pose.orientation = Quaternion(x=qx, y=qy, z=qz, w=qw)
+            marker.scale = Vector3(**dict(zip("xyz", map(float, box.size))))
+        else:
+            marker.pose.position.x, marker.pose.position.y = map(float, box.center)
+            marker.pose.orientation = yaw_quaternion(box.yaw)
+            marker.scale = Vector3(x=float(box.size[0]), y=float(box.size[1]), z=0.1)
         markers.append(marker)
     return markers
 

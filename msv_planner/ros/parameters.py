@@ -78,6 +78,12 @@ def _rectangle(v: tuple[float, ...]) -> str | None:
     return None
 
 
+def _interval(v: tuple[float, ...]) -> str | None:
+    if len(v) != 2 or not v[0] < v[1]:
+        return f"must be [min, max] with min < max, got {list(v)}"
+    return None
+
+
 def _frame(v: str) -> str | None:
     return None if v and not any(c.isspace() for c in v) else f"must be a frame name, got {v!r}"
 
@@ -187,6 +193,14 @@ SPECS: tuple[Spec, ...] = (
         _rectangle,
     ),
     Spec(
+        "planner.workspace_z",
+        "float_list",
+        [-5.0, 5.0],
+        "Height range [z_min, z_max] (m) of the workspace of scene-less goals for spatial models "
+        "(UR5); x and y come from planner.workspace.",
+        _interval,
+    ),
+    Spec(
         "planner.estimator_grid",
         "str",
         "default",
@@ -211,7 +225,7 @@ SPECS: tuple[Spec, ...] = (
     Spec(
         "scenes",
         "str_list",
-        ["narrow_passage", "crossroad", "random_boxes", "arm_tight", "arm_cluttered"],
+        ["narrow_passage", "crossroad", "random_boxes", "arm_tight", "arm_cluttered", "ur5_boxes"],
         "Scenes to load at start-up: names of config/scenes/<name>.yaml or YAML paths.",
         _non_empty_list,
         read_only=True,
@@ -263,6 +277,7 @@ class NodeParameters:
     planner_goal_bias: float
     planner_resolution: float
     planner_workspace: tuple[float, ...]
+    planner_workspace_z: tuple[float, ...]
     planner_estimator_grid: str
     planner_feedback_period: float
     planner_max_concurrent_goals: int

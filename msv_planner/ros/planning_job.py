@@ -20,6 +20,7 @@ from msv_planner.metric.api import METRICS
 from msv_planner.planning import (
     PLANNING_METRIC_OPTIONS,
     Box,
+    Box3D,
     CollisionChecker,
     PlannerSettings,
     PlanReport,
@@ -48,9 +49,8 @@ class PlanJob:
     seed: int
 
 
-def box_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box:
-    """A BOX primitive placed by ``pose`` (rotation about z only) as a planning-layer Box."""
-    what = f"obstacle {index}"
+def _box_dimensions(primitive: SolidPrimitive, what: str) -> np.ndarray:
+    """The 3 positive sides of a BOX primitive; INVALID_OBSTACLE for anything else."""
     if primitive.type != SolidPrimitive.BOX:
         raise RequestError(
             ErrorCodes.INVALID_OBSTACLE,
@@ -63,10 +63,21 @@ def box_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box
             ErrorCodes.INVALID_OBSTACLE,
             f"{what}: a BOX needs 3 positive finite dimensions [x, y, z], got {dims.tolist()}",
         )
+    return dims
+
+
+def _pose_matrix(pose: Pose, what: str) -> np.ndarray:
     try:
-        matrix = pose_to_matrix(pose)
+        return pose_to_matrix(pose)
     except ValueError as error:
         raise RequestError(ErrorCodes.INVALID_OBSTACLE, f"{what}: {error}") from error
+
+
+def box_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box:
+    """A BOX primitive placed by ``pose`` (rotation about z only) as a planning-layer Box."""
+    what = f"obstacle {index}"
+    dims = _box_dimensions(primitive, what)
+    matrix = _pose_matrix(pose, what)
     if not np.allclose(matrix[2, :3], [0.0, 0.0, 1.0], atol=1e-6):
         raise RequestError(
             ErrorCodes.INVALID_OBSTACLE, f"{what}: the pose may only rotate about z (the plane)"
@@ -76,23 +87,47 @@ def box_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box
     return Box(center, (float(dims[0]), float(dims[1])), yaw)
 
 
+def box3d_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box3D:
+    """A BOX primitive at a full 3D ``pose`` (spatial arms) as a planning-layer Box3D."""
+    what = f"obstacle {index}"
+    dims = _box_dimensions(primitive, what)
+    _pose_matrix(pose, what)  # finite, unit quaternion
+    o, p = pose.orientation, pose.position
+    quaternion = np.array([o.x, o.y, o.z, o.w]) / np.linalg.norm([o.x, o.y, o.z, o.w])
+    return Box3D(
+        (float(p.x), float(p.y), float(p.z)),
+        tuple(float(d) for d in dims),
+        tuple(float(c) for c in quaternion),
+    )
+
+
 def obstacles_from_messages(
-    primitives: Sequence[SolidPrimitive], poses: Sequence[Pose]
-) -> tuple[Box, ...]:
-    """The goal's obstacles; INVALID_OBSTACLE when malformed or the two lists differ in length."""
+    primitives: Sequence[SolidPrimitive], poses: Sequence[Pose], spatial: bool = False
+) -> tuple[Box, ...] | tuple[Box3D, ...]:
+    """The goal's obstacles; INVALID_OBSTACLE when malformed or the two lists differ in length.
+
+    Planar models get :class:`Box` (the pose may only rotate about z), spatial arms (``spatial``)
+    :class:`Box3D` at the full pose. Only BOX primitives are supported, in both cases.
+    """
     if len(primitives) != len(poses):
         raise RequestError(
             ErrorCodes.INVALID_OBSTACLE,
             f"{len(primitives)} obstacles but {len(poses)} obstacle_poses: one pose per obstacle",
         )
-    return tuple(box_from_primitive(p, q, i) for i, (p, q) in enumerate(zip(primitives, poses)))
+    convert = box3d_from_primitive if spatial else box_from_primitive
+    return tuple(convert(p, q, i) for i, (p, q) in enumerate(zip(primitives, poses)))
 
 
-def request_scene(backend: Backend, model: str, obstacles: tuple[Box, ...]) -> Scene:
-    """A scene-less goal's problem: the model in ``planner.workspace`` with the goal's obstacles."""
+def request_scene(backend: Backend, model: str, obstacles: tuple = ()) -> Scene:
+    """A scene-less goal's problem: the model in ``planner.workspace`` (times
+    ``planner.workspace_z`` for spatial models) with the goal's obstacles."""
     p = backend.params
     x0, y0, x1, y1 = p.planner_workspace
     system = backend.models[model]
+    bounds = np.array([[x0, y0], [x1, y1]])
+    if not system.planar:
+        z0, z1 = p.planner_workspace_z
+        bounds = np.array([[x0, y0, z0], [x1, y1, z1]])
     settings = PlannerSettings(
         step_size={"msv": p.planner_step_size_msv, "riemannian": p.planner_step_size_riemannian},
         goal_bias=p.planner_goal_bias,
@@ -101,9 +136,7 @@ def request_scene(backend: Backend, model: str, obstacles: tuple[Box, ...]) -> S
         max_nodes=p.planner_max_nodes_limit,
     )
     neutral = system.neutral()
-    return Scene(
-        "request", system, np.array([[x0, y0], [x1, y1]]), obstacles, neutral, neutral, settings
-    )
+    return Scene("request", system, bounds, tuple(obstacles), neutral, neutral, settings)
 
 
 def prepare(backend: Backend, goal) -> PlanJob:
@@ -111,7 +144,6 @@ def prepare(backend: Backend, goal) -> PlanJob:
     metric = backend.metric_name(goal.metric)
     time_limit = backend.timeout(goal.timeout)
     max_nodes = backend.max_nodes(goal.max_nodes)
-    obstacles = obstacles_from_messages(goal.obstacles, goal.obstacle_poses)
     if goal.scene:
         if goal.scene not in backend.scenes:
             raise RequestError(
@@ -131,11 +163,14 @@ def prepare(backend: Backend, goal) -> PlanJob:
                 f"scene {goal.scene!r} needs model {model!r}, "
                 f"which is not loaded (models: {sorted(backend.models)})",
             )
-        scene = dataclasses.replace(scene, obstacles=scene.obstacles + obstacles)
     else:
         model, _ = backend.system(goal.model)
-        scene = request_scene(backend, model, obstacles)
+        scene = request_scene(backend, model)
     system = scene.system
+    obstacles = obstacles_from_messages(
+        goal.obstacles, goal.obstacle_poses, spatial=not system.planar
+    )
+    scene = dataclasses.replace(scene, obstacles=scene.obstacles + obstacles)
     start = scene.start if (goal.scene and len(goal.start) == 0) else goal.start
     target = scene.goal if (goal.scene and len(goal.goal) == 0) else goal.goal
     start = backend.configuration(system, start, "start")

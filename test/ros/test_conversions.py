@@ -111,3 +111,50 @@ def test_format_value_for_command_line():
     assert format_value([1.0, 2]) == "[1.0, 2]"
     assert format_value(["a", "b"]) == "[a, b]"
     assert format_value("coarse") == "coarse"
+
+
+def box_message(center, dims, quaternion_xyzw, kind=None):
+    from shape_msgs.msg import SolidPrimitive
+
+    primitive = SolidPrimitive(type=kind or SolidPrimitive.BOX, dimensions=list(dims))
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = center
+    o = pose.orientation
+    o.x, o.y, o.z, o.w = quaternion_xyzw
+    return primitive, pose
+
+
+def test_box_and_full_pose_become_a_3d_box_for_spatial_models():
+    from shape_msgs.msg import SolidPrimitive
+
+    from msv_planner.planning import Box, Box3D
+    from msv_planner.ros.errors import RequestError
+    from msv_planner.ros.planning_job import obstacles_from_messages
+
+    half = 0.3  # a rotation of 0.6 rad about the unit axis (1, 2, 2) / 3
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    quaternion = [*(math.sin(half) * axis), math.cos(half)]
+    primitive, pose = box_message((0.4, -0.2, 0.7), (0.1, 0.2, 0.3), quaternion)
+    (box,) = obstacles_from_messages([primitive], [pose], spatial=True)
+    assert isinstance(box, Box3D)
+    assert box.center == (0.4, -0.2, 0.7) and box.size == (0.1, 0.2, 0.3)
+    np.testing.assert_allclose(box.quaternion, quaternion, atol=1e-12)
+    np.testing.assert_allclose(box.rotation(), pose_to_matrix(pose)[:3, :3], atol=1e-12)
+    corners = box.corners()  # the pose's frame applied to the box's local corners
+    local = (corners - [0.4, -0.2, 0.7]) @ pose_to_matrix(pose)[:3, :3]
+    np.testing.assert_allclose(np.abs(local), np.tile([0.05, 0.1, 0.15], (8, 1)), atol=1e-12)
+    # the planar path keeps refusing tilted poses, and takes the footprint of z rotations
+    with pytest.raises(RequestError, match="only rotate about z"):
+        obstacles_from_messages([primitive], [pose])
+    flat, flat_pose = box_message(
+        (1.0, 2.0, 0.5), (0.4, 0.2, 1.0), [0, 0, math.sin(0.2), math.cos(0.2)]
+    )
+    (footprint,) = obstacles_from_messages([flat], [flat_pose])
+    assert isinstance(footprint, Box) and footprint.yaw == pytest.approx(0.4)
+    # other primitives and malformed boxes are refused in 3D too
+    sphere, sphere_pose = box_message((0, 0, 0), (0.5,), [0, 0, 0, 1], SolidPrimitive.SPHERE)
+    with pytest.raises(RequestError, match="only BOX primitives"):
+        obstacles_from_messages([sphere], [sphere_pose], spatial=True)
+    primitive.dimensions = [0.1, -0.2, 0.3]
+    with pytest.raises(RequestError, match="3 positive finite dimensions"):
+        obstacles_from_messages([primitive], [pose], spatial=True)

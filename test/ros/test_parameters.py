@@ -36,6 +36,7 @@ def test_integers_are_accepted_for_floats():
         ("models", ["rod", "rod"], "distinct"),
         ("frame_id", "my frame", "frame name"),
         ("planner.workspace", [1.0, 0.0, 0.0, 1.0], "min < max"),
+        ("planner.workspace_z", [1.0, 0.0], "min < max"),
         ("planner.estimator_grid", "fine", "must be one of"),
         ("markers.tree", 1, "expected bool"),
         ("threads", 1, "[2, 64]"),
