@@ -74,9 +74,8 @@ class Box3D:
     @classmethod
     def from_rpy(cls, center, size, rpy=(0.0, 0.0, 0.0)) -> Box3D:
         """A box rotated by roll, pitch, yaw (rad, fixed axes x then y then z, as URDF)."""
-        x, y, z, w = pin.Quaternion(pin.rpy.rpyToMatrix(*map(float, rpy))).coeffs()
-        as_tuple = lambda v: tuple(float(c) for c in v)  # noqa: E731
-        return cls(as_tuple(center), as_tuple(size), (float(x), float(y), float(z), float(w)))
+        quaternion = pin.Quaternion(pin.rpy.rpyToMatrix(*map(float, rpy))).coeffs()  # x y z w
+        return cls(_floats(center), _floats(size), _floats(quaternion))
 
     def rotation(self) -> np.ndarray:
         """Rotation matrix ``(3, 3)`` of the box axes in the world frame."""
@@ -92,6 +91,10 @@ class Box3D:
         signs = np.array([[(k >> i & 1) * 2 - 1 for i in range(3)] for k in range(8)])
         local = signs * 0.5 * np.asarray(self.size, dtype=float)
         return local @ self.rotation().T + np.asarray(self.center, dtype=float)
+
+
+def _floats(values) -> tuple[float, ...]:
+    return tuple(float(v) for v in values)
 
 
 class CollisionChecker:
