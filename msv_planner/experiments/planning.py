@@ -197,14 +197,14 @@ def median_trial(trials: list[Trial]) -> Trial:
 
 def planning_figure(
     path: Path, scenes: list[Scene], trials: list[Trial], runs: dict | None = None
-) -> None:
+) -> bool:
     """The paper's figure: one column per scene, MSV on the top row, Riemannian on the bottom;
     each panel shows the run with the median node count of its scene and metric (``runs`` gives
     the size of each (scene, metric) group when ``trials`` holds only the median runs). Only
-    planar scenes are drawn (``ur5_plan`` draws the spatial one)."""
+    planar scenes are drawn (``ur5_plan`` draws the spatial one); False when none was."""
     scenes = [scene for scene in scenes if scene.system.planar]
     if not scenes:
-        return
+        return False
     import matplotlib
 
     matplotlib.use("Agg")
@@ -230,6 +230,7 @@ def planning_figure(
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
     plt.close(fig)
+    return True
 
 
 def step_reach(space: MotionSpace, step: float, pairs: int = 60, seed: int = 0) -> float:
@@ -282,8 +283,8 @@ def redraw(runs_csv: Path, scenes: list[Scene], runner: TrialRunner, path: Path)
                 f"{scene.name} {metric}: seed {row['seed']}, {trial.report.nodes} nodes "
                 f"(csv: {row['nodes']}), median of {len(group)}"
             )
-    planning_figure(path, scenes, trials, counts)
-    print(f"wrote {path}")
+    if planning_figure(path, scenes, trials, counts):
+        print(f"wrote {path}")
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -321,7 +322,7 @@ def main(argv: list[str] | None = None) -> None:
             log.write(trials[-1].row())
     summary = summarise(trials)
     write_csv(args.out / "summary.csv", summary)
-    planning_figure(args.out / "figure.png", scenes, trials)
+    drawn = planning_figure(args.out / "figure.png", scenes, trials)
     print_table(
         summary,
         [
@@ -336,7 +337,7 @@ def main(argv: list[str] | None = None) -> None:
             "mean_swept_volume",
         ],
     )
-    print(f"wrote {args.out}/runs.csv, summary.csv, figure.png")
+    print(f"wrote {args.out}/runs.csv, summary.csv" + (", figure.png" if drawn else ""))
 
 
 if __name__ == "__main__":
