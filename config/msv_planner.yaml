@@ -20,7 +20,8 @@ msv_planner:
       max_nodes_limit: 200000    # largest tree size limit a goal may ask for (goals must set one)
       # Scene-less goals only (a scene brings its own step size, goal bias and resolution):
       step_size:
-        msv: 0.25                # m^2 of swept area (m^3 of volume for ur5) per RRT extension
+        msv: 0.25                # m^2 of swept area per RRT extension (planar models)
+        msv_spatial: 0.022       # m^3 of swept volume per RRT extension (ur5: ~0.3 m of motion)
         riemannian: 0.5          # m and rad per RRT extension
       goal_bias: 0.05            # probability of sampling the goal
       resolution: 0.02           # m of vertex motion between collision checks

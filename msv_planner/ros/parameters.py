@@ -160,8 +160,16 @@ SPECS: tuple[Spec, ...] = (
         "planner.step_size.msv",
         "float",
         0.25,
-        "Largest RRT extension under msv (m^2 planar, m^3 spatial), > 0; scene-less goals only "
-        "(a scene brings its own).",
+        "Largest RRT extension under msv (m^2 of swept area) for planar models, > 0; scene-less "
+        "goals only (a scene brings its own).",
+        _positive,
+    ),
+    Spec(
+        "planner.step_size.msv_spatial",
+        "float",
+        0.022,
+        "Largest RRT extension under msv (m^3 of swept volume) for spatial models such as ur5, "
+        "> 0; scene-less goals only. The default moves a UR5 vertex about 0.3 m per step.",
         _positive,
     ),
     Spec(
@@ -273,6 +281,7 @@ class NodeParameters:
     planner_max_timeout: float
     planner_max_nodes_limit: int
     planner_step_size_msv: float
+    planner_step_size_msv_spatial: float
     planner_step_size_riemannian: float
     planner_goal_bias: float
     planner_resolution: float

@@ -128,8 +128,9 @@ def request_scene(backend: Backend, model: str, obstacles: tuple = ()) -> Scene:
     if not system.planar:
         z0, z1 = p.planner_workspace_z
         bounds = np.array([[x0, y0, z0], [x1, y1, z1]])
+    msv_step = p.planner_step_size_msv if system.planar else p.planner_step_size_msv_spatial
     settings = PlannerSettings(
-        step_size={"msv": p.planner_step_size_msv, "riemannian": p.planner_step_size_riemannian},
+        step_size={"msv": msv_step, "riemannian": p.planner_step_size_riemannian},
         goal_bias=p.planner_goal_bias,
         resolution=p.planner_resolution,
         time_limit=p.planner_max_timeout,  # the goal's own limits apply; these are unused

@@ -107,3 +107,23 @@ def test_good_set_takes_effect(client):
     time.sleep(0.1)
     response = client.compute_geodesic(model="double_pendulum", start=[0.0, 0.0], goal=[0.4, 0.2])
     assert len(response.joint_trajectory.points) == 21
+
+
+def test_scene_less_goals_take_the_step_size_in_the_models_own_units():
+    from msv_planner.ros.backend import Backend
+    from msv_planner.ros.planning_job import request_scene
+
+    params = NodeParameters.from_values(
+        {
+            "models": ["arrowhead", "ur5"],
+            "default_model": "arrowhead",
+            "scenes": ["narrow_passage"],
+            "planner.step_size.msv": 0.3,
+            "planner.step_size.msv_spatial": 0.01,
+        }
+    )
+    backend = Backend(params)
+    planar, spatial = request_scene(backend, "arrowhead"), request_scene(backend, "ur5")
+    assert planar.settings.step_size == {"msv": 0.3, "riemannian": 0.5}  # m^2, chart units
+    assert spatial.settings.step_size == {"msv": 0.01, "riemannian": 0.5}  # m^3, rad
+    assert spatial.bounds.shape == (2, 3) and planar.bounds.shape == (2, 2)
