@@ -50,6 +50,16 @@ class GeodesicResult:
         Solver status ("Solve_Succeeded", "straight line", ...).
     lift : ndarray of int
         Winding number of each circular coordinate of the goal.
+    iterations, solve_time : int, float
+        Solver iterations over all candidates; wall time (s).
+    initial_guess : str
+        Name of the candidate (lift and guess) the path came from; ``candidates`` lists every
+        candidate's name and action.
+    lower_bound, upper_bound : float or None
+        Rigid bodies: ``V(B_a ∪ B_b) - V(B)`` (SE(2), exact with shapely; ``None`` in SE(3), where
+        :func:`msv_planner.metric.bounds.union_lower_bound_3d` gives a Monte Carlo bound with its
+        error, about 0.2 s per pair) and the swept volume of the Riemannian straight line.
+        ``None`` for arms.
     """
 
     path: np.ndarray
