@@ -240,11 +240,13 @@ def test_thin_box_arm_symbolic_3d_f_is_thickness_times_planar_f():
 
 
 def test_ur5_geodesic_ends_exactly_and_its_length_is_its_action(ur5):
-    # Joints near -5 rad: the long way round leaves the +-2 pi limits, so only one lift is solved.
+    # Bounded joints have no lifts: one goal, the straight line and its perturbations as guesses.
     a = np.array([-5.0, -4.6, -5.2, -4.8, -5.1, -4.9])
     b = np.array([-4.4, -5.3, -4.6, -5.4, -4.5, -5.5])
-    result = SweptVolumeMetric(ur5, steps=8).geodesic(a, b)
+    metric = SweptVolumeMetric(ur5, steps=8)
+    result = metric.geodesic(a, b)
     assert result.success, result.status
+    assert len(result.candidates) == 1 + metric.perturbations
     assert np.array_equal(result.path[0], a) and np.array_equal(result.path[-1], b)
     assert result.length == pytest.approx(_action(ur5, result.path), rel=1e-12)
     assert result.length <= RiemannianMetric(ur5, steps=8).geodesic(a, b).length * (1 + 1e-9)
@@ -263,14 +265,15 @@ def test_batched_twists_and_f_match_pinocchio(name):
         link_twists_many(system, q[:, :-1], v)
 
 
-def test_ur5_straight_lines_stay_inside_the_joint_limits(ur5):
+def test_ur5_joints_are_intervals_not_circles(ur5):
+    """+-2 pi revolute joints: q and q + 2 pi are different joint states, so no wrapping, no lifts."""
+    assert not ur5.circular.any()
     a = np.array([6.0, -6.0, 0.0, 3.0, -3.0, 0.0])
     b = np.array([-6.0, 6.0, 0.5, -3.0, 3.0, 2.0])
-    delta = coordinate_difference(ur5, a, b)
-    # joints 0, 1: the short way round (0.28 rad) would leave +-2 pi, so the direct way (12 rad);
-    # joints 3, 4: the short way round stays inside the limits, so it is taken
-    short = 2 * np.pi - 6.0
-    assert np.allclose(delta, [-12.0, 12.0, 0.5, short, -short, 2.0])
-    result = RiemannianMetric(ur5, steps=8).geodesic(a, b)  # used to raise (limits) at a + wrap
+    assert np.allclose(coordinate_difference(ur5, a, b), b - a)  # the direct way, always
+    riemannian = RiemannianMetric(ur5, steps=8)
+    result = riemannian.geodesic(a, b)
     assert np.all(np.abs(result.path) <= 2 * np.pi + 1e-12)
-    assert np.allclose(result.path[-1], a + delta)
+    assert np.array_equal(result.path[-1], b) and not result.lift.size
+    assert riemannian.dist(a, b) == pytest.approx(riemannian.dist(b, a), rel=1e-12)
+    assert np.allclose(ur5.integrate(a, b - a), b)  # integrate never shifts a bounded joint by 2 pi

@@ -96,11 +96,17 @@ def assert_collision_free(scene, path, resolution=FINE):
 
 
 def assert_ends(scene, path):
+    """Starts at the start; ends at the goal, up to 2 pi on circular coordinates only: a bounded
+    joint (UR5) must end exactly at the goal and stay within the scene's sampling box."""
     circular = scene.system.circular
     assert np.allclose(path[0], scene.start)
     delta = path[-1] - scene.goal
     delta[circular] = wrap_angle(delta[circular])
     assert np.allclose(delta, 0.0, atol=1e-9)
+    bounded = np.isfinite(scene.system.lower) & ~circular
+    assert np.array_equal(path[-1, bounded], scene.goal[bounded])
+    lower, upper = scene.sampling_box()
+    assert np.all(path[:, bounded] >= lower[bounded]) and np.all(path[:, bounded] <= upper[bounded])
 
 
 def solve(scene, space, seed=0, connect=False, **limits):

@@ -213,7 +213,8 @@ def test_ur5_gets_the_line_estimator_and_straight_steering(ur5):
     msv_space = MotionSpace(ur5, planning_metric(ur5, "msv"))
     assert isinstance(msv_space.estimator, estimators_module.LineSweepEstimator)
     assert msv_space.steering == "line" and msv_space.refine == 0
-    assert 0 < msv_space.estimator.relative_error < 0.1  # quadrature, K = 2 vs 64 steps
+    # quadrature, K = 2 vs 64 steps, on pairs across the +-2 pi limits (long segments: ~11 %)
+    assert 0 < msv_space.estimator.relative_error < 0.2
     riemannian_space = MotionSpace(ur5, planning_metric(ur5, "riemannian"))
     assert isinstance(riemannian_space.estimator, ChartDistance)
     assert riemannian_space.steering == "geodesic"

@@ -86,6 +86,33 @@ def test_bad_3d_scene_files_raise_a_clear_error(tmp_path, old, new, message):
         load_scene(write(tmp_path, GOOD_3D.replace(old, new)))
 
 
+def test_joint_range_bounds_the_sampling_of_an_arm(tmp_path):
+    assert np.allclose(load_scene("ur5_boxes").sampling_box(), [[-3.1416] * 6, [3.1416] * 6])
+    assert np.allclose(load_scene(write(tmp_path, GOOD_3D)).sampling_box()[1], 2 * np.pi)
+    ranged = "joint_range: [[-3, -3, -3, -3, -3, -3], [3, 3, 3, 3, 3, 2]]\n"
+    scene = load_scene(write(tmp_path, GOOD_3D + ranged))
+    assert np.array_equal(scene.sampling_box()[1], [3, 3, 3, 3, 3, 2])
+
+
+@pytest.mark.parametrize(
+    ("joint_range", "message"),
+    [
+        ("[[-3, -3, -3, -3, -3], [3, 3, 3, 3, 3]]", "joint_range must be"),
+        ("[[-7, -3, -3, -3, -3, -3], [3, 3, 3, 3, 3, 3]]", "leaves the joint limits"),
+        ("[[3, -3, -3, -3, -3, -3], [-3, 3, 3, 3, 3, 3]]", "lower < upper"),
+        (
+            "[[-3, -3, -3, -3, -3, -3], [3, 3, 1, 3, 3, 3]]",
+            "start .* outside the scene's joint_range",
+        ),
+    ],
+)
+def test_bad_joint_range_raises_a_clear_error(tmp_path, joint_range, message):
+    with pytest.raises(ValueError, match=message):
+        load_scene(write(tmp_path, GOOD_3D + f"joint_range: {joint_range}\n"))
+    with pytest.raises(ValueError, match="joint_range is for arms"):
+        load_scene(write(tmp_path, GOOD + "joint_range: [[-1, -1, -1], [1, 1, 1]]\n"))
+
+
 def test_tunnel_width_override_moves_the_walls():
     for width in (0.7, 1.2):
         top, bottom = load_scene("narrow_passage", tunnel_width=width).obstacles

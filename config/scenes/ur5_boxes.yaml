@@ -8,6 +8,10 @@ system: ur5
 bounds: [[-1.2, -1.2, -0.05], [1.2, 1.2, 1.4]]
 start: [0.9, -1.0, 1.7, -2.27, -1.5708, 0.0]
 goal: [-0.9, -1.0, 1.7, -2.27, -1.5708, 0.0]
+# Plan within +-pi of every joint (the UR5 allows +-2 pi; q and q + 2 pi are different joint
+# states, so the planner must not wind the cables up), as MoveIt's planning joint limits do.
+joint_range: [[-3.1416, -3.1416, -3.1416, -3.1416, -3.1416, -3.1416],
+              [3.1416, 3.1416, 3.1416, 3.1416, 3.1416, 3.1416]]
 obstacles:
   - {center: [0.0, 0.0, -0.06], size: [2.2, 2.2, 0.1]}          # table top at z = -0.01
   - {center: [0.6, 0.05, 0.225], size: [0.7, 0.06, 0.45]}       # low wall between start and goal

@@ -45,20 +45,25 @@ TOLERANCE = 1e-6
 POOL_STREAM = 7  # separates the pool's random stream from the independent triplets'
 
 
+def sampling_box(system) -> tuple[np.ndarray, np.ndarray]:
+    """Where random configurations are drawn: angles (circular or bounded revolute joints) in
+    ``[-pi, pi]`` within their limits, positions in ``[-1, 1]`` m."""
+    angle = system.circular | (np.isfinite(system.lower) & (system.kind == "arm"))
+    lower = np.where(angle, np.maximum(system.lower, -np.pi), -1.0)
+    upper = np.where(angle, np.minimum(system.upper, np.pi), 1.0)
+    return lower, upper
+
+
 def triplet(system, seed: int, index: int) -> list[np.ndarray]:
     """The ``index``-th random triplet of configurations of a system."""
     rng = np.random.default_rng([seed, index])
-    lower = np.where(system.circular, -np.pi, -1.0)
-    upper = np.where(system.circular, np.pi, 1.0)
-    return [system.random_configuration(rng, lower, upper) for _ in range(3)]
+    return [system.random_configuration(rng, *sampling_box(system)) for _ in range(3)]
 
 
 def pool_configuration(system, seed: int, index: int) -> np.ndarray:
     """The ``index``-th configuration of a system's pool (same box as :func:`triplet`)."""
     rng = np.random.default_rng([seed, POOL_STREAM, index])
-    lower = np.where(system.circular, -np.pi, -1.0)
-    upper = np.where(system.circular, np.pi, 1.0)
-    return system.random_configuration(rng, lower, upper)
+    return system.random_configuration(rng, *sampling_box(system))
 
 
 def solve_pairs(name: str, seed: int, pairs: list[tuple[int, int]], steps: int) -> list[dict]:

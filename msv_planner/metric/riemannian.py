@@ -31,18 +31,14 @@ def coordinate_difference(system: KinematicSystem, a: np.ndarray, b: np.ndarray)
 def coordinate_differences(system: KinematicSystem, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
     """``q - node`` for each row of ``nodes`` ``(N, nq)`` (SE(2) and arms), shape ``(N, nq)``.
 
-    Circular coordinates go the short way round (wrapped into ``[-pi, pi)``), except where that
-    would leave the limits of a bounded circular joint (a revolute joint whose range exceeds 2 pi,
-    such as the UR5's +-2 pi): there the difference is the direct ``q - node``, which stays inside
-    the limits because both ends do. Unbounded angles (continuous joints, SE(2) theta) always wrap.
+    Circular coordinates (SE(2) theta, continuous joints) go the short way round (wrapped into
+    ``[-pi, pi)``); every other coordinate, bounded revolute joints included (UR5: +-2 pi), is the
+    direct ``q - node``, which stays inside the limits because both ends do.
     """
     nodes = np.atleast_2d(np.asarray(nodes, dtype=float))
     delta = np.asarray(q, dtype=float)[None, :] - nodes
     circular = system.circular
-    wrapped = wrap_angle(delta[:, circular])
-    end = nodes[:, circular] + wrapped
-    inside = (end >= system.lower[circular] - 1e-12) & (end <= system.upper[circular] + 1e-12)
-    delta[:, circular] = np.where(inside, wrapped, delta[:, circular])
+    delta[:, circular] = wrap_angle(delta[:, circular])
     return delta
 
 

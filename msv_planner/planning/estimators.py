@@ -49,9 +49,7 @@ from msv_planner.planning.table import (
 from msv_planner.systems import KinematicSystem
 from msv_planner.systems.batched import swept_volume_rates_many
 
-LINE_ESTIMATE_STEPS = (
-    2  # midpoint-rule steps of the straight-segment estimate (see LineSweepEstimator)
-)
+LINE_ESTIMATE_STEPS = 2  # midpoint-rule steps of the straight-segment estimate (LineSweepEstimator)
 TABLE_FORMAT = 2  # bump when the stored arrays change (part of the cache key)
 DEFAULT_RADII = (0.0, 0.05, 0.15, 0.3, 0.5, 0.75, 1.0, 1.4, 2.0, 3.0, 4.5, 6.5, 9.0)  # m
 
@@ -141,14 +139,15 @@ class LineSweepEstimator:
     """Swept volume of the straight chart segment from each node to ``q`` (spatial arms).
 
     ``estimate(a, b) = sum_k F(a + (k + 1/2) delta / K, delta / K)`` with ``delta`` the joint
-    difference (:func:`~msv_planner.metric.riemannian.coordinate_differences`: angles the short way
-    inside the joint limits) and ``K`` = :data:`LINE_ESTIMATE_STEPS`: the midpoint rule
+    difference (:func:`~msv_planner.metric.riemannian.coordinate_differences`: the direct way on
+    bounded joints, the short way on continuous ones) and ``K`` = :data:`LINE_ESTIMATE_STEPS`: the midpoint rule
     of the swept volume of the segment, evaluated for all nodes at once with the vectorised
     kinematics of :mod:`msv_planner.systems.batched` (about 5 us per F on the UR5, so a query on
     1000 nodes costs about 10 ms, against about 2 s for one solved UR5 geodesic).
 
-    Why it is principled: the segment is a path from ``a`` to ``b``, so its swept volume is an upper
-    bound of d'; and for short segments it is nearly tight, because in a fixed normed space straight
+    Why it is principled: the segment is a path from ``a`` to ``b``, so its swept volume (which
+    this estimate approximates, up to the quadrature error below) is an upper bound of d'; and for
+    short segments it is nearly tight, because in a fixed normed space straight
     lines are shortest (the triangle inequality of the norm ``F(q, .)``) and F varies slowly with
     ``q``. Measured on the UR5 (``python -m msv_planner.experiments.estimator_error --systems ur5
     --pairs 40 --tree 2000 --queries 50 --check-nodes 20 --check-queries 3``: 10 random pairs per
@@ -161,8 +160,9 @@ class LineSweepEstimator:
     The space that uses this estimator steers along the same segments (``steering = "line"``), so
     the estimate is the length of the edge it ranks, up to quadrature: ``relative_error`` is the
     90th percentile of ``|estimate / fine - 1|`` against the same segment with 64 steps, measured
-    on ``validation_pairs`` uniform random pairs at construction (5.2 % on the UR5, whose random
-    pairs are 4 to 5 rad apart; at 1 rad the 90th percentile is 0.2 %, at 3 rad 1.5 %).
+    on ``validation_pairs`` uniform random pairs at construction (11 % on the UR5, whose random
+    pairs over its +-2 pi limits are up to 25 rad apart; at 1 rad the 90th percentile is 0.2 %,
+    at 3 rad 1.5 %: the error matters little for ranking near neighbours).
     """
 
     steering = "line"

@@ -42,6 +42,7 @@ TOP_KEYS = {
     "goal",
     "obstacles",
     "tunnel",
+    "joint_range",
     "planner",
 }
 PLANNER_KEYS = {"step_size", "goal_bias", "resolution", "time_limit", "max_nodes"}
@@ -73,6 +74,7 @@ class Scene:
     settings: PlannerSettings
     description: str = ""
     source: Path | None = None
+    joint_range: np.ndarray | None = None  # (2, nq) planning sub-range of an arm's limits, rad
 
     def checker(
         self, resolution: float | None = None, backend: str | None = None
@@ -82,7 +84,12 @@ class Scene:
         return make_checker(self.system, self.obstacles, self.bounds, resolution, backend)
 
     def sampling_box(self) -> tuple[np.ndarray, np.ndarray]:
-        """Sampling bounds in user coordinates: the workspace for positions, [-pi, pi] for angles."""
+        """Sampling bounds in user coordinates: the workspace for positions, [-pi, pi] for
+        unbounded angles, the joint limits (or the scene's ``joint_range``) for bounded joints.
+
+        Straight-line steering keeps every edge inside this box (it is convex)."""
+        if self.joint_range is not None:
+            return self.joint_range[0].copy(), self.joint_range[1].copy()
         lower, upper = self.system.lower, self.system.upper
         if self.system.kind == "se2":
             lower[:2], upper[:2] = self.bounds[0], self.bounds[1]
@@ -212,13 +219,41 @@ def _build(raw: dict, path: Path) -> Scene:
         settings=_settings(raw.get("planner") or {}),
         description=str(raw.get("description", "")),
         source=path,
+        joint_range=_joint_range(raw.get("joint_range"), system, name),
     )
     checker = scene.checker()
     for label, q in (("start", scene.start), ("goal", scene.goal)):
         reason = checker.explain(q)
+        if reason is None and scene.joint_range is not None:
+            lower, upper = scene.joint_range
+            if np.any(q < lower) or np.any(q > upper):
+                reason = f"is outside the scene's joint_range {scene.joint_range.tolist()}"
         if reason is not None:
             raise ValueError(f"scene {name}: {label} {q.tolist()} {reason}")
     return scene
+
+
+def _joint_range(value: Any, system, name: str) -> np.ndarray | None:
+    """``joint_range: [[lower...], [upper...]]`` (rad): where an arm plans, inside its limits
+    (as MoveIt's planning joint limits: e.g. +-pi on a UR5 whose joints allow +-2 pi)."""
+    if value is None:
+        return None
+    if system.kind != "arm":
+        raise ValueError(
+            f"scene {name}: joint_range is for arms, {system.name!r} is a {system.kind}"
+        )
+    joint_range = _array(value, (2, system.nq), "joint_range")
+    lower, upper = joint_range
+    if np.any(upper <= lower):
+        raise ValueError(
+            f"scene {name}: joint_range needs lower < upper, got {joint_range.tolist()}"
+        )
+    if np.any(lower < system.lower) or np.any(upper > system.upper):
+        raise ValueError(
+            f"scene {name}: joint_range {joint_range.tolist()} leaves the joint limits "
+            f"[{system.lower.tolist()}, {system.upper.tolist()}]"
+        )
+    return joint_range
 
 
 def _array(value: Any, shape: tuple[int, ...], what: str) -> np.ndarray:

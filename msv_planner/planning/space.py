@@ -175,6 +175,8 @@ class MotionSpace:
         delta = coordinate_difference(self.system, a, b)
         steps = max(2, int(np.ceil(np.max(np.abs(delta), initial=0.0) / LINE_STEP)))
         path = straight_line(self.system, a, delta, steps)
+        direct = ~self.system.circular
+        path[-1, direct] = np.asarray(b, dtype=float)[direct]  # exactly b, not a + (b - a)
         return Edge(path, self.cumulative_length(path))
 
     def _tabulated_edge(self, a: np.ndarray, b: np.ndarray) -> Edge | None:

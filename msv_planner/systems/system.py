@@ -106,7 +106,11 @@ class KinematicSystem:
 
     @property
     def circular(self) -> np.ndarray:
-        """Mask of the user coordinates that are angles (rad) on a circle: they have 2 pi lifts."""
+        """Mask of the user coordinates that are angles (rad) on a circle: they have 2 pi lifts.
+
+        SE(2) theta and continuous (unbounded revolute) joints; revolute joints with limits are not
+        circular, whatever their range.
+        """
         return self._layout.circular.copy()
 
     @property
@@ -264,8 +268,10 @@ class _CoordinateLayout:
             elif name in _REVOLUTE + _PRISMATIC:
                 lower.append(model.lowerPositionLimit[joint.idx_q])
                 upper.append(model.upperPositionLimit[joint.idx_q])
-                # A revolute joint with a range over 2 pi still has lifts inside its limits.
-                circular.append(name in _REVOLUTE and upper[-1] - lower[-1] > 2 * np.pi)
+                # A revolute joint with limits is an interval, as in Pinocchio, even when its
+                # range exceeds 2 pi (UR5: +-2 pi): q and q + 2 pi are different joint states
+                # (cable wind-up), so it has no lifts and is never wrapped.
+                circular.append(False)
             else:
                 raise ValueError(
                     f"joint {model.names[j]!r} of type {name} is not supported in an arm "
@@ -303,9 +309,7 @@ class _CoordinateLayout:
     def unwrap_like(self, q: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """Shift circular coordinates of ``q`` by multiples of 2 pi to lie within pi of ``reference``."""
         out = q.copy()
-        # Only unbounded angles wrap (continuous joints, SE(2) theta); a revolute joint with limits
-        # is integrated additively by Pinocchio already and must not be shifted by 2 pi.
-        c = self.circular & ~np.isfinite(self.lower)
+        c = self.circular  # unbounded angles only: a bounded revolute joint is never shifted
         out[c] = reference[c] + wrap_angle(q[c] - reference[c])
         return out
 

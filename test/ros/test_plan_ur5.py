@@ -27,7 +27,6 @@ from msv_planner.planning import (
     make_estimator,
 )
 from msv_planner.ros.conversions import joint_trajectory_to_path
-from msv_planner.systems import wrap_angle
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
 
@@ -55,13 +54,14 @@ def plan(client, **fields):
 
 
 def returned_path(result, scene, start, goal) -> np.ndarray:
-    """The result's path; it must start at ``start`` and end at ``goal`` (up to 2 pi)."""
+    """The result's path; it must start at ``start`` and end exactly at ``goal``."""
     assert list(result.joint_trajectory.joint_names) == UR5_JOINTS
     assert not result.multi_dof_joint_trajectory.points
     path = joint_trajectory_to_path(result.joint_trajectory)
     assert path.shape[1] == 6 and len(path) >= 2
     np.testing.assert_allclose(path[0], start, atol=1e-9)
-    np.testing.assert_allclose(wrap_angle(path[-1] - goal), 0.0, atol=1e-9)
+    np.testing.assert_array_equal(path[-1], goal)  # bounded joints: exactly, never goal + 2 pi
+    assert np.all(np.abs(path) <= 2 * np.pi + 1e-12)  # inside the +-2 pi joint limits
     return path
 
 
