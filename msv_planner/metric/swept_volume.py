@@ -12,12 +12,13 @@ Defaults and why:
   linear on large cones of twists, so the smoothed problem is solved first with a strong smoothing
   and a small Riemannian regulariser and then sharpened; ``s_ref`` is the mean normal speed of the
   boundary along the straight line, so the smoothing is relative to the problem's own scale.
-- lifts: for each circular coordinate the short way and the long way round (2^k lifts for k
-  circular coordinates; joints with limits keep only the lifts inside their limits). Every
-  (lift, guess) pair is screened by the first continuation stage on a coarse problem
-  (``SCREENING_STEPS``); only the ``refine`` best are resampled to M and solved in full. With more
-  than ``MAX_SCREENED_LIFTS`` lifts (a UR5 has up to 64) only those whose straight line sweeps
-  least are screened: a heuristic, unlike the exhaustive search of the planar systems.
+- lifts: for each circular coordinate (SE(2) theta, continuous joints) the short way and the long
+  way round, 2^k lifts for k circular coordinates; bounded revolute joints (UR5: +-2 pi) are
+  intervals with a single lift, since q + 2 pi is another joint state. Every (lift, guess) pair
+  is screened by the first continuation stage on a coarse problem (``SCREENING_STEPS``); only the
+  ``refine`` best are resampled to M and solved in full. With more than ``MAX_SCREENED_LIFTS``
+  lifts (an arm of 4+ continuous joints) only those whose straight line sweeps least are
+  screened: a heuristic, unlike the exhaustive search of the planar systems here.
 - rigid bodies use left invariance: the problem solved is always ``e -> a^-1 b``. SE(3) bodies use
   the chart ``[p, rotation vector]`` of ``shooting_se3.py``; their two lifts are the rotation turned
   the short way and the long way (``|r| -> 2 pi - |r|`` about the opposite axis).
@@ -178,7 +179,7 @@ class SweptVolumeMetric:
 
     def _ranked_lifts(self, start: np.ndarray, goal: np.ndarray, steps: int) -> list[np.ndarray]:
         """The lifts to screen: all of them, or the ``MAX_SCREENED_LIFTS`` whose straight line
-        sweeps least when there are more (a 6-joint arm with 4 pi ranges has up to 64)."""
+        sweeps least when there are more (a 6-joint arm of continuous joints has 64)."""
         lifts = list(self._lifts(start, goal))
         if len(lifts) <= MAX_SCREENED_LIFTS:
             return lifts
