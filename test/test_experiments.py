@@ -1,5 +1,7 @@
 """Experiments: the triangle-inequality run fans out on a local Dask cluster and resumes."""
 
+import pytest
+
 from msv_planner.experiments import triangle
 from msv_planner.experiments.fanout import read_rows
 
@@ -62,3 +64,5 @@ def test_pool_run_solves_each_pair_once_and_resumes(tmp_path):
     ]
     (rate,) = read_rows(tmp_path / "pool_rates.csv")
     assert int(rate["triplets"]) == 4 and float(rate["rate_percent"]) == 100.0
+    with pytest.raises(SystemExit, match="pool made with"):  # another seed would mix two pools
+        triangle.main([*args, "--pool", "4", "--seed", "1"])

@@ -122,6 +122,8 @@ def summarise_pool(out, systems: list[str], size: int) -> list[dict]:
     import csv
 
     rows = read_rows(out / "pairs.csv")
+    if not any(r["system"] in systems for r in rows):
+        raise SystemExit(f"{out}/pairs.csv has no pairs of {systems}")
     table = []
     for name in systems:
         mine = [r for r in rows if r["system"] == name and int(r["j"]) < size]
@@ -265,10 +267,30 @@ def main(argv: list[str] | None = None) -> None:
         )
 
 
+def check_pool_settings(out, settings: dict) -> None:
+    """Record the pool's seed and M in ``pool.json``; refuse to resume a pool made with others
+    (its pairs would silently mix two pools)."""
+    import json
+
+    path = out / "pool.json"
+    if path.exists():
+        recorded = json.loads(path.read_text())
+        if recorded != settings:
+            raise SystemExit(
+                f"{out} holds a pool made with {recorded}, not {settings}: use another --out"
+            )
+        return
+    if (out / "pairs.csv").exists():
+        raise SystemExit(f"{out}/pairs.csv has no pool.json (settings unknown): use another --out")
+    out.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(settings))
+
+
 def run_pool(args: argparse.Namespace) -> None:
     """``--pool``: solve the pool's pairs (resumable), then rate all its triplets."""
     if args.pool < 3:
         raise SystemExit(f"--pool needs at least 3 configurations, got {args.pool}")
+    check_pool_settings(args.out, {"seed": args.seed, "steps": args.steps})
     pairs = [(i, j) for j in range(args.pool) for i in range(j)]  # pool can grow on resume
     tasks = [
         ((name, str(i), str(j)), (name, args.seed, [(i, j)], args.steps))

@@ -70,6 +70,8 @@ class Box3D:
             raise ValueError(f"Box3D needs finite values and a positive size, got {self!r}")
         if abs(np.linalg.norm(quaternion) - 1.0) > 1e-6:
             raise ValueError(f"Box3D quaternion {self.quaternion!r} is not a unit quaternion")
+        for name, value in (("center", center), ("size", size), ("quaternion", quaternion)):
+            object.__setattr__(self, name, tuple(float(x) for x in value))  # hashable, comparable
 
     @classmethod
     def from_rpy(cls, center, size, rpy=(0.0, 0.0, 0.0)) -> Box3D:
