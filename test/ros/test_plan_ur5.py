@@ -137,7 +137,15 @@ def test_markers_show_the_boxes_at_their_3d_pose(client, scene):
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from visualization_msgs.msg import MarkerArray
 
-    status, _ = plan(client, scene="ur5_boxes", metric="msv", seed=2)
+    tilted = box((-1.1, -1.1, 1.2), (0.1, 0.2, 0.3), (0.4, -0.3, 0.9))  # out of the arm's reach
+    status, _ = plan(
+        client,
+        scene="ur5_boxes",
+        metric="msv",
+        seed=2,
+        obstacles=[tilted[0]],
+        obstacle_poses=[tilted[1]],
+    )
     assert status == GoalStatus.STATUS_SUCCEEDED
     got = []
     qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -150,11 +158,17 @@ def test_markers_show_the_boxes_at_their_3d_pose(client, scene):
     client.node.destroy_subscription(subscription)
     assert got, "no markers"
     boxes = [m for m in got[-1].markers if m.ns == "obstacles"]
-    assert len(boxes) == len(scene.obstacles)
-    for marker, obstacle in zip(boxes, scene.obstacles):
-        p, s = marker.pose.position, marker.scale
+    expected = [
+        *scene.obstacles,
+        Box3D.from_rpy((-1.1, -1.1, 1.2), (0.1, 0.2, 0.3), (0.4, -0.3, 0.9)),
+    ]
+    assert len(boxes) == len(expected)
+    for marker, obstacle in zip(boxes, expected):
+        p, s, o = marker.pose.position, marker.scale, marker.pose.orientation
         assert (p.x, p.y, p.z) == pytest.approx(obstacle.center)
         assert (s.x, s.y, s.z) == pytest.approx(obstacle.size)
+        assert (o.x, o.y, o.z, o.w) == pytest.approx(obstacle.quaternion, abs=1e-9)  # x y z w
+    assert got[-1].markers[0].header.frame_id  # a frame RViz can place them in
     (workspace,) = [m for m in got[-1].markers if m.ns == "workspace"]
     assert len(workspace.points) == 24  # the 12 edges of the 3D bounds
     assert sorted({pt.z for pt in workspace.points}) == pytest.approx(scene.bounds[:, 2])
