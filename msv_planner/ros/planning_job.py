@@ -248,7 +248,7 @@ def run(
     space = job.scene.space(metric, estimator=estimate)
     planner = job.scene.planner(metric, space=space, checker=job.checker)
     remaining = max(deadline - time.perf_counter(), 1e-3)
-    return planner.solve(
+    report = planner.solve(
         job.start,
         job.goal,
         seed=job.seed,
@@ -258,3 +258,6 @@ def run(
         progress=progress,
         progress_period=backend.params.planner_feedback_period,
     )
+    # the goal's planning time is the job's, estimator set-up included (what its timeout bounds)
+    report.planning_time = time.perf_counter() - started
+    return report
