@@ -145,9 +145,9 @@ def main(argv: list[str] | None = None) -> int:
     recheck = scene.checker(resolution=RECHECK_RESOLUTION)
     node = NodeProcess(args.params_file).start()
     print(f"[ur5_plan] node started (pid {node.process.pid}, log {node.log_path})")
-    rclpy.init()
     rows, plans, ok = [], [], True
     try:
+        rclpy.init()  # inside: the node is stopped even when init fails
         with PlannerClient("msv_planner_ur5_plan") as client:
             started = time.perf_counter()
             client.wait_for_server(timeout=120.0)

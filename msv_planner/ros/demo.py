@@ -113,9 +113,9 @@ def main(argv: list[str] | None = None) -> int:
     prepare_table(args.scene, args.metric, args.grid)
     node = NodeProcess(args.params_file, {"planner.estimator_grid": args.grid}).start()
     print(f"[demo] node started (pid {node.process.pid}, log {node.log_path})")
-    rclpy.init()
     ok = False
     try:
+        rclpy.init()  # inside: the node is stopped even when init fails
         with PlannerClient("msv_planner_demo") as client:
             client.wait_for_server(timeout=60.0)
             latest = {}
