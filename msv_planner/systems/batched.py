@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from msv_planner.systems.symbolic import _joint_motion
+from msv_planner.systems.symbolic import joint_motion
 from msv_planner.systems.system import KinematicSystem
 
 
@@ -51,7 +51,7 @@ def link_twists_many(system: KinematicSystem, q: np.ndarray, v: np.ndarray) -> n
     velocity: list[tuple[np.ndarray, np.ndarray]] = [(zeros, zeros)]
     for j in range(1, model.njoints):
         placement = model.jointPlacements[j]
-        kind, axis = _joint_motion(model.joints[j])
+        kind, axis = joint_motion(model.joints[j])
         translation = np.broadcast_to(placement.translation, (n, 3))
         if kind == "revolute":
             rotation = placement.rotation @ _rotations(axis, q[:, j - 1])

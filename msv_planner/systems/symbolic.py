@@ -22,7 +22,7 @@ from msv_planner.systems.system import KinematicSystem
 _AXES = {"X": np.array([1.0, 0, 0]), "Y": np.array([0, 1.0, 0]), "Z": np.array([0, 0, 1.0])}
 
 
-def _joint_motion(joint: pin.JointModel) -> tuple[str, np.ndarray]:
+def joint_motion(joint: pin.JointModel) -> tuple[str, np.ndarray]:
     """('revolute' | 'prismatic', unit axis in the joint frame)."""
     name = joint.shortname()
     if name in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
@@ -48,7 +48,7 @@ def arm_link_twists(system: KinematicSystem, q: ca.SX, qdot: ca.SX) -> list[ca.S
     velocity: list[tuple[ca.SX, ca.SX]] = [(ca.SX.zeros(3), ca.SX.zeros(3))]
     for j in range(1, model.njoints):
         placement = model.jointPlacements[j]
-        kind, axis = _joint_motion(model.joints[j])
+        kind, axis = joint_motion(model.joints[j])
         rotation = ca.SX(placement.rotation)
         translation = ca.SX(placement.translation)
         if kind == "revolute":
