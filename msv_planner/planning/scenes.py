@@ -267,38 +267,33 @@ def _array(value: Any, shape: tuple[int, ...], what: str) -> np.ndarray:
 
 
 def _box(item: Any, index: int) -> Box:
-    what = f"obstacle {index}"
-    if not isinstance(item, dict) or not {"center", "size"} <= set(item):
-        raise ValueError(
-            f"{what} must be a mapping with center, size and optional yaw, got {item!r}"
-        )
-    extra = set(item) - {"center", "size", "yaw"}
-    if extra:
-        raise ValueError(f"{what}: unknown keys {sorted(extra)}")
-    center = _array(item["center"], (2,), f"{what} center")
-    size = _array(item["size"], (2,), f"{what} size")
-    if np.any(size <= 0):
-        raise ValueError(f"{what}: size must be positive, got {size.tolist()}")
-    yaw = float(_array(item.get("yaw", 0.0), (), f"{what} yaw"))
-    return Box(tuple(center.tolist()), tuple(size.tolist()), yaw)
+    center, size, yaw = _box_fields(item, index, 2, "yaw", "center, size and optional yaw")
+    return Box(tuple(center.tolist()), tuple(size.tolist()), float(yaw))
 
 
 def _box3d(item: Any, index: int) -> Box3D:
+    hint = "center [x, y, z], size [sx, sy, sz] and optional rpy"
+    center, size, rpy = _box_fields(item, index, 3, "rpy", hint)
+    return Box3D.from_rpy(center, size, rpy)
+
+
+def _box_fields(
+    item: Any, index: int, dim: int, angle_key: str, hint: str
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(center (dim,), size (dim,), angle)`` of obstacle ``index``: yaw (2D) or rpy (3D), rad."""
     what = f"obstacle {index}"
     if not isinstance(item, dict) or not {"center", "size"} <= set(item):
-        raise ValueError(
-            f"{what} must be a mapping with center [x, y, z], size [sx, sy, sz] and optional "
-            f"rpy, got {item!r}"
-        )
-    extra = set(item) - {"center", "size", "rpy"}
+        raise ValueError(f"{what} must be a mapping with {hint}, got {item!r}")
+    extra = set(item) - {"center", "size", angle_key}
     if extra:
-        raise ValueError(f"{what}: unknown keys {sorted(extra)} (3D boxes take center, size, rpy)")
-    center = _array(item["center"], (3,), f"{what} center")
-    size = _array(item["size"], (3,), f"{what} size")
+        raise ValueError(f"{what}: unknown keys {sorted(extra)} ({dim}D boxes take {hint})")
+    center = _array(item["center"], (dim,), f"{what} center")
+    size = _array(item["size"], (dim,), f"{what} size")
     if np.any(size <= 0):
         raise ValueError(f"{what}: size must be positive, got {size.tolist()}")
-    rpy = _array(item.get("rpy", [0.0, 0.0, 0.0]), (3,), f"{what} rpy")
-    return Box3D.from_rpy(center, size, rpy)
+    angle_shape = () if dim == 2 else (3,)
+    angle = _array(item.get(angle_key, np.zeros(angle_shape)), angle_shape, f"{what} {angle_key}")
+    return center, size, angle
 
 
 def _tunnel_walls(tunnel: Any, bounds: np.ndarray) -> list[Box]:
