@@ -88,3 +88,11 @@ def read_rows(path: Path) -> list[dict[str, str]]:
     """All rows of a CSV file."""
     with path.open(newline="") as handle:
         return list(csv.DictReader(handle))
+
+
+def write_rows(path: Path, rows: Sequence[dict]) -> None:
+    """Write dict rows (the first row's keys as header) to a CSV file."""
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)

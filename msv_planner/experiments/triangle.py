@@ -30,6 +30,7 @@ from msv_planner.experiments.fanout import (
     dask_client,
     read_rows,
     run_resumable,
+    write_rows,
 )
 
 PAPER_RATES = {
@@ -119,7 +120,6 @@ def pool_triplets(rows: list[dict], size: int) -> tuple[int, int, list[tuple[int
 
 def summarise_pool(out, systems: list[str], size: int) -> list[dict]:
     """Pool rates per system from ``pairs.csv``; writes ``pool_rates.csv``."""
-    import csv
 
     rows = read_rows(out / "pairs.csv")
     if not any(r["system"] in systems for r in rows):
@@ -144,10 +144,7 @@ def summarise_pool(out, systems: list[str], size: int) -> list[dict]:
                 ),
             }
         )
-    with (out / "pool_rates.csv").open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(table[0]))
-        writer.writeheader()
-        writer.writerows(table)
+    write_rows(out / "pool_rates.csv", table)
     return table
 
 
@@ -183,7 +180,6 @@ def check_triplets(name: str, seed: int, indices: list[int], steps: int) -> list
 
 def summarise(out, systems: list[str]) -> list[dict]:
     """Rates per system from ``triplets.csv``; writes ``rates.csv`` and ``rates.png``."""
-    import csv
 
     import matplotlib
 
@@ -209,10 +205,7 @@ def summarise(out, systems: list[str]) -> list[dict]:
                 ),
             }
         )
-    with (out / "rates.csv").open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(table[0]))
-        writer.writeheader()
-        writer.writerows(table)
+    write_rows(out / "rates.csv", table)
     figure, axes = plt.subplots(figsize=(7, 3.5))
     x = np.arange(len(table))
     axes.bar(x - 0.2, [t["paper_percent"] for t in table], 0.4, label="paper")
