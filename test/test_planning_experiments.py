@@ -2,9 +2,11 @@
 
 import csv
 
+import numpy as np
 import pytest
 
-from msv_planner.experiments import bench_ompl, narrow_passage, planning
+from msv_planner.experiments import bench_ompl, narrow_passage, planning, step_sensitivity
+from msv_planner.planning import load_scene
 
 
 def read(path):
@@ -72,3 +74,27 @@ def test_bench_runs_ompl_with_our_checker(tmp_path, capsys):
     assert set(rows) == {"ompl RRTConnect (default range)", "riemannian RRT (ours)"}
     assert all(r["status"] == "exact" and int(r["nodes"]) >= 2 for r in rows.values())
     assert "tunnel width 1.2 m" in capsys.readouterr().out
+
+
+def test_step_scale_multiplies_the_scene_step(tmp_path, capsys):
+    scene = load_scene("narrow_passage")
+    trial = planning.TrialRunner().run(scene, "riemannian", seed=0, step_scale=2.0)
+    step = scene.step_size(trial.report.metric)
+    (tree,) = trial.report.trees
+    lengths = [np.linalg.norm(edge[-1] - edge[0]) for edge in tree.edges[1:]]
+    assert trial.report.solved and max(lengths) <= 2 * step * (1 + 1e-4)
+    assert max(lengths) > 1.5 * step  # some edges use the longer step
+
+    step_sensitivity.main(
+        ["--scenes", "narrow_passage", "--scales", "1", "2", "--metrics", "riemannian"]
+        + ["--seeds", "1", "--out", str(tmp_path)]
+    )
+    summary = read(tmp_path / "summary.csv")
+    assert [(r["scene"], r["step_scale"]) for r in summary] == [
+        ("narrow_passage", "1.0"),
+        ("narrow_passage", "2.0"),
+    ]
+    assert (tmp_path / "nodes_vs_step.png").stat().st_size > 10_000
+    with pytest.raises(SystemExit):
+        step_sensitivity.main(["--scales", "0", "--out", str(tmp_path)])
+    assert "--scales must be positive" in capsys.readouterr().err

@@ -21,6 +21,7 @@ from msv_planner.experiments.planning import (
     METRICS,
     CsvLog,
     TrialRunner,
+    draw_nodes_vs,
     print_table,
     summarise,
     write_csv,
@@ -38,20 +39,8 @@ def plot(path: Path, summary: list[dict]) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(5, 3.5))
-    for metric, style in zip(METRICS, ("o-", "s--")):
-        rows = sorted((r for r in summary if r["metric"] == metric), key=lambda r: r["width"])
-        if not rows:
-            continue
-        widths = [r["width"] for r in rows]
-        ax.plot(widths, [r["mean_nodes"] for r in rows], style, label=metric)
-        for r in rows:
-            if r["success_rate"] < 1:
-                ax.annotate(f"{r['success_rate']:.0%}", (r["width"], r["mean_nodes"]), fontsize=7)
+    draw_nodes_vs(ax, summary, "width")
     ax.set_xlabel("tunnel width (m)")
-    ax.set_ylabel("mean nodes (RRT)")
-    ax.set_yscale("log")
-    ax.legend()
-    ax.grid(True, alpha=0.3)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)

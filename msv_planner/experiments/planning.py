@@ -104,10 +104,13 @@ class TrialRunner:
         seed: int,
         connect: bool = False,
         solve_edges: bool | None = None,
+        step_scale: float = 1.0,
     ) -> Trial:
+        """One query; ``step_scale`` multiplies the scene's step size for this metric."""
         space = self.space(scene, metric_name, solve_edges)
         before = dict(space.stats)
-        planner = scene.planner(space.metric, connect=connect, space=space)
+        step = step_scale * scene.step_size(space.metric)
+        planner = scene.planner(space.metric, connect=connect, space=space, step_size=step)
         report = planner.solve(
             scene.start,
             scene.goal,
@@ -187,6 +190,23 @@ def print_table(rows: list[dict], columns: list[str]) -> None:
     print("  ".join(c.ljust(w) for c, w in zip(columns, widths)))
     for row in rows:
         print("  ".join(str(row[c]).ljust(w) for c, w in zip(columns, widths)))
+
+
+def draw_nodes_vs(ax, summary: list[dict], parameter: str) -> None:
+    """Mean nodes (log scale) vs ``summary[i][parameter]``, one line per metric; success rates
+    below 100 % are written beside their point."""
+    for metric, style in zip(METRICS, ("o-", "s--")):
+        rows = sorted((r for r in summary if r["metric"] == metric), key=lambda r: r[parameter])
+        if not rows:
+            continue
+        ax.plot([r[parameter] for r in rows], [r["mean_nodes"] for r in rows], style, label=metric)
+        for r in rows:
+            if r["success_rate"] < 1:
+                ax.annotate(f"{r['success_rate']:.0%}", (r[parameter], r["mean_nodes"]), fontsize=7)
+    ax.set_ylabel("mean nodes (RRT)")
+    ax.set_yscale("log")
+    ax.legend()
+    ax.grid(True, alpha=0.3)
 
 
 def median_trial(trials: list[Trial]) -> Trial:
