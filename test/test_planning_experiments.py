@@ -5,7 +5,13 @@ import csv
 import numpy as np
 import pytest
 
-from msv_planner.experiments import bench_ompl, narrow_passage, planning, step_sensitivity
+from msv_planner.experiments import (
+    bench_ompl,
+    goal_extensions,
+    narrow_passage,
+    planning,
+    step_sensitivity,
+)
 from msv_planner.planning import load_scene
 
 
@@ -98,3 +104,20 @@ def test_step_scale_multiplies_the_scene_step(tmp_path, capsys):
     with pytest.raises(SystemExit):
         step_sensitivity.main(["--scales", "0", "--out", str(tmp_path)])
     assert "--scales must be positive" in capsys.readouterr().err
+
+
+def test_goal_extension_log_observes_without_changing_the_run(tmp_path, capsys):
+    goal_extensions.main(
+        ["--scene", "narrow_passage", "--metrics", "riemannian", "--seeds", "2"]
+        + ["--out", str(tmp_path)]
+    )
+    (row,) = read(tmp_path / "summary.csv")
+    plain = [
+        planning.TrialRunner().run(load_scene("narrow_passage"), "riemannian", s) for s in (0, 1)
+    ]
+    assert float(row["mean_nodes"]) == np.mean([t.report.nodes for t in plain])
+    tried, collided = int(row["goal_extensions"]), int(row["collided"])
+    assert tried > 0 and 0 <= int(row["collided_facing_away"]) <= collided < tried
+    with pytest.raises(SystemExit):
+        goal_extensions.main(["--scene", "arm_tight", "--seeds", "1", "--out", str(tmp_path)])
+    assert "not an SE(2) body" in capsys.readouterr().err
