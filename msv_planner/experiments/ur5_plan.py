@@ -18,9 +18,7 @@ collision-free.
 from __future__ import annotations
 
 import argparse
-import os
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -132,66 +130,53 @@ def draw(png: Path, scene: Scene, plans: list[tuple[dict, np.ndarray]], snapshot
 def main(argv: list[str] | None = None) -> int:
     """Run the goals; exit code 0 when every plan succeeded and was collision-free."""
     args = parse_args(argv)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
-    import rclpy
-
-    from msv_planner.ros.client import PlannerClient
     from msv_planner.ros.conversions import joint_trajectory_to_path
-    from msv_planner.ros.process import NodeProcess
+    from msv_planner.ros.session import planner_session
     from msv_planner_msgs.action import Plan
 
     scene = load_scene(SCENE)
     recheck = scene.checker(resolution=RECHECK_RESOLUTION)
-    node = NodeProcess(args.params_file).start()
-    print(f"[ur5_plan] node started (pid {node.process.pid}, log {node.log_path})")
     rows, plans, ok = [], [], True
-    try:
-        rclpy.init()  # inside: the node is stopped even when init fails
-        with PlannerClient("msv_planner_ur5_plan") as client:
-            started = time.perf_counter()
-            client.wait_for_server(timeout=120.0)
-            print(f"[ur5_plan] node ready after {time.perf_counter() - started:.1f} s")
-            for metric in args.metrics:
-                goal = Plan.Goal(
-                    scene=SCENE,
-                    metric=metric,
-                    seed=args.seed,
-                    timeout=args.timeout,
-                    max_nodes=args.max_nodes,
-                )
-                _, result = client.plan(goal, timeout=args.timeout + 60.0)
-                print(f"[ur5_plan] {metric}: {result.message}")
-                if not result.success:
-                    ok = False
-                    continue
-                path = joint_trajectory_to_path(result.joint_trajectory)
-                free = recheck.motion_valid(path)
-                ok &= free
-                rows.append(
-                    {
-                        "metric": metric,
-                        "seed": args.seed,
-                        "nodes": result.nodes,
-                        "planning_time_s": round(result.planning_time, 3),
-                        "swept_volume_m3": round(result.swept_volume, 4),
-                        "waypoints": len(path),
-                        "joint_names": " ".join(result.joint_trajectory.joint_names),
-                        "collision_free_5mm": free,
-                    }
-                )
-                plans.append((rows[-1], path))
-    finally:
-        rclpy.try_shutdown()
-        code = node.stop()
-        print(f"[ur5_plan] node stopped (exit code {code})")
+    with planner_session(
+        "msv_planner_ur5_plan", args.params_file, wait=120.0, tag="ur5_plan"
+    ) as session:
+        client = session.client
+        for metric in args.metrics:
+            goal = Plan.Goal(
+                scene=SCENE,
+                metric=metric,
+                seed=args.seed,
+                timeout=args.timeout,
+                max_nodes=args.max_nodes,
+            )
+            _, result = client.plan(goal, timeout=args.timeout + 60.0)
+            print(f"[ur5_plan] {metric}: {result.message}")
+            if not result.success:
+                ok = False
+                continue
+            path = joint_trajectory_to_path(result.joint_trajectory)
+            free = recheck.motion_valid(path)
+            ok &= free
+            rows.append(
+                {
+                    "metric": metric,
+                    "seed": args.seed,
+                    "nodes": result.nodes,
+                    "planning_time_s": round(result.planning_time, 3),
+                    "swept_volume_m3": round(result.swept_volume, 4),
+                    "waypoints": len(path),
+                    "joint_names": " ".join(result.joint_trajectory.joint_names),
+                    "collision_free_5mm": free,
+                }
+            )
+            plans.append((rows[-1], path))
     if rows:
         print_table(rows, [c for c in rows[0] if c != "joint_names"])
         write_csv(args.out / "runs.csv", rows)
         np.savez(args.out / "paths.npz", **{row["metric"]: path for row, path in plans})
         draw(args.out / "figure.png", scene, plans, args.snapshots)
         print(f"[ur5_plan] wrote {args.out}/runs.csv, paths.npz, figure.png")
-    return 0 if ok and code == 0 else 1
+    return 0 if ok and session.exit_code == 0 else 1
 
 
 if __name__ == "__main__":

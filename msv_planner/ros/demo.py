@@ -14,7 +14,6 @@ the built-in scene and print feedback and the result, (4) draw the plan (scene, 
 from __future__ import annotations
 
 import argparse
-import os
 import subprocess
 import sys
 import time
@@ -96,73 +95,64 @@ def draw(path_png: Path, scene_name: str, result, markers) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Run the demo; exit code 0 when a plan was found and the node stopped cleanly."""
-    args = parse_args(argv)
-    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "UDPv4")
-    import rclpy
+def send_goal(client, args: argparse.Namespace) -> bool:
+    """Send the Plan goal, print its feedback and result, draw the plan; True on success."""
     from rclpy.qos import DurabilityPolicy, QoSProfile
     from visualization_msgs.msg import MarkerArray
 
-    from msv_planner.ros.client import PlannerClient
     from msv_planner.ros.errors import code_name
-    from msv_planner.ros.process import NodeProcess
     from msv_planner_msgs.action import Plan
 
-    prepare_table(args.scene, args.metric, args.grid)
-    node = NodeProcess(args.params_file, {"planner.estimator_grid": args.grid}).start()
-    print(f"[demo] node started (pid {node.process.pid}, log {node.log_path})")
-    ok = False
-    try:
-        rclpy.init()  # inside: the node is stopped even when init fails
-        with PlannerClient("msv_planner_demo") as client:
-            client.wait_for_server(timeout=60.0)
-            latest = {}
-            qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-            client.node.create_subscription(
-                MarkerArray, "/msv_planner/markers", lambda m: latest.update(markers=m), qos
-            )
-            goal = Plan.Goal(
-                scene=args.scene,
-                metric=args.metric,
-                seed=args.seed,
-                timeout=args.timeout,
-                max_nodes=args.max_nodes,
-            )
-            print(f"[demo] Plan goal: scene {args.scene}, metric {args.metric}, seed {args.seed}")
-            last = [0.0]
+    latest = {}
+    qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    client.node.create_subscription(
+        MarkerArray, "/msv_planner/markers", lambda m: latest.update(markers=m), qos
+    )
+    goal = Plan.Goal(
+        scene=args.scene,
+        metric=args.metric,
+        seed=args.seed,
+        timeout=args.timeout,
+        max_nodes=args.max_nodes,
+    )
+    print(f"[demo] Plan goal: scene {args.scene}, metric {args.metric}, seed {args.seed}")
+    last = [0.0]
 
-            def feedback(message) -> None:
-                if message.elapsed - last[0] >= 2.0:
-                    last[0] = message.elapsed
-                    print(
-                        f"[demo]   {message.elapsed:5.1f} s: {message.nodes} nodes, best "
-                        f"distance to goal {message.best_distance_to_goal:.3f}"
-                    )
-
-            _, result = client.plan(goal, feedback, timeout=args.timeout + 60.0)
+    def feedback(message) -> None:
+        if message.elapsed - last[0] >= 2.0:
+            last[0] = message.elapsed
             print(
-                f"[demo] result: success={result.success} "
-                f"error_code={result.error_code} ({code_name(result.error_code)})"
+                f"[demo]   {message.elapsed:5.1f} s: {message.nodes} nodes, best "
+                f"distance to goal {message.best_distance_to_goal:.3f}"
             )
-            print(f"[demo]   {result.message}; swept volume {result.swept_volume:.4f}")
-            points = len(result.multi_dof_joint_trajectory.points) or len(
-                result.joint_trajectory.points
-            )
-            print(f"[demo]   trajectory of {points} waypoints")
-            deadline = time.monotonic() + 5.0
-            while "markers" not in latest and time.monotonic() < deadline:
-                client.executor.spin_once(timeout_sec=0.1)
-            if result.success:
-                draw(args.png, args.scene, result, latest.get("markers"))
-                print(f"[demo] plan drawn to {args.png}")
-            ok = result.success
-    finally:
-        rclpy.try_shutdown()
-        code = node.stop()
-        print(f"[demo] node stopped (exit code {code})")
-    return 0 if ok and code == 0 else 1
+
+    _, result = client.plan(goal, feedback, timeout=args.timeout + 60.0)
+    print(
+        f"[demo] result: success={result.success} "
+        f"error_code={result.error_code} ({code_name(result.error_code)})"
+    )
+    print(f"[demo]   {result.message}; swept volume {result.swept_volume:.4f}")
+    points = len(result.multi_dof_joint_trajectory.points) or len(result.joint_trajectory.points)
+    print(f"[demo]   trajectory of {points} waypoints")
+    deadline = time.monotonic() + 5.0
+    while "markers" not in latest and time.monotonic() < deadline:
+        client.executor.spin_once(timeout_sec=0.1)
+    if result.success:
+        draw(args.png, args.scene, result, latest.get("markers"))
+        print(f"[demo] plan drawn to {args.png}")
+    return bool(result.success)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the demo; exit code 0 when a plan was found and the node stopped cleanly."""
+    args = parse_args(argv)
+    from msv_planner.ros.session import planner_session
+
+    prepare_table(args.scene, args.metric, args.grid)
+    overrides = {"planner.estimator_grid": args.grid}
+    with planner_session("msv_planner_demo", args.params_file, overrides, tag="demo") as session:
+        ok = send_goal(session.client, args)
+    return 0 if ok and session.exit_code == 0 else 1
 
 
 if __name__ == "__main__":
