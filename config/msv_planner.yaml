@@ -24,7 +24,7 @@ msv_planner:
         msv_spatial: 0.022       # m^3 of swept volume per RRT extension (ur5: ~0.3 m of motion)
         riemannian: 0.5          # m and rad per RRT extension
       goal_bias: 0.05            # probability of sampling the goal
-      resolution: 0.02           # m of vertex motion between collision checks
+      resolution: 0.01           # m of vertex motion between checks (clearance margin: just over half)
       workspace: [-5.0, -5.0, 5.0, 5.0]   # [x_min, y_min, x_max, y_max] (m)
       workspace_z: [-5.0, 5.0]   # [z_min, z_max] (m), spatial models (ur5) only
       # d' tables ranking tree nodes under msv: default (~1 min to build per model, cached in

@@ -59,7 +59,7 @@ def test_arm_vertices_follow_the_links(arm):
 
 def test_polygon_checker_agrees_with_shapely(arrowhead):
     boxes = [Box((0.0, 0.0), (1.0, 0.4), 0.3), Box((1.5, 1.0), (0.6, 0.6), 1.0)]
-    checker = make_checker(arrowhead, boxes, BOUNDS)
+    checker = make_checker(arrowhead, boxes, BOUNDS, margin=0.0)
     union = shapely.union_all([shapely.Polygon(b.corners()) for b in boxes])
     frame = shapely.box(*BOUNDS.ravel())
     configurations = np.c_[RNG.uniform(-3, 3, (400, 2)), RNG.uniform(-np.pi, np.pi, 400)]
@@ -81,6 +81,58 @@ def test_coal_and_shapely_agree_for_the_arm(arm):
     assert 0.3 < a.mean() < 0.95
     q = configurations[~a][0]
     assert coal_checker.colliding_obstacles(q) == shapely_checker.colliding_obstacles(q)
+
+
+def test_margin_keeps_clearance_from_obstacles_and_border(arrowhead):
+    checker = make_checker(arrowhead, [Box((0.0, 0.0), (1.0, 1.0))], BOUNDS, resolution=0.02)
+    assert checker.margin == pytest.approx(0.0101)
+
+    def tip_gap(gap):  # the arrowhead's tip (body x = 0.5) at distance gap left of the box
+        return np.array([-1.0 - gap, 0.0, 0.0])
+
+    assert not checker.is_valid(tip_gap(0.005)) and checker.is_valid(tip_gap(0.011))
+    assert "0.0101 m clearance margin" in checker.explain(tip_gap(0.005))
+    assert make_checker(arrowhead, [Box((0.0, 0.0), (1.0, 1.0))], BOUNDS, margin=0.0).is_valid(
+        tip_gap(0.005)
+    )
+    assert not checker.is_valid(np.array([2.495, 0.0, 0.0]))  # tip 5 mm from the border
+    assert "margin" in checker.explain(np.array([2.495, 0.0, 0.0]))
+
+
+def grazed_corner(checker, arrowhead):
+    """A rotation in place of the arrowhead, and a 4 mm box whose corner points at the origin
+    from 1 mm inside the tip's circle, between the first two configurations the checker tests."""
+    path = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.4]])
+    first, second = checker.checkpoints(path)[:2, 2]
+    angle, size = 0.5 * (first + second), 0.004
+    radius = 0.499 + size / np.sqrt(2)  # centre of the box, its near corner at 0.499 m
+    box = Box((radius * np.cos(angle), radius * np.sin(angle)), (size, size), angle + np.pi / 4)
+    return path, box
+
+
+def test_without_margin_a_corner_between_checks_is_missed_with_it_not(arrowhead):
+    no_margin = make_checker(arrowhead, [], BOUNDS, resolution=0.02, margin=0.0)
+    path, box = grazed_corner(no_margin, arrowhead)
+    exact = make_checker(arrowhead, [box], BOUNDS, resolution=0.0005, margin=0.0)
+    assert not exact.motion_valid(path)  # the tip passes through the corner...
+    assert make_checker(arrowhead, [box], BOUNDS, resolution=0.02, margin=0.0).motion_valid(path)
+    assert not make_checker(arrowhead, [box], BOUNDS, resolution=0.02).motion_valid(path)
+
+
+def test_valid_motions_are_collision_free_between_checks(arrowhead):
+    """Motions accepted at resolution 0.02 (default margin) never touch an obstacle when
+    re-checked every 0.5 mm without a margin."""
+    boxes = [Box((0.0, 0.0), (0.6, 0.6), 0.4), Box((1.2, -0.9), (0.3, 1.0), 1.0)]
+    checker = make_checker(arrowhead, boxes, BOUNDS, resolution=0.02)
+    exact = make_checker(arrowhead, boxes, BOUNDS, resolution=0.0005, margin=0.0)
+    accepted = 0
+    for _ in range(300):
+        start = np.r_[RNG.uniform(-1.5, 1.5, 2), RNG.uniform(-np.pi, np.pi)]
+        path = np.array([start, start + RNG.normal(scale=[0.4, 0.4, 0.6])])
+        if checker.is_valid(path[0]) and checker.motion_valid(path):
+            accepted += 1
+            assert exact.motion_valid(path)
+    assert accepted > 50
 
 
 def test_explain_names_the_problem(arrowhead):
@@ -122,6 +174,8 @@ def test_motion_through_a_thin_wall_is_invalid(arrowhead):
 def test_bad_arguments_raise(arrowhead):
     with pytest.raises(ValueError, match="resolution"):
         make_checker(arrowhead, [], BOUNDS, resolution=0.0)
+    with pytest.raises(ValueError, match="margin"):
+        make_checker(arrowhead, [], BOUNDS, margin=-0.01)
     with pytest.raises(ValueError, match="bounds"):
         make_checker(arrowhead, [], [[1, 1], [0, 0]])
     with pytest.raises(ValueError, match="backend"):

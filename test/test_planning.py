@@ -22,7 +22,7 @@ from msv_planner.planning import (
 )
 from msv_planner.systems import wrap_angle
 
-FINE = 0.005  # m, resolution of the independent re-check (the planner checks at 0.02)
+FINE = 0.005  # m, resolution of the independent re-check (the planner checks at 0.01)
 
 
 @pytest.fixture(scope="module")

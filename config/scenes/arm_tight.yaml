@@ -15,6 +15,6 @@ planner:
   # (python -m msv_planner.experiments.planning --calibrate).
   step_size: {msv: 0.33, riemannian: 0.4}   # msv: m^2 swept; riemannian: rad
   goal_bias: 0.05
-  resolution: 0.02
+  resolution: 0.01
   time_limit: 300.0
   max_nodes: 20000

@@ -19,6 +19,6 @@ planner:
   # (python -m msv_planner.experiments.planning --calibrate).
   step_size: {msv: 0.3, riemannian: 0.5}   # msv: m^2 swept; riemannian: m and rad
   goal_bias: 0.05
-  resolution: 0.02                       # m of vertex motion between collision checks
+  resolution: 0.01                       # m of vertex motion between collision checks
   time_limit: 300.0                      # s
   max_nodes: 20000

@@ -22,6 +22,6 @@ planner:
   # (python -m msv_planner.experiments.planning --scenes ur5_boxes --calibrate).
   step_size: {msv: 0.022, riemannian: 0.75}   # msv: m^3 swept; riemannian: rad
   goal_bias: 0.05
-  resolution: 0.02
+  resolution: 0.01
   time_limit: 120.0
   max_nodes: 20000

@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     from msv_planner_msgs.action import Plan
 
     scene = load_scene(SCENE)
-    recheck = scene.checker(resolution=RECHECK_RESOLUTION)
+    recheck = scene.checker(resolution=RECHECK_RESOLUTION, margin=0.0)
     rows, plans, ok = [], [], True
     with planner_session(
         "msv_planner_ur5_plan", args.params_file, wait=120.0, tag="ur5_plan"

@@ -8,12 +8,19 @@ Two back ends behind one interface (OMPL's ``StateValidityChecker`` plus a motio
   obstacle, through ``pin.computeCollisions``. Planar arms take 2D :class:`Box` obstacles, extruded
   along z; spatial arms (UR5) take :class:`Box3D` obstacles, placed at their full 3D pose.
 
-A configuration is valid when it respects the system's coordinate limits, every body vertex lies in
-the workspace ``bounds`` (a rectangle ``(2, 2)`` for planar systems, an axis-aligned box ``(2, 3)``
-for spatial arms) and no body touches an obstacle. Self-collision is not checked (links of an arm
-may pass through each other). A motion (a discrete path, see :mod:`msv_planner.planning.motion`) is
-valid when every configuration on it is, checked at least every ``resolution`` metres of vertex
-motion.
+A configuration is valid when it respects the system's coordinate limits and its bodies keep a
+clearance ``margin`` from every obstacle and from the border of the workspace ``bounds`` (a
+rectangle ``(2, 2)`` for planar systems, an axis-aligned box ``(2, 3)`` for spatial arms): the
+obstacle boxes are grown, and the workspace shrunk, by ``margin`` on every side. Self-collision is
+not checked (links of an arm may pass through each other).
+
+A motion (a discrete path, see :mod:`msv_planner.planning.motion`) is valid when the configurations
+along it are, checked so that no vertex moves more than ``resolution`` metres between two checks.
+With the default ``margin = MARGIN_FACTOR * resolution`` (just over half of it) the *continuous*
+motion is then collision-free, not only its checked configurations: a rigid link's displacement
+``x -> (R - I) x + t`` is largest at a vertex, so between two checks every point of a link travels
+at most about ``resolution`` (arcs are up to 1 % longer than the chords ``subdivide`` measures) and
+stays within ``margin`` of where it was at one of the two checks, where the link had that clearance.
 """
 
 from __future__ import annotations
@@ -29,7 +36,8 @@ import shapely
 from msv_planner.planning.motion import subdivide, world_vertices
 from msv_planner.systems import KinematicSystem
 
-DEFAULT_RESOLUTION = 0.02  # m of vertex motion between two checks
+DEFAULT_RESOLUTION = 0.01  # m of vertex motion between two checks
+MARGIN_FACTOR = 1.01 / 2  # default clearance margin = MARGIN_FACTOR * resolution (see above)
 OBSTACLE_HEIGHT = 2.0  # m, z extent of obstacle boxes for planar arms (links are 0.1 thick)
 
 
@@ -47,6 +55,11 @@ class Box:
         local = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * half
         c, s = np.cos(self.yaw), np.sin(self.yaw)
         return local @ np.array([[c, s], [-s, c]]) + np.asarray(self.center, dtype=float)
+
+    def grown(self, margin: float) -> Box:
+        """The box with every side pushed out by ``margin`` (m): it holds every point within
+        ``margin`` of this box."""
+        return Box(self.center, tuple(float(x) + 2 * margin for x in self.size), self.yaw)
 
 
 @dataclass(frozen=True)
@@ -78,6 +91,11 @@ class Box3D:
         """A box rotated by roll, pitch, yaw (rad, fixed axes x then y then z, as URDF)."""
         quaternion = pin.Quaternion(pin.rpy.rpyToMatrix(*map(float, rpy))).coeffs()  # x y z w
         return cls(_floats(center), _floats(size), _floats(quaternion))
+
+    def grown(self, margin: float) -> Box3D:
+        """The box with every face pushed out by ``margin`` (m): it holds every point within
+        ``margin`` of this box."""
+        return Box3D(self.center, tuple(x + 2 * margin for x in self.size), self.quaternion)
 
     def rotation(self) -> np.ndarray:
         """Rotation matrix ``(3, 3)`` of the box axes in the world frame."""
@@ -111,6 +129,9 @@ class CollisionChecker:
         ``[[x_min, y_min, z_min], [x_max, y_max, z_max]]`` (spatial arms); bodies must stay inside.
     resolution : float
         Largest vertex displacement (m) between two checks along a motion.
+    margin : float, optional
+        Clearance (m) kept from the obstacles and the workspace border; default
+        ``MARGIN_FACTOR * resolution``, which makes valid motions collision-free between checks.
     """
 
     def __init__(
@@ -119,9 +140,13 @@ class CollisionChecker:
         obstacles: Sequence[Box | Box3D],
         bounds: np.ndarray,
         resolution: float = DEFAULT_RESOLUTION,
+        margin: float | None = None,
     ) -> None:
-        if resolution <= 0:
+        if not resolution > 0:
             raise ValueError(f"resolution must be positive (m), got {resolution}")
+        margin = MARGIN_FACTOR * resolution if margin is None else float(margin)
+        if not margin >= 0:
+            raise ValueError(f"margin must be >= 0 (m), got {margin}")
         self.system = system
         self.obstacles = tuple(obstacles)
         self.bounds = np.asarray(bounds, dtype=float)
@@ -140,6 +165,10 @@ class CollisionChecker:
                     " obstacles"
                 )
         self.resolution = float(resolution)
+        self.margin = margin
+        self._grown = tuple(box.grown(margin) for box in self.obstacles)  # what is tested
+        if np.any(self.bounds[1] - self.bounds[0] <= 2 * margin):
+            raise ValueError(f"bounds {bounds!r} are too small for the {margin:g} m margin")
         self.checks = 0  # configurations checked so far (statistics)
 
     # ------------------------------------------------------------------ configurations
@@ -167,14 +196,20 @@ class CollisionChecker:
         if not self._in_workspace(vertices)[0]:
             lo, hi = self.bounds
             box = " x ".join(f"[{a:g}, {b:g}]" for a, b in zip(lo, hi))
-            return f"is out of bounds: the body leaves the workspace {box} m"
+            return (
+                f"is out of bounds: the body leaves the workspace {box} m (or comes within the "
+                f"{self.margin:g} m clearance margin of its border)"
+            )
         hits = self.colliding_obstacles(q)
         if hits:
-            return f"is in collision with obstacle {hits[0]} ({self.obstacles[hits[0]]})"
+            return (
+                f"is in collision with obstacle {hits[0]} ({self.obstacles[hits[0]]}), or within "
+                f"the {self.margin:g} m clearance margin of it"
+            )
         return None
 
     def colliding_obstacles(self, q: np.ndarray) -> list[int]:
-        """Indices of the obstacles that the bodies at ``q`` touch."""
+        """Indices of the obstacles that the bodies at ``q`` touch or come within ``margin`` of."""
         raise NotImplementedError
 
     # ------------------------------------------------------------------ motions
@@ -205,19 +240,21 @@ class CollisionChecker:
 
     def _in_workspace(self, vertices: np.ndarray) -> np.ndarray:
         points = vertices[..., : self.bounds.shape[1]]
-        lo, hi = self.bounds
+        lo, hi = self.bounds[0] + self.margin, self.bounds[1] - self.margin
         return np.all((points >= lo) & (points <= hi), axis=(1, 2))
 
 
 class PolygonChecker(CollisionChecker):
     """Planar bodies against the obstacle boxes with shapely (exact polygon intersection)."""
 
-    def __init__(self, system, obstacles, bounds, resolution=DEFAULT_RESOLUTION) -> None:
+    def __init__(
+        self, system, obstacles, bounds, resolution=DEFAULT_RESOLUTION, margin=None
+    ) -> None:
         if not system.planar:
             raise ValueError(f"PolygonChecker needs a planar system, {system.name!r} is not")
-        super().__init__(system, obstacles, bounds, resolution)
+        super().__init__(system, obstacles, bounds, resolution, margin)
         self._sizes = [len(b.shape.vertices) for b in system.bodies]
-        self._boxes = [shapely.Polygon(box.corners()) for box in self.obstacles]
+        self._boxes = [shapely.Polygon(box.corners()) for box in self._grown]
         self._union = shapely.union_all(self._boxes) if self._boxes else shapely.Polygon()
         shapely.prepare(self._union)
 
@@ -243,7 +280,7 @@ class PolygonChecker(CollisionChecker):
 class CoalChecker(CollisionChecker):
     """Arms against obstacle boxes through Pinocchio's GeometryModel and coal.
 
-    Obstacles are ``coal.Box`` objects fixed to the universe: for planar arms
+    Obstacles (grown by the margin) are ``coal.Box`` objects fixed to the universe: for planar arms
     ``coal.Box(size_x, size_y, height)`` centred at z = 0 (``height`` = :data:`OBSTACLE_HEIGHT`),
     for spatial arms ``coal.Box(*size)`` at the :class:`Box3D`'s pose. Every link (the fixed base
     link included) is paired with every obstacle; links are not paired with each other. One checker
@@ -251,15 +288,21 @@ class CoalChecker(CollisionChecker):
     """
 
     def __init__(
-        self, system, obstacles, bounds, resolution=DEFAULT_RESOLUTION, height=OBSTACLE_HEIGHT
+        self,
+        system,
+        obstacles,
+        bounds,
+        resolution=DEFAULT_RESOLUTION,
+        margin=None,
+        height=OBSTACLE_HEIGHT,
     ) -> None:
         if system.geometry_model is None:
             raise ValueError(f"system {system.name!r} has no geometry_model (a URDF arm is needed)")
-        super().__init__(system, obstacles, bounds, resolution)
+        super().__init__(system, obstacles, bounds, resolution, margin)
         model = system.geometry_model.copy()
         links = list(range(model.ngeoms))
         self._first_obstacle = model.ngeoms
-        for i, box in enumerate(self.obstacles):
+        for i, box in enumerate(self._grown):
             if isinstance(box, Box3D):
                 placement, shape = box.placement(), coal.Box(*map(float, box.size))
             else:
@@ -310,17 +353,19 @@ def make_checker(
     bounds: np.ndarray,
     resolution: float = DEFAULT_RESOLUTION,
     backend: str | None = None,
+    margin: float | None = None,
 ) -> CollisionChecker:
     """The checker for a system: coal for arms with a geometry model, shapely otherwise.
 
-    ``backend`` forces "shapely" or "coal" (e.g. to cross-check one against the other).
+    ``backend`` forces "shapely" or "coal" (e.g. to cross-check one against the other);
+    ``margin`` defaults to ``MARGIN_FACTOR * resolution`` (see the module docstring).
     """
     if backend is None:
         backend = (
             "coal" if system.kind == "arm" and system.geometry_model is not None else "shapely"
         )
     if backend == "coal":
-        return CoalChecker(system, obstacles, bounds, resolution)
+        return CoalChecker(system, obstacles, bounds, resolution, margin)
     if backend == "shapely":
-        return PolygonChecker(system, obstacles, bounds, resolution)
+        return PolygonChecker(system, obstacles, bounds, resolution, margin)
     raise ValueError(f"unknown collision backend {backend!r}: expected 'shapely' or 'coal'")

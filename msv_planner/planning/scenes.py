@@ -77,11 +77,16 @@ class Scene:
     joint_range: np.ndarray | None = None  # (2, nq) planning sub-range of an arm's limits, rad
 
     def checker(
-        self, resolution: float | None = None, backend: str | None = None
+        self,
+        resolution: float | None = None,
+        backend: str | None = None,
+        margin: float | None = None,
     ) -> CollisionChecker:
-        """A validity checker of this scene (``resolution`` in m, default the scene's)."""
+        """A validity checker of this scene (``resolution`` in m, default the scene's; ``margin``
+        in m, default just over half the resolution, see :mod:`~msv_planner.planning.collision`;
+        an independent re-check of a returned path uses ``margin=0``)."""
         resolution = self.settings.resolution if resolution is None else resolution
-        return make_checker(self.system, self.obstacles, self.bounds, resolution, backend)
+        return make_checker(self.system, self.obstacles, self.bounds, resolution, backend, margin)
 
     def sampling_box(self) -> tuple[np.ndarray, np.ndarray]:
         """Sampling bounds in user coordinates: the workspace for positions, [-pi, pi] for

@@ -189,8 +189,10 @@ SPECS: tuple[Spec, ...] = (
     Spec(
         "planner.resolution",
         "float",
-        0.02,
-        "Collision-check resolution (m of vertex motion), in [1e-4, 1]; scene-less goals only.",
+        0.01,
+        "Collision-check resolution (m of vertex motion), in [1e-4, 1]; obstacles are kept at a "
+        "clearance of just over half of it, so plans are collision-free between checks too; "
+        "scene-less goals only.",
         _between(1e-4, 1.0),
     ),
     Spec(

@@ -67,7 +67,7 @@ def returned_path(result, scene, start, goal) -> np.ndarray:
 
 def assert_collision_free(system, obstacles, bounds, path) -> int:
     """Fresh coal checker at FINE: every waypoint and every motion between them is valid."""
-    checker = make_checker(system, obstacles, bounds, resolution=FINE)
+    checker = make_checker(system, obstacles, bounds, resolution=FINE, margin=0.0)
     for q in path:
         assert checker.explain(q) is None, checker.explain(q)
     points = checker.checkpoints(path)
