@@ -105,7 +105,7 @@ def main(argv: list[str] | None = None) -> None:
     ou.RNG.setSeed(args.ompl_seed)
     scene = load_scene("narrow_passage", tunnel_width=args.width)
     ours_step = scene.settings.step_size["riemannian"]
-    runner = TrialRunner(time_limit=args.time_limit, max_nodes=10**7)
+    runner = TrialRunner(time_limit=args.time_limit, max_nodes=10**7, shortcut_attempts=0)
     configurations = [
         ("msv RRT", lambda s: runner.run(scene, "msv", s).report),
         ("msv RRT-Connect", lambda s: runner.run(scene, "msv", s, connect=True).report),

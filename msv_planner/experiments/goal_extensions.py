@@ -89,7 +89,7 @@ def main(argv: list[str] | None = None) -> None:
     scene = load_scene(args.scene)
     if scene.system.kind != "se2":
         parser.error(f"scene {args.scene!r} is not an SE(2) body (headings are compared)")
-    runner = TrialRunner()
+    runner = TrialRunner(shortcut_attempts=0)
     with tqdm(total=args.seeds * len(args.metrics), desc="goal extensions", unit="run") as bar:
         rows = [count(scene, runner, metric, args.seeds, bar) for metric in args.metrics]
     write_csv(args.out / "summary.csv", rows)

@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("results/narrow_passage"))
     args = parser.parse_args(argv)
 
-    runner = TrialRunner(args.time_limit, args.max_nodes, args.solve_edges)
+    runner = TrialRunner(args.time_limit, args.max_nodes, args.solve_edges, shortcut_attempts=0)
     extra = {} if args.length is None else {"tunnel_length": args.length}
     scenes = {w: load_scene("narrow_passage", tunnel_width=w, **extra) for w in args.widths}
     jobs = [(w, m, s) for w in args.widths for m in args.metrics for s in range(args.seeds)]

@@ -28,6 +28,9 @@ from msv_planner.planning.motion import world_vertices
 from msv_planner.planning.space import MotionSpace
 
 METRICS = ("msv", "riemannian")
+#: Shortcut attempts on each found path: nodes, RRT time (``time_s``) and the raw path's
+#: ``swept_volume`` are those of the tree as found; ``shortcut_swept_volume`` is after them.
+DEFAULT_SHORTCUTS = 100
 RUN_FIELDS = (
     "scene",
     "metric",
@@ -62,8 +65,10 @@ class Trial:
             "status": r.status.value,
             "nodes": r.nodes,
             "iterations": r.iterations,
-            "time_s": round(r.planning_time, 4),
-            "swept_volume": round(r.swept_volume, 5) if r.solved else "",
+            "time_s": round(r.planning_time - r.shortcut_time, 4),  # RRT only
+            "swept_volume": round(r.raw_swept_volume, 5) if r.solved else "",
+            "shortcut_swept_volume": round(r.swept_volume, 5) if r.solved else "",
+            "shortcut_s": round(r.shortcut_time, 4),
             "edges_tabulated": self.edges.get("tabulated", 0),
             "edges_solved": self.edges.get("solved", 0),
             "edges_line": self.edges.get("line", 0),
@@ -81,9 +86,11 @@ class TrialRunner:
         time_limit: float | None = None,
         max_nodes: int | None = None,
         solve_edges: bool = False,
+        shortcut_attempts: int = DEFAULT_SHORTCUTS,
     ) -> None:
         self.time_limit, self.max_nodes = time_limit, max_nodes
         self.solve_edges = solve_edges
+        self.shortcut_attempts = shortcut_attempts
         self._spaces: dict[tuple, MotionSpace] = {}
 
     def space(self, scene: Scene, metric_name: str, solve_edges: bool | None = None) -> MotionSpace:
@@ -110,7 +117,13 @@ class TrialRunner:
         space = self.space(scene, metric_name, solve_edges)
         before = dict(space.stats)
         step = step_scale * scene.step_size(space.metric)
-        planner = scene.planner(space.metric, connect=connect, space=space, step_size=step)
+        planner = scene.planner(
+            space.metric,
+            connect=connect,
+            space=space,
+            step_size=step,
+            shortcut_attempts=self.shortcut_attempts,
+        )
         report = planner.solve(
             scene.start,
             scene.goal,
@@ -148,9 +161,10 @@ def summarise_rows(rows: list[dict], keys: tuple[str, ...]) -> list[dict]:
             "mean_time_s": round(float(times.mean()), 3),
             "median_time_s": round(float(np.median(times)), 3),
         }
-        if "swept_volume" in group[0]:
-            volumes = [r["swept_volume"] for r in solved]
-            entry["mean_swept_volume"] = round(float(np.mean(volumes)), 4) if solved else ""
+        for column in ("swept_volume", "shortcut_swept_volume"):
+            if column in group[0]:
+                volumes = [r[column] for r in solved]
+                entry[f"mean_{column}"] = round(float(np.mean(volumes)), 4) if solved else ""
         out.append(entry)
     return out
 
@@ -316,6 +330,9 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--solve-edges", action="store_true", help="no tabulated MSV edges")
     parser.add_argument("--time-limit", type=float, default=None, help="s, default per scene")
     parser.add_argument("--max-nodes", type=int, default=None, help="default per scene")
+    parser.add_argument(
+        "--shortcuts", type=int, default=DEFAULT_SHORTCUTS, help="shortcut attempts per path"
+    )
     parser.add_argument("--out", type=Path, default=Path("results/planning"))
     parser.add_argument("--calibrate", action="store_true", help="print step reaches and exit")
     parser.add_argument(
@@ -327,7 +344,7 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
 
     scenes = [load_scene(name) for name in args.scenes]
-    runner = TrialRunner(args.time_limit, args.max_nodes, args.solve_edges)
+    runner = TrialRunner(args.time_limit, args.max_nodes, args.solve_edges, args.shortcuts)
     if args.calibrate:
         calibrate(scenes, runner)
         return
@@ -355,6 +372,7 @@ def main(argv: list[str] | None = None) -> None:
             "median_nodes",
             "mean_time_s",
             "mean_swept_volume",
+            "mean_shortcut_swept_volume",
         ],
     )
     print(f"wrote {args.out}/runs.csv, summary.csv" + (", figure.png" if drawn else ""))

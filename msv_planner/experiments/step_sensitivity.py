@@ -85,7 +85,7 @@ def main(argv: list[str] | None = None) -> None:
     if not all(scale > 0 for scale in args.scales):
         parser.error(f"--scales must be positive, got {args.scales}")
 
-    runner = TrialRunner(args.time_limit, args.max_nodes)
+    runner = TrialRunner(args.time_limit, args.max_nodes, shortcut_attempts=0)
     scenes = {name: load_scene(name) for name in args.scenes}
     jobs = [
         (name, scale, metric, seed)

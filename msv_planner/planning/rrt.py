@@ -17,6 +17,7 @@ from typing import Protocol
 import numpy as np
 
 from msv_planner.metric import path_swept_volume
+from msv_planner.planning.simplify import shortcut
 from msv_planner.planning.space import Edge, MotionSpace
 
 ProgressFn = Callable[[int, float, float], None]  # (nodes, elapsed s, best distance to goal)
@@ -72,6 +73,13 @@ class PlanReport:
         Estimated metric distance from the closest start-tree node to the goal.
     trees : list of Tree
         The start tree (and the goal tree for RRT-Connect).
+    raw_swept_volume : float
+        ``path_swept_volume`` of the path as the tree found it, before shortcutting (equal to
+        ``swept_volume`` when no shortcut was taken), NaN without a path.
+    shortcuts : int
+        Shortcuts taken (see :func:`msv_planner.planning.simplify.shortcut`).
+    shortcut_time : float
+        Wall time (s) spent shortcutting, included in ``planning_time``.
     """
 
     status: PlanStatus
@@ -83,6 +91,9 @@ class PlanReport:
     best_distance_to_goal: float
     trees: list[Tree] = field(default_factory=list)
     metric: str = ""
+    raw_swept_volume: float = float("nan")
+    shortcuts: int = 0
+    shortcut_time: float = 0.0
 
     @property
     def solved(self) -> bool:
@@ -140,6 +151,9 @@ class RRT:
         Probability of sampling the goal (RRT only).
     connect : bool
         RRT-Connect: grow a tree from each end and greedily connect them.
+    shortcut_attempts : int
+        Random shortcut attempts on the found path (0: return the tree's path as found). They use
+        the query's remaining time and count in its planning time.
     """
 
     def __init__(
@@ -149,16 +163,20 @@ class RRT:
         step_size: float,
         goal_bias: float = 0.05,
         connect: bool = False,
+        shortcut_attempts: int = 0,
     ) -> None:
         if not step_size > 0:
             raise ValueError(f"step_size must be positive (metric units), got {step_size}")
         if not 0.0 <= goal_bias <= 1.0:
             raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
+        if int(shortcut_attempts) != shortcut_attempts or shortcut_attempts < 0:
+            raise ValueError(f"shortcut_attempts must be an integer >= 0, got {shortcut_attempts}")
         self.space = space
         self.checker = checker
         self.step_size = float(step_size)
         self.goal_bias = float(goal_bias)
         self.connect = bool(connect)
+        self.shortcut_attempts = int(shortcut_attempts)
 
     def solve(
         self,
@@ -188,17 +206,17 @@ class RRT:
         if self.connect:
             trees.append(_GrowingTree(self.space, goal))
         self._best = float(self.space.estimate(start[None], goal)[0])
-        path, status, iterations = None, None, 0
+        motions, status, iterations = None, None, 0
         while status is None:
             status = self._clock.check(self._size(trees), self._best)
             if status is not None:
                 break
             iterations += 1
             if self.connect:
-                path, status = self._connect_iteration(trees, iterations)
+                motions, status = self._connect_iteration(trees, iterations)
             else:
-                path, status = self._rrt_iteration(trees[0])
-        return self._report(status, trees, iterations, path)
+                motions, status = self._rrt_iteration(trees[0])
+        return self._report(status, trees, iterations, motions)
 
     # ------------------------------------------------------------------ iterations
     def _rrt_iteration(self, tree: _GrowingTree):
@@ -206,7 +224,7 @@ class RRT:
         target = self._goal if to_goal else self.space.sample(self._rng)
         new, reached = self._extend(tree, target)
         if new is not None and to_goal and reached:
-            return self._join(tree.path_to(new)), PlanStatus.EXACT
+            return tree.path_to(new), PlanStatus.EXACT
         return None, None
 
     def _connect_iteration(self, trees: list[_GrowingTree], iterations: int):
@@ -227,7 +245,7 @@ class RRT:
         # Connected: node `new` of `grow` and node `i` of `other` are the same configuration.
         a, b = (new, i) if grow is trees[0] else (i, new)
         backward = [motion[::-1] for motion in trees[1].path_to(b)[::-1]]
-        return self._join(trees[0].path_to(a) + backward), PlanStatus.EXACT
+        return trees[0].path_to(a) + backward, PlanStatus.EXACT
 
     def _extend(self, tree: _GrowingTree, target: np.ndarray) -> tuple[int | None, bool]:
         """Steer from the nearest node toward ``target``: (new node index or None, reached)."""
@@ -273,9 +291,27 @@ class RRT:
     def _size(trees: list[_GrowingTree]) -> int:
         return sum(len(t.index) for t in trees)
 
-    def _report(self, status, trees, iterations, path) -> PlanReport:
-        swept = path_swept_volume(self.space.system, path) if path is not None else float("nan")
-        if path is not None:
+    def _shortcut(self, motions: list[np.ndarray]) -> tuple[list[np.ndarray], int]:
+        """Shortcut the found motions within the query's time limit and cancellation."""
+
+        def stop() -> bool:
+            clock = self._clock
+            cancelled = clock.should_stop is not None and clock.should_stop()
+            return cancelled or clock.elapsed() >= clock.time_limit
+
+        return shortcut(self.space, self.checker, motions, self._rng, self.shortcut_attempts, stop)
+
+    def _report(self, status, trees, iterations, motions) -> PlanReport:
+        path, swept, raw, taken, spent = None, float("nan"), float("nan"), 0, 0.0
+        if motions is not None:
+            raw = swept = float(path_swept_volume(self.space.system, self._join(motions)))
+            if self.shortcut_attempts > 0:
+                started = self._clock.elapsed()
+                motions, taken = self._shortcut(motions)
+                spent = self._clock.elapsed() - started
+            path = self._join(motions)
+            if taken:
+                swept = float(path_swept_volume(self.space.system, path))
             self._best = 0.0
         report = PlanReport(
             status=status,
@@ -287,6 +323,9 @@ class RRT:
             best_distance_to_goal=self._best,
             trees=[t.frozen() for t in trees],
             metric=self.space.metric_name,
+            raw_swept_volume=raw,
+            shortcuts=taken,
+            shortcut_time=spent,
         )
         self._clock.report(report.nodes, report.best_distance_to_goal, force=True)
         return report
