@@ -196,6 +196,15 @@ SPECS: tuple[Spec, ...] = (
         _between(1e-4, 1.0),
     ),
     Spec(
+        "planner.shortcut_attempts",
+        "int",
+        100,
+        "Random shortcut attempts on each found plan (along the metric's own edges, kept when "
+        "shorter in its units: under msv, when they sweep less), in [0, 10000]; 0 returns the "
+        "tree's path as found. Every goal, scene or not.",
+        _between(0, 10000),
+    ),
+    Spec(
         "planner.workspace",
         "float_list",
         [-5.0, -5.0, 5.0, 5.0],
@@ -287,6 +296,7 @@ class NodeParameters:
     planner_step_size_riemannian: float
     planner_goal_bias: float
     planner_resolution: float
+    planner_shortcut_attempts: int
     planner_workspace: tuple[float, ...]
     planner_workspace_z: tuple[float, ...]
     planner_estimator_grid: str

@@ -246,7 +246,12 @@ def run(
         elapsed = time.perf_counter() - started
         return PlanReport(status, 0, 0, elapsed, None, float("nan"), float("nan"))
     space = job.scene.space(metric, estimator=estimate)
-    planner = job.scene.planner(metric, space=space, checker=job.checker)
+    planner = job.scene.planner(
+        metric,
+        space=space,
+        checker=job.checker,
+        shortcut_attempts=backend.params.planner_shortcut_attempts,
+    )
     remaining = max(deadline - time.perf_counter(), 1e-3)
     report = planner.solve(
         job.start,

@@ -19,6 +19,7 @@ from visualization_msgs.msg import MarkerArray
 from msv_planner.metric.api import METRICS
 from msv_planner.planning import PLANNING_METRIC_OPTIONS, TableGrid, load_scene, make_estimator
 from msv_planner.ros.conversions import joint_trajectory_to_path, multi_dof_trajectory_to_path
+from msv_planner.ros.parameters import NodeParameters
 from msv_planner.systems import wrap_angle
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
@@ -32,7 +33,9 @@ def core_plan(scene_name: str, metric_name: str, seed: int, **overrides):
     scene = load_scene(scene_name, **overrides)
     metric = METRICS[metric_name](scene.system, **PLANNING_METRIC_OPTIONS[metric_name])
     estimator = make_estimator(scene.system, metric, grid=TableGrid.coarse(), progress=False)
-    planner = scene.planner(metric, space=scene.space(metric, estimator=estimator))
+    shortcuts = NodeParameters.defaults().planner_shortcut_attempts  # as the node, by default
+    space = scene.space(metric, estimator=estimator)
+    planner = scene.planner(metric, space=space, shortcut_attempts=shortcuts)
     return planner.solve(scene.start, scene.goal, seed=seed, time_limit=120.0, max_nodes=20000)
 
 

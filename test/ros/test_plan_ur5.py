@@ -27,6 +27,7 @@ from msv_planner.planning import (
     make_estimator,
 )
 from msv_planner.ros.conversions import joint_trajectory_to_path
+from msv_planner.ros.parameters import NodeParameters
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
 
@@ -100,7 +101,8 @@ def test_ur5_plan_on_ur5_boxes_is_collision_free(client, scene, metric, seed):
     # the node plans exactly as the planning layer does
     core_metric = METRICS[metric](scene.system, **PLANNING_METRIC_OPTIONS[metric])
     space = scene.space(core_metric, estimator=make_estimator(scene.system, core_metric))
-    expected = scene.planner(core_metric, space=space).solve(
+    shortcuts = NodeParameters.defaults().planner_shortcut_attempts
+    expected = scene.planner(core_metric, space=space, shortcut_attempts=shortcuts).solve(
         scene.start, scene.goal, seed=seed, time_limit=60.0, max_nodes=20000
     )
     assert result.nodes == expected.nodes

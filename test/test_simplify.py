@@ -1,0 +1,86 @@
+"""Shortcutting of found paths: shorter in the metric's units, still valid, same ends, same tree."""
+
+import numpy as np
+import pytest
+from test_planning import FINE, assert_collision_free, assert_ends
+
+from msv_planner.planning import RRT, TableGrid, load_scene, make_estimator, planning_metric
+from msv_planner.planning.simplify import motion_length, shortcut
+
+
+@pytest.fixture(scope="module")
+def scene():
+    return load_scene("random_boxes")
+
+
+@pytest.fixture(scope="module")
+def empty():
+    return load_scene("narrow_passage", tunnel_width=3.0)  # the wall leaves a 3 m gap
+
+
+def zigzag(start: np.ndarray, n: int = 6) -> list[np.ndarray]:
+    """``n`` straight motions of the arrowhead zig-zagging along +x (0.3 m up or down each)."""
+    points = [start + np.array([0.4 * k, 0.3 * (k % 2), 0.0]) for k in range(n + 1)]
+    return [np.linspace(a, b, 5) for a, b in zip(points[:-1], points[1:])]
+
+
+def test_shortcut_straightens_a_zigzag_in_free_space(empty):
+    space = empty.space(planning_metric(empty.system, "riemannian"))
+    checker = empty.checker()
+    motions = zigzag(np.array([-1.2, -0.15, 0.0]))
+    before = sum(motion_length(space, m) for m in motions)
+    out, taken = shortcut(space, checker, motions, np.random.default_rng(0), attempts=50)
+    after = sum(motion_length(space, m) for m in out)
+    assert taken >= 1 and len(out) < len(motions)
+    np.testing.assert_allclose(out[0][0], motions[0][0])
+    np.testing.assert_allclose(out[-1][-1], motions[-1][-1])
+    straight = np.linalg.norm(motions[-1][-1] - motions[0][0])
+    assert straight <= after < before and after < 1.05 * straight
+    for a, b in zip(out[:-1], out[1:]):  # still one motion after the other
+        np.testing.assert_allclose(a[-1], b[0])
+
+
+def test_shortcut_never_takes_an_invalid_edge(empty):
+    space = empty.space(planning_metric(empty.system, "riemannian"))
+    motions = zigzag(np.array([-1.2, -0.15, 0.0]))
+
+    class Nothing:  # a checker that accepts no motion: nothing may change
+        resolution = 0.01
+
+        def motion_valid(self, path):
+            return False
+
+    out, taken = shortcut(space, Nothing(), motions, np.random.default_rng(0), attempts=50)
+    assert taken == 0 and all(a is b or np.array_equal(a, b) for a, b in zip(out, motions))
+    out, taken = shortcut(
+        space, empty.checker(), motions, np.random.default_rng(0), 50, should_stop=lambda: True
+    )
+    assert taken == 0 and len(out) == len(motions)
+
+
+@pytest.mark.parametrize("metric", ["riemannian", "msv"])
+def test_planner_shortcuts_reduce_the_metric_length_and_keep_the_tree(scene, metric, tmp_path):
+    system = scene.system
+    metric_object = planning_metric(system, metric)
+    estimator = make_estimator(system, metric_object, TableGrid.coarse(), tmp_path, progress=False)
+    space = scene.space(metric_object, estimator=estimator)
+    plain = scene.planner(metric_object, space=space).solve(scene.start, scene.goal, seed=1)
+    short = scene.planner(metric_object, space=space, shortcut_attempts=60)
+    report = short.solve(scene.start, scene.goal, seed=1)
+    again = short.solve(scene.start, scene.goal, seed=1)
+    assert plain.solved and report.solved and report.nodes == plain.nodes
+    assert report.raw_swept_volume == pytest.approx(plain.swept_volume)
+    assert report.shortcuts > 0 and 0 < report.shortcut_time < report.planning_time
+    assert motion_length(space, report.path) < motion_length(space, plain.path)
+    if metric == "msv":  # shorter under MSV is less swept area
+        assert report.swept_volume < report.raw_swept_volume
+    assert_ends(scene, report.path)
+    assert assert_collision_free(scene, report.path, FINE) > len(report.path)
+    np.testing.assert_array_equal(again.path, report.path)  # deterministic for a seed
+
+
+def test_bad_shortcut_attempts_raise(scene):
+    space = scene.space(planning_metric(scene.system, "riemannian"))
+    for bad in (-1, 2.5):
+        with pytest.raises(ValueError, match="shortcut_attempts"):
+            RRT(space, scene.checker(), 0.5, shortcut_attempts=bad)
