@@ -6,10 +6,9 @@ straight segment) when that edge is valid and shorter *in the metric's units*, s
 shortcut is taken only when it sweeps less area (volume) than the motions it replaces. Like the
 planner, it never knows which metric it shortens.
 
-A shortcut hugs the obstacles it cuts past (tree edges head for random samples and rarely do), so
-where the checker has a ``resolution`` a shortcut is checked :data:`SHORTCUT_REFINEMENT` times
-finer than the tree's edges: with one check per 2 cm of vertex motion, shortcuts that passed
-clipped a corner between two checks, seen by a 5 mm re-check.
+Shortcuts hug the obstacles they cut past; they are checked as tree edges are, and the checker's
+clearance margin keeps them collision-free between checks (see
+:mod:`msv_planner.planning.collision`).
 """
 
 from __future__ import annotations
@@ -18,10 +17,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from msv_planner.planning.motion import subdivide
 from msv_planner.planning.space import MotionSpace
 
-SHORTCUT_REFINEMENT = 8  # shortcuts are checked this many times finer than the checker's edges
+RANGE_RATIO = 0.33  # a shortcut spans at most this share of the waypoints (OMPL's rangeRatio)
 
 
 def motion_length(space: MotionSpace, motion: np.ndarray) -> float:
@@ -39,9 +37,10 @@ def shortcut(
 ) -> tuple[list[np.ndarray], int]:
     """Random shortcutting of consecutive ``motions`` (each ends where the next starts).
 
-    Each attempt draws waypoints ``i < j`` (not adjacent), asks the space for the edge between
-    them and keeps it when the checker accepts it and it is shorter than motions ``i..j-1``
-    (by more than 0.1 %), the edge checked finer than tree edges (see the module docstring). Returns the new motions and the number of shortcuts taken; the first
+    Each attempt draws waypoints ``i < j`` at most ``RANGE_RATIO`` of the waypoints apart (and
+    at least 2: OMPL's ``reduceVertices``; short shortcuts are cheap and seldom collide), asks
+    the space for the edge between them and keeps it when the checker accepts it and it is shorter than motions ``i..j-1``
+    (by more than 0.1 %). Returns the new motions and the number of shortcuts taken; the first
     and last configurations are unchanged. ``should_stop`` is called before each attempt.
     """
     motions = [np.asarray(m, dtype=float) for m in motions]
@@ -50,24 +49,15 @@ def shortcut(
     for _ in range(int(attempts)):
         if len(motions) < 2 or (should_stop is not None and should_stop()):
             break
-        i, j = sorted(rng.choice(len(motions) + 1, size=2, replace=False))
-        if j - i < 2:
-            continue
+        span = max(2, int(np.ceil(RANGE_RATIO * (len(motions) + 1))))
+        i = int(rng.integers(0, len(motions) - 1))
+        j = min(len(motions), i + int(rng.integers(2, span + 1)))
         edge = space.edge(motions[i][0], motions[j - 1][-1])
         if not edge.reached or edge.length >= 0.999 * sum(lengths[i:j]):
             continue
-        if len(edge.path) < 2 or not checker.motion_valid(_refined(space, checker, edge.path)):
+        if len(edge.path) < 2 or not checker.motion_valid(edge.path):
             continue
         motions[i:j] = [edge.path]
         lengths[i:j] = [edge.length]
         taken += 1
     return motions, taken
-
-
-def _refined(space: MotionSpace, checker, path: np.ndarray) -> np.ndarray:
-    """``path`` with configurations inserted every ``checker.resolution / SHORTCUT_REFINEMENT``
-    of vertex motion (the motion is unchanged), when the checker has a resolution."""
-    resolution = getattr(checker, "resolution", None)
-    if resolution is None:
-        return path
-    return subdivide(space.system, path, resolution / SHORTCUT_REFINEMENT)
