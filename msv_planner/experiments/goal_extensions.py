@@ -46,21 +46,17 @@ class GoalExtensionLog:
 
 def count(scene, runner: TrialRunner, metric: str, seeds: int, progress) -> dict:
     """Goal extensions of ``seeds`` RRT runs of ``scene`` under ``metric``."""
-    space = runner.space(scene, metric)
     tried = failed = facing_away = 0
     nodes = []
+    logs: list[GoalExtensionLog] = []
+
+    def observe(space, checker) -> GoalExtensionLog:
+        logs.append(GoalExtensionLog(space, checker, scene.goal))
+        return logs[-1]
+
     for seed in range(seeds):
-        checker = scene.checker()
-        log = GoalExtensionLog(space, checker, scene.goal)
-        planner = scene.planner(space.metric, space=log, checker=checker)
-        report = planner.solve(
-            scene.start,
-            scene.goal,
-            seed=seed,
-            time_limit=runner.time_limit or scene.settings.time_limit,
-            max_nodes=runner.max_nodes or scene.settings.max_nodes,
-        )
-        nodes.append(report.nodes)
+        nodes.append(runner.run(scene, metric, seed, observe=observe).report.nodes)
+        log = logs[-1]
         for node, valid in log.extensions:
             tried += 1
             if not valid:

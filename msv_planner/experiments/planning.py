@@ -17,13 +17,21 @@ from __future__ import annotations
 
 import argparse
 import csv
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
-from msv_planner.planning import PlanReport, Scene, load_scene, planning_metric, scene_names
+from msv_planner.planning import (
+    CollisionChecker,
+    PlanReport,
+    Scene,
+    load_scene,
+    planning_metric,
+    scene_names,
+)
 from msv_planner.planning.motion import world_vertices
 from msv_planner.planning.space import MotionSpace
 
@@ -112,15 +120,20 @@ class TrialRunner:
         connect: bool = False,
         solve_edges: bool | None = None,
         step_scale: float = 1.0,
+        observe: Callable[[MotionSpace, CollisionChecker], MotionSpace] | None = None,
     ) -> Trial:
-        """One query; ``step_scale`` multiplies the scene's step size for this metric."""
+        """One query; ``step_scale`` multiplies the scene's step size for this metric, and
+        ``observe(space, checker)`` may return a stand-in for the space that records what the
+        planner asks of it (see ``goal_extensions``)."""
         space = self.space(scene, metric_name, solve_edges)
         before = dict(space.stats)
         step = step_scale * scene.step_size(space.metric)
+        checker = scene.checker()
         planner = scene.planner(
             space.metric,
             connect=connect,
-            space=space,
+            space=space if observe is None else observe(space, checker),
+            checker=checker,
             step_size=step,
             shortcut_attempts=self.shortcut_attempts,
         )
