@@ -121,3 +121,26 @@ def test_goal_extension_log_observes_without_changing_the_run(tmp_path, capsys):
     with pytest.raises(SystemExit):
         goal_extensions.main(["--scene", "arm_tight", "--seeds", "1", "--out", str(tmp_path)])
     assert "not an SE(2) body" in capsys.readouterr().err
+
+
+def test_compare_metrics_gives_ratio_p_value_and_volumes():
+    def row(metric, nodes, volume):
+        return {
+            "scene": "s",
+            "planner": "rrt",
+            "metric": metric,
+            "nodes": nodes,
+            "status": "exact",
+        } | {
+            "swept_volume": volume,
+            "shortcut_swept_volume": "",
+        }
+
+    rows = [row("msv", n, 1.0) for n in (1, 2, 3)] + [
+        row("riemannian", n, 2.0) for n in (10, 11, 12)
+    ]
+    (entry,) = planning.compare_metrics(rows + [row("msv", 5, 1.0) | {"scene": "only_msv"}])
+    assert entry["msv_nodes"] == "2 (2)" and entry["riemannian_nodes"] == "11 (11)"
+    assert entry["riemannian_over_msv"] == 5.5
+    assert entry["mann_whitney_p"] == 0.1  # exact two-sided U test, 3 vs 3, fully separated
+    assert entry["swept_volume"] == "1 / 2" and entry["shortcut_swept_volume"] == "nan / nan"

@@ -182,6 +182,37 @@ def summarise_rows(rows: list[dict], keys: tuple[str, ...]) -> list[dict]:
     return out
 
 
+def compare_metrics(rows: list[dict]) -> list[dict]:
+    """Per scene and planner run under both metrics: MSV and Riemannian mean (median) nodes, the
+    ratio of the means, the two-sided Mann-Whitney U p-value of the node counts, and the mean
+    swept volume of each metric's solved paths, raw and shortcut."""
+    from scipy.stats import mannwhitneyu
+
+    groups: dict[tuple, dict[str, list[dict]]] = {}
+    for row in rows:
+        groups.setdefault((row["scene"], row["planner"]), {}).setdefault(row["metric"], []).append(
+            row
+        )
+    out = []
+    for (scene, planner), by_metric in groups.items():
+        if set(by_metric) != set(METRICS):
+            continue
+        nodes = {m: np.array([float(r["nodes"]) for r in by_metric[m]]) for m in METRICS}
+        entry = {"scene": scene, "planner": planner}
+        for m in METRICS:
+            entry[f"{m}_nodes"] = f"{nodes[m].mean():.0f} ({np.median(nodes[m]):.0f})"
+        entry["riemannian_over_msv"] = round(nodes["riemannian"].mean() / nodes["msv"].mean(), 2)
+        entry["mann_whitney_p"] = float(
+            f"{mannwhitneyu(nodes['msv'], nodes['riemannian']).pvalue:.2g}"
+        )
+        for column in ("swept_volume", "shortcut_swept_volume"):
+            solved = {m: [r.get(column, "") for r in by_metric[m]] for m in METRICS}
+            volumes = [np.mean([float(v) for v in solved[m] if v != ""] or np.nan) for m in METRICS]
+            entry[column] = " / ".join(f"{v:.3g}" for v in volumes)
+        out.append(entry)
+    return out
+
+
 def write_csv(path: Path, rows: list[dict]) -> None:
     """Write dict rows (same keys) to ``path``."""
     with CsvLog(path) as log:
@@ -349,6 +380,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("results/planning"))
     parser.add_argument("--calibrate", action="store_true", help="print step reaches and exit")
     parser.add_argument(
+        "--compare-from",
+        type=Path,
+        default=None,
+        help="print and write comparison.csv (MSV vs Riemannian per scene) from a runs.csv",
+    )
+    parser.add_argument(
         "--figure-from",
         type=Path,
         default=None,
@@ -363,6 +400,10 @@ def main(argv: list[str] | None = None) -> None:
         return
     if args.figure_from is not None:
         redraw(args.figure_from, scenes, runner, args.out / "figure.png")
+        return
+    if args.compare_from is not None:
+        with args.compare_from.open() as handle:
+            report_comparison(list(csv.DictReader(handle)), args.out)
         return
     jobs = [(s, m, seed) for s in scenes for m in args.metrics for seed in range(args.seeds)]
     trials = []
@@ -388,7 +429,17 @@ def main(argv: list[str] | None = None) -> None:
             "mean_shortcut_swept_volume",
         ],
     )
+    report_comparison([t.row() for t in trials], args.out)
     print(f"wrote {args.out}/runs.csv, summary.csv" + (", figure.png" if drawn else ""))
+
+
+def report_comparison(rows: list[dict], out: Path) -> None:
+    """Print :func:`compare_metrics` of ``rows`` and write it to ``out/comparison.csv``."""
+    comparison = compare_metrics(rows)
+    if comparison:
+        print("MSV vs Riemannian (nodes: mean (median); swept volume: MSV / Riemannian):")
+        print_table(comparison, list(comparison[0]))
+        write_csv(out / "comparison.csv", comparison)
 
 
 if __name__ == "__main__":
