@@ -162,7 +162,7 @@ def summarise_rows(rows: list[dict], keys: tuple[str, ...]) -> list[dict]:
         groups.setdefault(tuple(row[k] for k in keys), []).append(row)
     out = []
     for key, group in groups.items():
-        solved = [r for r in group if r["status"] == "exact"]
+        solved = [r for r in group if r["status"] == "exact"]  # rows of runs or of a runs.csv
         nodes = np.array([r["nodes"] for r in group], dtype=float)
         times = np.array([r["time_s"] for r in group], dtype=float)
         entry = {
@@ -176,8 +176,8 @@ def summarise_rows(rows: list[dict], keys: tuple[str, ...]) -> list[dict]:
         }
         for column in ("swept_volume", "shortcut_swept_volume"):
             if column in group[0]:
-                volumes = [r[column] for r in solved]
-                entry[f"mean_{column}"] = round(float(np.mean(volumes)), 4) if solved else ""
+                volumes = [float(r[column]) for r in solved if r[column] != ""]
+                entry[f"mean_{column}"] = round(float(np.mean(volumes)), 4) if volumes else ""
         out.append(entry)
     return out
 
