@@ -22,12 +22,12 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from msv_planner.experiments.fanout import write_rows
 from msv_planner.experiments.planning import (
     CsvLog,
     TrialRunner,
     print_table,
     summarise_rows,
-    write_csv,
 )
 from msv_planner.metric import RiemannianMetric
 from msv_planner.planning import Scene, load_scene
@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> None:
             rows.append({"planner": name, "seed": seed, "width": args.width, **result})
             log.write(rows[-1])
     summary = summarise_rows(rows, ("planner",))
-    write_csv(args.out / "summary.csv", summary)
+    write_rows(args.out / "summary.csv", summary)
     print(f"narrow passage, tunnel width {args.width:g} m, time limit {args.time_limit:g} s")
     print_table(summary, list(summary[0]))
     print(f"wrote {args.out}/runs.csv, summary.csv")

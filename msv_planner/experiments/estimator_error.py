@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from msv_planner.experiments.planning import print_table, write_csv
+from msv_planner.experiments.fanout import write_rows
+from msv_planner.experiments.planning import print_table
 from msv_planner.planning import MotionSpace, make_estimator, planning_metric
 from msv_planner.planning.estimators import random_pair
 from msv_planner.systems import load_system
@@ -143,8 +144,8 @@ def main(argv: list[str] | None = None) -> None:
             entry[f"median_signed_err_{length:g}rad"] = round(float(np.median(signed)), 4)
             entry[f"max_signed_err_{length:g}rad"] = round(float(np.max(signed)), 4)
         summary.append(entry)
-    write_csv(args.out / "pairs.csv", all_rows)
-    write_csv(args.out / "summary.csv", summary)
+    write_rows(args.out / "pairs.csv", all_rows)
+    write_rows(args.out / "summary.csv", summary)
     print_table(summary, list(summary[0]))
     print(f"wrote {args.out}/pairs.csv, summary.csv")
 

@@ -91,7 +91,8 @@ def read_rows(path: Path) -> list[dict[str, str]]:
 
 
 def write_rows(path: Path, rows: Sequence[dict]) -> None:
-    """Write dict rows (the first row's keys as header) to a CSV file."""
+    """Write dict rows (the first row's keys as header) to a CSV file (its folder made if needed)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()

@@ -21,7 +21,8 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
-from msv_planner.experiments.planning import METRICS, TrialRunner, print_table, write_csv
+from msv_planner.experiments.fanout import write_rows
+from msv_planner.experiments.planning import METRICS, TrialRunner, print_table
 from msv_planner.planning import Edge, MotionSpace, load_scene
 from msv_planner.systems import wrap_angle
 
@@ -88,7 +89,7 @@ def main(argv: list[str] | None = None) -> None:
     runner = TrialRunner(shortcut_attempts=0)
     with tqdm(total=args.seeds * len(args.metrics), desc="goal extensions", unit="run") as bar:
         rows = [count(scene, runner, metric, args.seeds, bar) for metric in args.metrics]
-    write_csv(args.out / "summary.csv", rows)
+    write_rows(args.out / "summary.csv", rows)
     print_table(rows, list(rows[0]))
     print(f"wrote {args.out}/summary.csv")
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from msv_planner.experiments.fanout import write_rows
 from msv_planner.experiments.planning import (
     METRICS,
     CsvLog,
@@ -24,7 +25,6 @@ from msv_planner.experiments.planning import (
     draw_nodes_vs,
     print_table,
     summarise,
-    write_csv,
 )
 from msv_planner.planning import load_scene
 
@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> None:
     for row in summary:
         row["width"] = float(row.pop("scene").split("=")[1])
     summary.sort(key=lambda r: (r["width"], r["metric"]))
-    write_csv(args.out / "summary.csv", summary)
+    write_rows(args.out / "summary.csv", summary)
     plot(args.out / "nodes_vs_width.png", summary)
     columns = [
         "width",

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 from tqdm import tqdm
 
+from msv_planner.experiments.fanout import write_rows
 from msv_planner.planning import (
     CollisionChecker,
     PlanReport,
@@ -211,13 +212,6 @@ def compare_metrics(rows: list[dict]) -> list[dict]:
             entry[column] = " / ".join(f"{v:.3g}" for v in volumes)
         out.append(entry)
     return out
-
-
-def write_csv(path: Path, rows: list[dict]) -> None:
-    """Write dict rows (same keys) to ``path``."""
-    with CsvLog(path) as log:
-        for row in rows:
-            log.write(row)
 
 
 class CsvLog:
@@ -412,7 +406,7 @@ def main(argv: list[str] | None = None) -> None:
             trials.append(runner.run(scene, metric, seed, args.connect))
             log.write(trials[-1].row())
     summary = summarise(trials)
-    write_csv(args.out / "summary.csv", summary)
+    write_rows(args.out / "summary.csv", summary)
     drawn = planning_figure(args.out / "figure.png", scenes, trials)
     print_table(
         summary,
@@ -439,7 +433,7 @@ def report_comparison(rows: list[dict], out: Path) -> None:
     if comparison:
         print("MSV vs Riemannian (nodes: mean (median); swept volume: MSV / Riemannian):")
         print_table(comparison, list(comparison[0]))
-        write_csv(out / "comparison.csv", comparison)
+        write_rows(out / "comparison.csv", comparison)
 
 
 if __name__ == "__main__":

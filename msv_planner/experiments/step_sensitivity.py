@@ -18,6 +18,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from msv_planner.experiments.fanout import write_rows
 from msv_planner.experiments.planning import (
     METRICS,
     CsvLog,
@@ -25,7 +26,6 @@ from msv_planner.experiments.planning import (
     draw_nodes_vs,
     print_table,
     summarise_rows,
-    write_csv,
 )
 from msv_planner.planning import load_scene
 
@@ -101,7 +101,7 @@ def main(argv: list[str] | None = None) -> None:
             rows.append({"step_scale": scale, **trial.row()})
             log.write(rows[-1])
     summary = summarise_rows(rows, ("scene", "step_scale", "metric"))
-    write_csv(args.out / "summary.csv", summary)
+    write_rows(args.out / "summary.csv", summary)
     plot(args.out / "nodes_vs_step.png", summary, args.scenes)
     columns = ["scene", "step_scale", "metric", "runs", "success_rate", "mean_nodes"]
     print_table(summary, [*columns, "median_nodes", "mean_time_s"])

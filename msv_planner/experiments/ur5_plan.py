@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from msv_planner.experiments.planning import print_table, write_csv
+from msv_planner.experiments.fanout import write_rows
+from msv_planner.experiments.planning import print_table
 from msv_planner.planning import Box3D, Scene, load_scene
 
 SCENE = "ur5_boxes"
@@ -172,7 +173,7 @@ def main(argv: list[str] | None = None) -> int:
             plans.append((rows[-1], path))
     if rows:
         print_table(rows, [c for c in rows[0] if c != "joint_names"])
-        write_csv(args.out / "runs.csv", rows)
+        write_rows(args.out / "runs.csv", rows)
         np.savez(args.out / "paths.npz", **{row["metric"]: path for row, path in plans})
         draw(args.out / "figure.png", scene, plans, args.snapshots)
         print(f"[ur5_plan] wrote {args.out}/runs.csv, paths.npz, figure.png")
