@@ -131,7 +131,6 @@ def test_compare_metrics_gives_ratio_p_value_and_volumes():
             "metric": metric,
             "nodes": nodes,
             "status": "exact",
-        } | {
             "swept_volume": volume,
             "shortcut_swept_volume": "",
         }

@@ -51,7 +51,8 @@ def test_shortcut_never_takes_an_invalid_edge(empty):
             return False
 
     out, taken = shortcut(space, Nothing(), motions, np.random.default_rng(0), attempts=50)
-    assert taken == 0 and all(a is b or np.array_equal(a, b) for a, b in zip(out, motions))
+    assert taken == 0 and len(out) == len(motions)
+    assert all(np.array_equal(a, b) for a, b in zip(out, motions))
     out, taken = shortcut(
         space, empty.checker(), motions, np.random.default_rng(0), 50, should_stop=lambda: True
     )

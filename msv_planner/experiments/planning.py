@@ -207,8 +207,8 @@ def compare_metrics(rows: list[dict]) -> list[dict]:
             f"{mannwhitneyu(nodes['msv'], nodes['riemannian']).pvalue:.2g}"
         )
         for column in ("swept_volume", "shortcut_swept_volume"):
-            solved = {m: [r.get(column, "") for r in by_metric[m]] for m in METRICS}
-            volumes = [np.mean([float(v) for v in solved[m] if v != ""] or np.nan) for m in METRICS]
+            values = {m: [r.get(column, "") for r in by_metric[m]] for m in METRICS}  # "": unsolved
+            volumes = [np.mean([float(v) for v in values[m] if v != ""] or np.nan) for m in METRICS]
             entry[column] = " / ".join(f"{v:.3g}" for v in volumes)
         out.append(entry)
     return out

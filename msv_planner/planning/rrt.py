@@ -304,13 +304,14 @@ class RRT:
     def _report(self, status, trees, iterations, motions) -> PlanReport:
         path, swept, raw, taken, spent = None, float("nan"), float("nan"), 0, 0.0
         if motions is not None:
-            raw = swept = float(path_swept_volume(self.space.system, self._join(motions)))
+            path = self._join(motions)
+            raw = swept = float(path_swept_volume(self.space.system, path))
             if self.shortcut_attempts > 0:
                 started = self._clock.elapsed()
                 motions, taken = self._shortcut(motions)
                 spent = self._clock.elapsed() - started
-            path = self._join(motions)
             if taken:
+                path = self._join(motions)
                 swept = float(path_swept_volume(self.space.system, path))
             self._best = 0.0
         report = PlanReport(

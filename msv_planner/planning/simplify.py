@@ -39,8 +39,8 @@ def shortcut(
 
     Each attempt draws waypoints ``i < j`` at most ``RANGE_RATIO`` of the waypoints apart (and
     at least 2: OMPL's ``reduceVertices``; short shortcuts are cheap and seldom collide), asks
-    the space for the edge between them and keeps it when the checker accepts it and it is shorter than motions ``i..j-1``
-    (by more than 0.1 %). Returns the new motions and the number of shortcuts taken; the first
+    the space for the edge between them and keeps it when the checker accepts it and it is
+    shorter than motions ``i..j-1`` (by more than 0.1 %). Returns the new motions and the number of shortcuts taken; the first
     and last configurations are unchanged. ``should_stop`` is called before each attempt.
     """
     motions = [np.asarray(m, dtype=float) for m in motions]
@@ -53,7 +53,7 @@ def shortcut(
         i = int(rng.integers(0, len(motions) - 1))
         j = min(len(motions), i + int(rng.integers(2, span + 1)))
         edge = space.edge(motions[i][0], motions[j - 1][-1])
-        if not edge.reached or edge.length >= 0.999 * sum(lengths[i:j]):
+        if edge.length >= 0.999 * sum(lengths[i:j]):
             continue
         if len(edge.path) < 2 or not checker.motion_valid(edge.path):
             continue
