@@ -49,7 +49,9 @@ def test_length_is_the_exact_action_of_the_returned_path(pairs):
                 (q0, system.difference(q0, q1)) for q0, q1 in zip(forward.path, forward.path[1:])
             )
         )
-        assert forward.length == pytest.approx(recomputed, rel=1e-12)
+        # 1e-9: the length uses the closed-form SE(2) log (round trip Exp(Log) within 1e-15);
+        # Pinocchio's, used here, is off by up to ~3e-10 at small turns.
+        assert forward.length == pytest.approx(recomputed, rel=1e-9)
 
 
 def test_distance_is_symmetric_within_one_percent(pairs):

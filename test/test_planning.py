@@ -9,6 +9,7 @@ import pytest
 import shapely
 from shapely import affinity
 
+from msv_planner.experiments.goal_extensions import GoalExtensionLog
 from msv_planner.metric import path_swept_volume
 from msv_planner.planning import (
     RRT,
@@ -212,6 +213,44 @@ def test_progress_reports_nodes_time_and_distance(blocked, riemannian_space):
     assert nodes[0] == 1 and nodes[-1] == 60 and np.all(np.diff(nodes) >= 0)
     assert np.all(np.diff(elapsed) >= 0)
     assert np.all(np.diff(best) <= 0) and np.all(best > 0)
+
+
+def goal_steps(scene, space, goal_memory, seed=0, **limits):
+    """Plan with a space that records each step toward the goal: (report, [(node bytes, valid)])."""
+    checker = scene.checker()
+    log = GoalExtensionLog(space, checker, scene.goal)
+    planner = scene.planner(space.metric, space=log, checker=checker, goal_memory=goal_memory)
+    report = planner.solve(scene.start, scene.goal, seed=seed, **limits)
+    return report, [(node.tobytes(), valid) for node, valid in log.extensions]
+
+
+def test_goal_memory_steps_toward_the_goal_once_per_node():
+    """Textbook RRT retries refused goal steps from the same node (crossroad, a node beside the
+    goal facing away); with goal memory no node steps toward the goal twice, and the path is
+    still collision-free."""
+    scene = load_scene("crossroad")
+    space = scene.space(planning_metric(scene.system, "riemannian"))
+    _, textbook = goal_steps(scene, space, goal_memory=False, time_limit=60)
+    refused = [node for node, valid in textbook if not valid]
+    assert len(set(refused)) < len(refused)
+    report, remembered = goal_steps(scene, space, goal_memory=True, time_limit=60)
+    nodes = [node for node, _ in remembered]
+    assert len(nodes) == len(set(nodes)) and not all(valid for _, valid in remembered)
+    assert report.solved, report.message
+    assert_ends(scene, report.path)
+    assert_collision_free(scene, report.path)
+
+
+def test_goal_memory_explores_once_every_node_has_stepped_toward_the_goal(blocked):
+    """Goal bias 1 in a tunnel too narrow for the body: the textbook RRT repeats the same failed
+    goal step and never grows past it; with goal memory it explores (random samples) once every
+    node has stepped toward the goal, and stops at its node limit."""
+    space = blocked.space(planning_metric(blocked.system, "riemannian"))
+    for goal_memory, status in ((False, PlanStatus.TIMEOUT), (True, PlanStatus.NODE_LIMIT)):
+        planner = blocked.planner(space.metric, space=space, goal_bias=1.0, goal_memory=goal_memory)
+        report = planner.solve(blocked.start, blocked.goal, time_limit=2.0, max_nodes=60)
+        assert report.status is status, (goal_memory, report.message)
+    assert report.nodes == 60
 
 
 def test_bad_start_goal_or_settings_raise(wide, riemannian_space):

@@ -39,6 +39,19 @@ def test_round_trips(system):
         assert np.allclose(system.difference(system.interpolate(q, q1, 1.0), q1), 0, atol=1e-9)
 
 
+def test_batched_lie_group_operations_match_pinocchio_row_by_row(system):
+    q0 = np.array([system.random_configuration(RNG) for _ in range(50)])
+    q1 = np.array([system.random_configuration(RNG) for _ in range(50)])
+    v = RNG.uniform(-1, 1, size=(50, system.nv)) * np.logspace(-9, 0, 50)[:, None]  # turns < pi
+    batched = system.difference_many(q0, q1)
+    assert np.allclose(batched, [system.difference(a, b) for a, b in zip(q0, q1)], atol=1e-9)
+    reached = system.integrate_many(q0, v)
+    assert np.allclose(reached, [system.integrate(a, w) for a, w in zip(q0, v)], atol=1e-12)
+    assert np.allclose(system.difference_many(q0, reached), v, atol=1e-9)
+    with pytest.raises(ValueError, match="configuration 2 contains NaN or inf"):
+        system.validate_configurations(np.vstack([q0[:2], np.full(system.nq, np.inf)]))
+
+
 def test_norm_properties_of_f(system):
     for _ in range(20):
         q = system.random_configuration(RNG)

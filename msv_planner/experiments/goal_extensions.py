@@ -8,9 +8,10 @@ With probability ``goal_bias`` the RRT steers from the node nearest to the goal 
 metric's distance) toward the goal. In a corridor narrower than the body is long, a node facing
 away from the goal cannot turn round, yet a distance that ignores obstacles may rank it nearest.
 This command counts, per metric, the goal extensions, those that collide, and those that collide
-from a node whose heading differs from the goal's by more than 90 degrees; it changes nothing in
-the planner (each goal extension is checked once more, by the same checker). Writes
-``summary.csv``.
+from a node whose heading differs from the goal's by more than 90 degrees, and the steps retried
+from a node that already stepped toward the goal (none with goal memory, the planner's default;
+``--no-goal-memory`` is the textbook RRT). It changes nothing in the planner (each goal extension
+is checked once more, by the same checker). Writes ``summary.csv``.
 """
 
 from __future__ import annotations
@@ -47,7 +48,7 @@ class GoalExtensionLog:
 
 def count(scene, runner: TrialRunner, metric: str, seeds: int, progress) -> dict:
     """Goal extensions of ``seeds`` RRT runs of ``scene`` under ``metric``."""
-    tried = failed = facing_away = 0
+    tried = failed = facing_away = retried = 0
     nodes = []
     logs: list[GoalExtensionLog] = []
 
@@ -58,8 +59,11 @@ def count(scene, runner: TrialRunner, metric: str, seeds: int, progress) -> dict
     for seed in range(seeds):
         nodes.append(runner.run(scene, metric, seed, observe=observe).report.nodes)
         log = logs[-1]
+        seen: set[bytes] = set()
         for node, valid in log.extensions:
             tried += 1
+            retried += node.tobytes() in seen
+            seen.add(node.tobytes())
             if not valid:
                 failed += 1
                 facing_away += abs(wrap_angle(node[2] - scene.goal[2])) > np.pi / 2
@@ -73,6 +77,7 @@ def count(scene, runner: TrialRunner, metric: str, seeds: int, progress) -> dict
         "collided": failed,
         "collided_facing_away": int(facing_away),
         "facing_away_share": round(facing_away / max(failed, 1), 3),
+        "retried": int(retried),
     }
 
 
@@ -81,12 +86,15 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--scene", default="crossroad")
     parser.add_argument("--metrics", nargs="+", default=list(METRICS), choices=METRICS)
     parser.add_argument("--seeds", type=int, default=50)
+    parser.add_argument(
+        "--no-goal-memory", action="store_true", help="textbook RRT (retries refused goal steps)"
+    )
     parser.add_argument("--out", type=Path, default=Path("results/goal_extensions"))
     args = parser.parse_args(argv)
     scene = load_scene(args.scene)
     if scene.system.kind != "se2":
         parser.error(f"scene {args.scene!r} is not an SE(2) body (headings are compared)")
-    runner = TrialRunner(shortcut_attempts=0)
+    runner = TrialRunner(shortcut_attempts=0, goal_memory=not args.no_goal_memory)
     with tqdm(total=args.seeds * len(args.metrics), desc="goal extensions", unit="run") as bar:
         rows = [count(scene, runner, metric, args.seeds, bar) for metric in args.metrics]
     write_rows(args.out / "summary.csv", rows)

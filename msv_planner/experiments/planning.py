@@ -87,7 +87,8 @@ class Trial:
 class TrialRunner:
     """Runs queries, reusing one metric / motion space (and its d' table) per scene and metric.
 
-    ``solve_edges`` makes every MSV edge a solved geodesic (no tabulated edges).
+    ``solve_edges`` makes every MSV edge a solved geodesic (no tabulated edges); ``goal_memory``
+    False runs the textbook RRT (see :class:`~msv_planner.planning.rrt.RRT`).
     """
 
     def __init__(
@@ -96,10 +97,12 @@ class TrialRunner:
         max_nodes: int | None = None,
         solve_edges: bool = False,
         shortcut_attempts: int = DEFAULT_SHORTCUTS,
+        goal_memory: bool = True,
     ) -> None:
         self.time_limit, self.max_nodes = time_limit, max_nodes
         self.solve_edges = solve_edges
         self.shortcut_attempts = shortcut_attempts
+        self.goal_memory = goal_memory
         self._spaces: dict[tuple, MotionSpace] = {}
 
     def space(self, scene: Scene, metric_name: str, solve_edges: bool | None = None) -> MotionSpace:
@@ -137,6 +140,7 @@ class TrialRunner:
             checker=checker,
             step_size=step,
             shortcut_attempts=self.shortcut_attempts,
+            goal_memory=self.goal_memory,
         )
         report = planner.solve(
             scene.start,
@@ -371,6 +375,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--shortcuts", type=int, default=DEFAULT_SHORTCUTS, help="shortcut attempts per path"
     )
+    parser.add_argument(
+        "--no-goal-memory",
+        action="store_true",
+        help="textbook RRT: retry the goal from the nearest node even after its step collided",
+    )
     parser.add_argument("--out", type=Path, default=Path("results/planning"))
     parser.add_argument("--calibrate", action="store_true", help="print step reaches and exit")
     parser.add_argument(
@@ -388,7 +397,13 @@ def main(argv: list[str] | None = None) -> None:
     args = parser.parse_args(argv)
 
     scenes = [load_scene(name) for name in args.scenes]
-    runner = TrialRunner(args.time_limit, args.max_nodes, args.solve_edges, args.shortcuts)
+    runner = TrialRunner(
+        args.time_limit,
+        args.max_nodes,
+        args.solve_edges,
+        args.shortcuts,
+        goal_memory=not args.no_goal_memory,
+    )
     if args.calibrate:
         calibrate(scenes, runner)
         return

@@ -1,6 +1,11 @@
 """Metric layer: minimum swept-volume geodesics and d', and the canonical Riemannian baseline."""
 
-from msv_planner.metric.action import GeodesicResult, path_swept_volume, step_twists
+from msv_planner.metric.action import (
+    GeodesicResult,
+    path_swept_volume,
+    step_swept_volumes,
+    step_twists,
+)
 from msv_planner.metric.api import distance, geodesic, make_metric
 from msv_planner.metric.riemannian import RiemannianMetric
 from msv_planner.metric.swept_volume import SweptVolumeMetric
@@ -13,5 +18,6 @@ __all__ = [
     "geodesic",
     "make_metric",
     "path_swept_volume",
+    "step_swept_volumes",
     "step_twists",
 ]

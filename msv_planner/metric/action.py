@@ -14,11 +14,12 @@ def step_twists(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
 
     Steps must turn less than pi on each circular coordinate (the shortest lift is taken).
     """
-    return np.array([system.difference(a, b) for a, b in zip(path[:-1], path[1:])])
+    path = np.asarray(path, dtype=float)
+    return system.difference_many(path[:-1], path[1:])
 
 
-def path_swept_volume(system: KinematicSystem, path: np.ndarray) -> float:
-    """Exact discrete action ``sum_k F(q_{k+1/2}, w_k)`` of a path ``(M+1, nq)`` (m^2 or m^3).
+def step_swept_volumes(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
+    """Exact swept volume ``F(q_{k+1/2}, w_k)`` of each step of a path ``(M+1, nq)``, ``(M,)``.
 
     ``F`` is the exact (non-smoothed) operator; it is evaluated at the step's midpoint
     ``q_{k+1/2} = Exp_{q_k}(w_k / 2)``, a second-order rule (the paper's left node is first order and
@@ -29,8 +30,14 @@ def path_swept_volume(system: KinematicSystem, path: np.ndarray) -> float:
     if path.ndim != 2 or len(path) < 2:
         raise ValueError(f"a path needs shape (M+1, nq) with M >= 1, got {path.shape}")
     twists = step_twists(system, path)
-    midpoints = np.array([system.integrate(q, 0.5 * w) for q, w in zip(path[:-1], twists)])
-    return float(system.swept_volume_rates(midpoints, twists).sum())
+    midpoints = system.integrate_many(path[:-1], 0.5 * twists)
+    return system.swept_volume_rates(midpoints, twists)
+
+
+def path_swept_volume(system: KinematicSystem, path: np.ndarray) -> float:
+    """Exact discrete action ``sum_k F(q_{k+1/2}, w_k)`` of a path ``(M+1, nq)`` (m^2 or m^3); see
+    :func:`step_swept_volumes`."""
+    return float(step_swept_volumes(system, path).sum())
 
 
 @dataclass

@@ -214,17 +214,14 @@ class CollisionChecker:
 
     # ------------------------------------------------------------------ motions
     def motion_valid(self, path: np.ndarray) -> bool:
-        """True when the whole motion along ``path`` ``(K, nq)`` is valid (see module docstring)."""
-        return self.first_invalid(path) is None
+        """True when the whole motion along ``path`` ``(K, nq)`` is valid (see module docstring).
 
-    def first_invalid(self, path: np.ndarray) -> int | None:
-        """Index in ``checkpoints(path)`` of the first invalid configuration, or None."""
-        points = self.checkpoints(path)
-        # The far end first (RRT extensions fail there most often), then in order.
-        if not self.valid_many(points[-1:])[0]:
-            return len(points) - 1
-        ok = self.valid_many(points[:-1])
-        return None if ok.all() else int(np.argmin(ok))
+        The far end is checked first, before the path is subdivided (RRT extensions fail there
+        most often), then every checkpoint."""
+        path = np.atleast_2d(np.asarray(path, dtype=float))
+        if not self.valid_many(path[-1:])[0]:
+            return False
+        return bool(self.valid_many(self.checkpoints(path)[:-1]).all())
 
     def checkpoints(self, path: np.ndarray) -> np.ndarray:
         """The configurations checked along ``path``: ``subdivide(path, resolution)``."""

@@ -73,29 +73,11 @@ def _homogeneous_vertices(system: KinematicSystem) -> list[tuple[int, np.ndarray
 def interpolate_many(
     system: KinematicSystem, q0: np.ndarray, q1: np.ndarray, fractions: np.ndarray
 ) -> np.ndarray:
-    """``Exp_{q0}(t Log_{q0}(q1))`` for each ``t`` in ``fractions``, shape ``(len(fractions), nq)``.
-
-    Closed forms for SE(2) (constant body twist) and for arms (joint-linear); other systems go
-    through ``system.interpolate``.
-    """
+    """``Exp_{q0}(t Log_{q0}(q1))`` for each ``t`` in ``fractions``, shape ``(len(fractions), nq)``."""
     t = np.asarray(fractions, dtype=float)
-    w = system.difference(q0, q1)
-    if system.kind == "arm" and system.nv == system.nq:
-        return q0[None, :] + t[:, None] * w[None, :]
-    if system.kind != "se2":
-        return np.array([system.interpolate(q0, q1, ti) for ti in t])
-    vx, vy, omega = w
-    angle = t * omega
-    small = np.abs(omega) < 1e-9
-    safe = omega if not small else 1.0
-    sin_term = np.where(small, t, np.sin(angle) / safe)
-    cos_term = np.where(small, 0.5 * t * angle, (1.0 - np.cos(angle)) / safe)
-    local_x = sin_term * vx - cos_term * vy
-    local_y = cos_term * vx + sin_term * vy
-    c, s = np.cos(q0[2]), np.sin(q0[2])
-    return np.c_[
-        q0[0] + c * local_x - s * local_y, q0[1] + s * local_x + c * local_y, q0[2] + angle
-    ]
+    w = system.difference_many(q0, q1)
+    starts = np.broadcast_to(np.asarray(q0, dtype=float), (len(t), system.nq))
+    return system.integrate_many(starts, t[:, None] * w)
 
 
 def max_vertex_steps(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
@@ -126,13 +108,13 @@ def subdivide(system: KinematicSystem, path: np.ndarray, resolution: float) -> n
         splits = np.ceil(steps / resolution * (1.0 + 1e-9)).astype(int)
         if np.all(splits <= 1):
             return path
-        pieces = [path[:1]]
-        for k, n in enumerate(splits):
-            if n <= 1:
-                pieces.append(path[k + 1 : k + 2])
-            else:
-                fractions = np.arange(1, n + 1) / n
-                inner = interpolate_many(system, path[k], path[k + 1], fractions[:-1])
-                pieces.extend([inner, path[k + 1 : k + 2]])
-        path = np.vstack(pieces)
+        splits = np.maximum(splits, 1)
+        # Step k contributes its start and splits[k] - 1 inner points, at fractions j / splits[k].
+        step = np.repeat(np.arange(len(splits)), splits)
+        j = np.arange(len(step)) - np.repeat(np.cumsum(splits) - splits, splits)
+        fractions = j / splits[step]
+        twists = system.difference_many(path[:-1], path[1:])
+        rows = system.integrate_many(path[step], fractions[:, None] * twists[step])
+        rows[j == 0] = path[:-1]
+        path = np.concatenate([rows, path[-1:]])
     return path

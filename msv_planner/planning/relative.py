@@ -28,13 +28,15 @@ def relative_coordinates(system: KinematicSystem, nodes: np.ndarray, q: np.ndarr
         dx, dy = q[0] - nodes[:, 0], q[1] - nodes[:, 1]
         c, s = np.cos(nodes[:, 2]), np.sin(nodes[:, 2])
         x, y = c * dx + s * dy, -s * dx + c * dy
-        return np.c_[np.hypot(x, y), np.arctan2(y, x), wrap_angle(q[2] - nodes[:, 2])]
+        return np.stack([np.hypot(x, y), np.arctan2(y, x), wrap_angle(q[2] - nodes[:, 2])], axis=1)
     rest = nodes[:, 1:]
-    return np.c_[
-        wrap_angle(q[0] - nodes[:, 0]),
-        wrap_angle(rest),
-        np.broadcast_to(wrap_angle(q[1:]), rest.shape),
-    ]
+    return np.column_stack(
+        [
+            wrap_angle(q[0] - nodes[:, 0]),
+            wrap_angle(rest),
+            np.broadcast_to(wrap_angle(q[1:]), rest.shape),
+        ]
+    )
 
 
 def table_pair(system: KinematicSystem, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -70,5 +72,5 @@ def to_world(system: KinematicSystem, a: np.ndarray, chart_path: np.ndarray) -> 
     if system.kind == "se2":
         c, s = np.cos(a[2]), np.sin(a[2])
         x, y, theta = chart_path.T
-        return np.c_[a[0] + c * x - s * y, a[1] + s * x + c * y, a[2] + theta]
+        return np.stack([a[0] + c * x - s * y, a[1] + s * x + c * y, a[2] + theta], axis=1)
     return a[None, :] + chart_path - chart_path[:1]

@@ -115,11 +115,13 @@ class _GrowingTree:
         self.index = space.nearest_neighbors()
         self.parents: list[int] = []
         self.edges: list[np.ndarray] = []
+        self.goal_tried: list[bool] = []  # this node has stepped (or tried to) toward the goal
         self.add(root, -1, root[None])
 
     def add(self, q: np.ndarray, parent: int, path: np.ndarray) -> int:
         self.parents.append(parent)
         self.edges.append(path)
+        self.goal_tried.append(False)
         return self.index.add(q)
 
     def node(self, i: int) -> np.ndarray:
@@ -154,6 +156,11 @@ class RRT:
     shortcut_attempts : int
         Random shortcut attempts on the found path (0: return the tree's path as found). They use
         the query's remaining time and count in its planning time.
+    goal_memory : bool
+        RRT only: steer each goal sample from the nearest node that has not stepped toward the
+        goal yet. A node's step toward the goal is the same every time, so once taken or refused
+        (it collided) a retry can only add a duplicate node or collide again. False is the textbook
+        RRT, which always steers from the nearest node.
     """
 
     def __init__(
@@ -164,6 +171,7 @@ class RRT:
         goal_bias: float = 0.05,
         connect: bool = False,
         shortcut_attempts: int = 0,
+        goal_memory: bool = True,
     ) -> None:
         if not step_size > 0:
             raise ValueError(f"step_size must be positive (metric units), got {step_size}")
@@ -177,6 +185,7 @@ class RRT:
         self.goal_bias = float(goal_bias)
         self.connect = bool(connect)
         self.shortcut_attempts = int(shortcut_attempts)
+        self.goal_memory = bool(goal_memory)
 
     def solve(
         self,
@@ -221,8 +230,11 @@ class RRT:
     # ------------------------------------------------------------------ iterations
     def _rrt_iteration(self, tree: _GrowingTree):
         to_goal = self._rng.random() < self.goal_bias
+        if to_goal and self.goal_memory and all(tree.goal_tried):
+            to_goal = False  # every node has stepped toward the goal: explore instead
         target = self._goal if to_goal else self.space.sample(self._rng)
-        new, reached = self._extend(tree, target)
+        tried = np.array(tree.goal_tried) if to_goal and self.goal_memory else None
+        new, reached = self._extend(tree, target, tried)
         if new is not None and to_goal and reached:
             return tree.path_to(new), PlanStatus.EXACT
         return None, None
@@ -247,9 +259,16 @@ class RRT:
         backward = [motion[::-1] for motion in trees[1].path_to(b)[::-1]]
         return trees[0].path_to(a) + backward, PlanStatus.EXACT
 
-    def _extend(self, tree: _GrowingTree, target: np.ndarray) -> tuple[int | None, bool]:
-        """Steer from the nearest node toward ``target``: (new node index or None, reached)."""
-        i, _ = tree.index.nearest(target)
+    def _extend(
+        self, tree: _GrowingTree, target: np.ndarray, tried: np.ndarray | None = None
+    ) -> tuple[int | None, bool]:
+        """Steer from the nearest node toward ``target``: (new node index or None, reached).
+
+        With a ``tried`` mask (goal memory; ``target`` is the goal) the nearest node not in it
+        is used and marked as tried."""
+        i, _ = tree.index.nearest(target, tried)
+        if tried is not None:
+            tree.goal_tried[i] = True
         edge: Edge = self.space.steer(tree.node(i), target, self.step_size)
         if len(edge.path) < 2 or not self.checker.motion_valid(edge.path):
             return None, edge.reached

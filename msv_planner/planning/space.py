@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from msv_planner.metric import step_twists
+from msv_planner.metric import step_swept_volumes
 from msv_planner.metric.riemannian import coordinate_difference, straight_line
 from msv_planner.planning.estimators import make_estimator
 from msv_planner.planning.motion import interpolate_many
@@ -148,7 +148,7 @@ class MotionSpace:
     # ------------------------------------------------------------------ edges
     def edge(self, a: np.ndarray, b: np.ndarray) -> Edge:
         """The metric's geodesic (or, steering "line", the straight segment) from ``a`` to ``b``."""
-        key = np.r_[a, b].tobytes()
+        key = np.concatenate((a, b)).tobytes()
         if key in self._memo:
             self._memo.move_to_end(key)
             return self._memo[key]
@@ -235,9 +235,7 @@ class MotionSpace:
         if len(path) < 2:
             return np.zeros(len(path))
         if self._swept:
-            twists = step_twists(self.system, path)
-            midpoints = [self.system.integrate(q, 0.5 * w) for q, w in zip(path[:-1], twists)]
-            steps = self.system.swept_volume_rates(np.array(midpoints), twists)
+            steps = step_swept_volumes(self.system, path)
         elif self.system.kind != "se3":  # the chart distance, angles the short way
             delta = np.diff(path, axis=0)
             circular = self.system.circular
@@ -245,7 +243,7 @@ class MotionSpace:
             steps = np.linalg.norm(delta, axis=1)
         else:
             steps = [self.metric.dist(p, q) for p, q in zip(path[:-1], path[1:])]
-        return np.r_[0.0, np.cumsum(steps)]
+        return np.concatenate(([0.0], np.cumsum(steps)))
 
     def nearest_neighbors(self, capacity: int = 1024) -> NearestNeighbors:
         """An empty nearest-neighbour index over this space."""
@@ -281,9 +279,12 @@ class NearestNeighbors:
         self._size += 1
         return self._size - 1
 
-    def nearest(self, q: np.ndarray) -> tuple[int, float]:
-        """Index of the node nearest to ``q`` and its (estimated or true) distance."""
+    def nearest(self, q: np.ndarray, exclude: np.ndarray | None = None) -> tuple[int, float]:
+        """Index of the node nearest to ``q`` and its (estimated or true) distance; nodes where
+        the boolean mask ``exclude`` ``(N,)`` is True are passed over (not all may be)."""
         estimates = self.space.estimate(self.nodes, q)
+        if exclude is not None:
+            estimates = np.where(exclude[: self._size], np.inf, estimates)
         best = int(np.argmin(estimates))
         k = min(self.space.refine, self._size)
         if k <= 1:

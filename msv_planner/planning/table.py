@@ -65,10 +65,12 @@ class GridTable:
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
         """Interpolated values at ``points`` ``(N, dim)``, shape ``(N,)``."""
-        indices, weights, _ = self.cells(points)
+        indices, weights, _ = self.cells(points, coordinates=False)
         return np.sum(weights * self.values.ravel()[indices], axis=1)
 
-    def cells(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def cells(
+        self, points: np.ndarray, coordinates: bool = True
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
         """The ``2^dim`` grid nodes around each point and their multilinear weights.
 
         Returns
@@ -78,7 +80,7 @@ class GridTable:
         weights : ndarray, shape (N, 2^dim)
             Interpolation weights (sum 1; beyond the last node of a non-periodic axis the
             weights extrapolate linearly and may be negative).
-        coordinates : ndarray, shape (N, 2^dim, dim)
+        coordinates : ndarray, shape (N, 2^dim, dim), or None when not asked for
             Coordinates of each corner, periodic axes unwrapped to lie next to the point.
         """
         points = np.atleast_2d(points)
@@ -89,28 +91,31 @@ class GridTable:
                 u = (x - axis[0]) / (axis[1] - axis[0])
                 lower.append(np.floor(u).astype(int))
                 fractions.append(u - np.floor(u))
-                spacing.append(np.full(len(x), axis[1] - axis[0]))
+                spacing.append(axis[1] - axis[0])
             else:
                 i0 = np.clip(np.searchsorted(axis, x, side="right") - 1, 0, len(axis) - 2)
                 lower.append(i0)
                 spacing.append(axis[i0 + 1] - axis[i0])
                 fractions.append(np.maximum((x - axis[i0]) / spacing[-1], 0.0))
-        count, dim = 2 ** len(self.axes), len(self.axes)
-        indices = np.empty((len(points), count), dtype=int)
-        weights = np.ones((len(points), count))
-        coordinates = np.empty((len(points), count, dim))
-        for corner in range(count):
-            index = []
-            for d, (axis, periodic) in enumerate(zip(self.axes, self.periodic)):
-                bit = corner >> d & 1
-                weights[:, corner] *= fractions[d] if bit else 1.0 - fractions[d]
-                i = lower[d] + bit
-                coordinates[:, corner, d] = (
-                    points[:, d] + (bit - fractions[d]) * spacing[d] if periodic else axis[i]
-                )
-                index.append(i % len(axis))
-            indices[:, corner] = np.ravel_multi_index(tuple(index), self.values.shape)
-        return indices, weights, coordinates
+        shape = self.values.shape
+        strides = np.cumprod((1,) + shape[:0:-1])[::-1]  # C order: flat = sum_d stride_d i_d
+        bits = (np.arange(2 ** len(shape))[:, None] >> np.arange(len(shape))) & 1  # (2^dim, dim)
+        indices = np.zeros((len(points), len(bits)), dtype=int)
+        weights = np.ones((len(points), len(bits)))
+        for d in range(len(shape)):
+            i = lower[d][:, None] + bits[:, d]
+            indices += strides[d] * (i % shape[d])
+            weights *= np.where(bits[:, d], fractions[d][:, None], 1.0 - fractions[d][:, None])
+        if not coordinates:
+            return indices, weights, None
+        corners = np.empty((len(points), len(bits), len(shape)))
+        for d, (axis, periodic) in enumerate(zip(self.axes, self.periodic)):
+            if periodic:
+                offset = (bits[:, d] - fractions[d][:, None]) * spacing[d]
+                corners[:, :, d] = points[:, d : d + 1] + offset
+            else:
+                corners[:, :, d] = axis[lower[d][:, None] + bits[:, d]]
+        return indices, weights, corners
 
     def grid_points(self) -> np.ndarray:
         """All grid nodes, ``(prod(shape), dim)`` in C order (matching ``values.ravel()``)."""

@@ -141,6 +141,20 @@ class KinematicSystem:
             )
         return q
 
+    def validate_configurations(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`validate_configuration` for each row of ``q`` ``(N, nq)``, checked at once."""
+        q = np.asarray(q, dtype=float)
+        if q.ndim != 2 or q.shape[1] != self.nq:
+            raise ValueError(f"configurations have shape {q.shape}, expected (N, {self.nq})")
+        lower, upper = self._layout.lower - 1e-9, self._layout.upper + 1e-9
+        ok = np.all(np.isfinite(q) & (q >= lower) & (q <= upper), axis=1)
+        if self.kind == "se3":
+            ok &= np.abs(np.linalg.norm(q[:, 3:7], axis=1) - 1.0) <= 1e-6
+        if not ok.all():
+            k = int(np.argmin(ok))
+            self.validate_configuration(q[k], f"configuration {k}")
+        return q
+
     def to_pinocchio(self, q: np.ndarray) -> np.ndarray:
         """User coordinates -> Pinocchio configuration vector."""
         return self._layout.to_pinocchio(np.asarray(q, dtype=float))
@@ -192,6 +206,45 @@ class KinematicSystem:
         """``Exp_{q0}(t Log_{q0}(q1))``, continuous in ``t`` from ``q0``."""
         return self.integrate(q0, t * self.difference(q0, q1))
 
+    def difference_many(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """:meth:`difference` row by row: ``q0, q1 (N, nq) -> (N, nv)``.
+
+        Closed forms for SE(2) (the SE(2) logarithm in ``q0``'s body frame, rotation in
+        ``[-pi, pi)``) and for arms whose coordinates are their velocities (circular joints the
+        short way); Pinocchio row by row otherwise.
+        """
+        q0, q1 = np.atleast_2d(q0).astype(float), np.atleast_2d(q1).astype(float)
+        if self.kind == "arm" and self.nv == self.nq:
+            delta = q1 - q0
+            delta[:, self.circular] = wrap_angle(delta[:, self.circular])
+            return delta
+        if self.kind != "se2":
+            return np.array([self.difference(a, b) for a, b in zip(q0, q1)])
+        theta = wrap_angle(q1[:, 2] - q0[:, 2])
+        c, s = np.cos(q0[:, 2]), np.sin(q0[:, 2])
+        dx, dy = q1[:, 0] - q0[:, 0], q1[:, 1] - q0[:, 1]
+        x, y = c * dx + s * dy, -s * dx + c * dy  # translation in q0's frame
+        a, b = _se2_v_entries(theta)  # V(theta) = [[a, -b], [b, a]]
+        scale = 1.0 / (a * a + b * b)
+        return np.stack([scale * (a * x + b * y), scale * (a * y - b * x), theta], axis=1)
+
+    def integrate_many(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """:meth:`integrate` row by row: ``q (N, nq), v (N, nv) -> (N, nq)`` (closed forms as in
+        :meth:`difference_many`; circular coordinates within pi of ``q``, as :meth:`integrate`)."""
+        q, v = np.atleast_2d(q).astype(float), np.atleast_2d(v).astype(float)
+        if self.kind == "arm" and self.nv == self.nq:
+            out = q + v
+        elif self.kind == "se2":
+            a, b = _se2_v_entries(v[:, 2])
+            x, y = a * v[:, 0] - b * v[:, 1], b * v[:, 0] + a * v[:, 1]
+            c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
+            out = np.stack([q[:, 0] + c * x - s * y, q[:, 1] + s * x + c * y, q[:, 2] + v[:, 2]], 1)
+        else:
+            return np.array([self.integrate(a, w) for a, w in zip(q, v)])
+        circular = self.circular
+        out[:, circular] = q[:, circular] + wrap_angle(out[:, circular] - q[:, circular])
+        return out
+
     # ------------------------------------------------------------------ the metric F
     def link_twists(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """Body twists of the links, ``(n_bodies, 6)``, linear first, each in its joint's frame."""
@@ -221,8 +274,7 @@ class KinematicSystem:
             )
         if self.is_rigid_body:  # left invariant: the body twist is the velocity itself
             twists = v[:, None, :]
-            for qi in q:
-                self.validate_configuration(qi)
+            self.validate_configurations(q)
         else:
             twists = np.array([self.link_twists(qi, vi) for qi, vi in zip(q, v)])
         if self.planar and twists.shape[-1] == 6:
@@ -312,6 +364,17 @@ class _CoordinateLayout:
         c = self.circular  # unbounded angles only: a bounded revolute joint is never shifted
         out[c] = reference[c] + wrap_angle(q[c] - reference[c])
         return out
+
+
+def _se2_v_entries(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``sin(theta) / theta`` and ``(1 - cos(theta)) / theta`` (series near 0): the entries of the
+    SE(2) left Jacobian ``V(theta) = [[a, -b], [b, a]]`` that maps a body twist to a translation."""
+    theta = np.asarray(theta, dtype=float)
+    small = np.abs(theta) < 1e-8
+    safe = np.where(small, 1.0, theta)
+    a = np.where(small, 1.0, np.sin(theta) / safe)
+    b = np.where(small, 0.5 * theta, 2.0 * np.sin(0.5 * theta) ** 2 / safe)  # no cancellation
+    return a, b
 
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
