@@ -205,6 +205,13 @@ SPECS: tuple[Spec, ...] = (
         _between(0, 10000),
     ),
     Spec(
+        "planner.goal_memory",
+        "bool",
+        True,
+        "RRT: steer each goal sample from the nearest node that has not stepped toward the goal "
+        "yet (false: the textbook RRT, which retries the nearest node). Every goal, scene or not.",
+    ),
+    Spec(
         "planner.workspace",
         "float_list",
         [-5.0, -5.0, 5.0, 5.0],
@@ -297,6 +304,7 @@ class NodeParameters:
     planner_goal_bias: float
     planner_resolution: float
     planner_shortcut_attempts: int
+    planner_goal_memory: bool
     planner_workspace: tuple[float, ...]
     planner_workspace_z: tuple[float, ...]
     planner_estimator_grid: str

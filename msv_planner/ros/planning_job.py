@@ -251,6 +251,7 @@ def run(
         space=space,
         checker=job.checker,
         shortcut_attempts=backend.params.planner_shortcut_attempts,
+        goal_memory=backend.params.planner_goal_memory,
     )
     remaining = max(deadline - time.perf_counter(), 1e-3)
     report = planner.solve(

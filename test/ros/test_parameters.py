@@ -39,6 +39,7 @@ def test_integers_are_accepted_for_floats():
         ("planner.workspace_z", [1.0, 0.0], "min < max"),
         ("planner.estimator_grid", "fine", "must be one of"),
         ("markers.tree", 1, "expected bool"),
+        ("planner.goal_memory", "yes", "expected bool"),
         ("threads", 1, "[2, 64]"),
         ("no.such.parameter", 1, "unknown parameter"),
     ],
