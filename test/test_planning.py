@@ -253,6 +253,17 @@ def test_goal_memory_explores_once_every_node_has_stepped_toward_the_goal(blocke
     assert report.nodes == 60
 
 
+def test_nearest_passes_over_excluded_nodes_and_checks_the_mask(riemannian_space, wide):
+    index = riemannian_space.nearest_neighbors()
+    for q in ([-2.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]):
+        index.add(np.array(q))
+    assert index.nearest(wide.goal)[0] == 2
+    assert index.nearest(wide.goal, np.array([False, False, True]))[0] == 1
+    for bad in ([True], [False] * 4, [True] * 3):
+        with pytest.raises(ValueError, match="boolean mask of the 3 nodes"):
+            index.nearest(wide.goal, np.array(bad))
+
+
 def test_bad_start_goal_or_settings_raise(wide, riemannian_space):
     planner = wide.planner(riemannian_space.metric, space=riemannian_space)
     with pytest.raises(ValueError, match=r"start .* in collision with obstacle 0"):

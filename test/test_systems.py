@@ -7,6 +7,7 @@ import pytest
 import shapely
 from shapely import affinity
 
+from msv_planner.planning.motion import subdivide
 from msv_planner.systems import (
     BUILTIN_SYSTEMS,
     UrdfError,
@@ -50,6 +51,23 @@ def test_batched_lie_group_operations_match_pinocchio_row_by_row(system):
     assert np.allclose(system.difference_many(q0, reached), v, atol=1e-9)
     with pytest.raises(ValueError, match="configuration 2 contains NaN or inf"):
         system.validate_configurations(np.vstack([q0[:2], np.full(system.nq, np.inf)]))
+
+
+def test_a_half_turn_step_is_subdivided_along_the_systems_own_interpolation():
+    """Exactly pi: every checkpoint of the batched subdivision lies on ``system.interpolate``
+    (the same turning direction), in order."""
+    for name in ("arrowhead", "double_pendulum"):
+        system = load_system(name)
+        q0 = system.random_configuration(RNG)
+        q1 = q0.copy()
+        q1[system.circular] += np.pi
+        refined = subdivide(system, np.array([q0, q1]), 0.05)[:-1]  # the last row is q1 itself
+        turn = system.difference(q0, q1)
+        k = int(np.flatnonzero(system.circular)[0])
+        fractions = (refined[:, k] - q0[k]) / turn[k]
+        assert len(refined) > 10 and np.all(np.diff(fractions) > 0) and fractions[-1] < 1
+        expected = [system.interpolate(q0, q1, t) for t in fractions]
+        assert np.allclose(refined, expected, atol=1e-9)
 
 
 def test_norm_properties_of_f(system):

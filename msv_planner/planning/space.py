@@ -284,7 +284,13 @@ class NearestNeighbors:
         the boolean mask ``exclude`` ``(N,)`` is True are passed over (not all may be)."""
         estimates = self.space.estimate(self.nodes, q)
         if exclude is not None:
-            estimates = np.where(exclude[: self._size], np.inf, estimates)
+            exclude = np.asarray(exclude, dtype=bool)
+            if exclude.shape != (self._size,) or exclude.all():
+                raise ValueError(
+                    f"exclude must be a boolean mask of the {self._size} nodes, not all True; "
+                    f"got shape {exclude.shape}"
+                )
+            estimates = np.where(exclude, np.inf, estimates)
         best = int(np.argmin(estimates))
         k = min(self.space.refine, self._size)
         if k <= 1:
@@ -292,7 +298,8 @@ class NearestNeighbors:
         error = min(self.space.estimator.relative_error, 0.9)
         bound = estimates[best] * (1 + error) / (1 - error) if np.isfinite(error) else np.inf
         candidates = np.argpartition(estimates, k - 1)[:k]
-        candidates = candidates[estimates[candidates] <= bound]
+        kept = estimates[candidates]
+        candidates = candidates[(kept <= bound) & np.isfinite(kept)]  # excluded nodes are inf
         if len(candidates) <= 1:
             return best, float(estimates[best])
         true = [self.space.distance(self.nodes[i], q) for i in candidates]

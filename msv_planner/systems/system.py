@@ -199,8 +199,16 @@ class KinematicSystem:
         return self._layout.unwrap_like(q_next, q)
 
     def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-        """``Log_{q0}(q1)``: the tangent vector at ``q0`` reaching ``q1`` (shortest lift)."""
+        """``Log_{q0}(q1)``: the tangent vector at ``q0`` reaching ``q1`` (shortest lift; a turn of
+        exactly pi is taken as -pi). SE(2) and arms: :meth:`difference_many`'s closed forms."""
+        if self._closed_form:
+            return self.difference_many(q0, q1)[0]
         return pin.difference(self.model, self.to_pinocchio(q0), self.to_pinocchio(q1))
+
+    @property
+    def _closed_form(self) -> bool:
+        """True when :meth:`difference_many` / :meth:`integrate_many` have closed forms."""
+        return self.kind == "se2" or (self.kind == "arm" and self.nv == self.nq)
 
     def interpolate(self, q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
         """``Exp_{q0}(t Log_{q0}(q1))``, continuous in ``t`` from ``q0``."""
@@ -210,16 +218,17 @@ class KinematicSystem:
         """:meth:`difference` row by row: ``q0, q1 (N, nq) -> (N, nv)``.
 
         Closed forms for SE(2) (the SE(2) logarithm in ``q0``'s body frame, rotation in
-        ``[-pi, pi)``) and for arms whose coordinates are their velocities (circular joints the
-        short way); Pinocchio row by row otherwise.
+        ``[-pi, pi)``; accurate to about 1e-15 where Pinocchio's SE(2) log is off by up to 1e-8)
+        and for arms whose coordinates are their velocities (circular joints the short way, in
+        ``[-pi, pi)``); Pinocchio row by row otherwise. A single row broadcasts against many.
         """
-        q0, q1 = np.atleast_2d(q0).astype(float), np.atleast_2d(q1).astype(float)
-        if self.kind == "arm" and self.nv == self.nq:
+        q0, q1 = _same_rows(q0, q1)
+        if not self._closed_form:
+            return np.array([self.difference(a, b) for a, b in zip(q0, q1)])
+        if self.kind == "arm":
             delta = q1 - q0
             delta[:, self.circular] = wrap_angle(delta[:, self.circular])
             return delta
-        if self.kind != "se2":
-            return np.array([self.difference(a, b) for a, b in zip(q0, q1)])
         theta = wrap_angle(q1[:, 2] - q0[:, 2])
         c, s = np.cos(q0[:, 2]), np.sin(q0[:, 2])
         dx, dy = q1[:, 0] - q0[:, 0], q1[:, 1] - q0[:, 1]
@@ -231,7 +240,7 @@ class KinematicSystem:
     def integrate_many(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """:meth:`integrate` row by row: ``q (N, nq), v (N, nv) -> (N, nq)`` (closed forms as in
         :meth:`difference_many`; circular coordinates within pi of ``q``, as :meth:`integrate`)."""
-        q, v = np.atleast_2d(q).astype(float), np.atleast_2d(v).astype(float)
+        q, v = _same_rows(q, v)
         if self.kind == "arm" and self.nv == self.nq:
             out = q + v
         elif self.kind == "se2":
@@ -364,6 +373,13 @@ class _CoordinateLayout:
         c = self.circular  # unbounded angles only: a bounded revolute joint is never shifted
         out[c] = reference[c] + wrap_angle(q[c] - reference[c])
         return out
+
+
+def _same_rows(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``a`` and ``b`` as 2D float arrays with as many rows (a single row is repeated)."""
+    a, b = np.atleast_2d(np.asarray(a, dtype=float)), np.atleast_2d(np.asarray(b, dtype=float))
+    rows = max(len(a), len(b))
+    return np.broadcast_to(a, (rows, a.shape[1])), np.broadcast_to(b, (rows, b.shape[1]))
 
 
 def _se2_v_entries(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
