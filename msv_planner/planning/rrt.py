@@ -230,10 +230,10 @@ class RRT:
     # ------------------------------------------------------------------ iterations
     def _rrt_iteration(self, tree: _GrowingTree):
         to_goal = self._rng.random() < self.goal_bias
-        if to_goal and self.goal_memory and all(tree.goal_tried):
-            to_goal = False  # every node has stepped toward the goal: explore instead
-        target = self._goal if to_goal else self.space.sample(self._rng)
         tried = np.array(tree.goal_tried) if to_goal and self.goal_memory else None
+        if tried is not None and tried.all():
+            to_goal, tried = False, None  # every node has stepped toward the goal: explore instead
+        target = self._goal if to_goal else self.space.sample(self._rng)
         new, reached = self._extend(tree, target, tried)
         if new is not None and to_goal and reached:
             return tree.path_to(new), PlanStatus.EXACT

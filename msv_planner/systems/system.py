@@ -25,6 +25,8 @@ SystemKind = Literal["se2", "se3", "arm"]
 _UNBOUNDED_REVOLUTE = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRUBU")
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+LIMIT_TOLERANCE = 1e-9  # rad or m by which a configuration may exceed its coordinate limits
+QUATERNION_TOLERANCE = 1e-6  # largest | |quaternion| - 1 | of a valid SE(3) configuration
 
 
 @dataclass(frozen=True)
@@ -130,9 +132,11 @@ class KinematicSystem:
             raise ValueError(f"{what} contains NaN or inf: {q.tolist()}")
         if self.kind == "se3":
             norm = np.linalg.norm(q[3:7])
-            if abs(norm - 1.0) > 1e-6:
+            if abs(norm - 1.0) > QUATERNION_TOLERANCE:
                 raise ValueError(f"{what}: quaternion [qx, qy, qz, qw] has norm {norm:.6g}, not 1")
-        outside = (q < self._layout.lower - 1e-9) | (q > self._layout.upper + 1e-9)
+        outside = (q < self._layout.lower - LIMIT_TOLERANCE) | (
+            q > self._layout.upper + LIMIT_TOLERANCE
+        )
         if np.any(outside):
             i = int(np.flatnonzero(outside)[0])
             raise ValueError(
@@ -146,10 +150,10 @@ class KinematicSystem:
         q = np.asarray(q, dtype=float)
         if q.ndim != 2 or q.shape[1] != self.nq:
             raise ValueError(f"configurations have shape {q.shape}, expected (N, {self.nq})")
-        lower, upper = self._layout.lower - 1e-9, self._layout.upper + 1e-9
+        lower, upper = self._layout.lower - LIMIT_TOLERANCE, self._layout.upper + LIMIT_TOLERANCE
         ok = np.all(np.isfinite(q) & (q >= lower) & (q <= upper), axis=1)
         if self.kind == "se3":
-            ok &= np.abs(np.linalg.norm(q[:, 3:7], axis=1) - 1.0) <= 1e-6
+            ok &= np.abs(np.linalg.norm(q[:, 3:7], axis=1) - 1.0) <= QUATERNION_TOLERANCE
         if not ok.all():
             k = int(np.argmin(ok))
             self.validate_configuration(q[k], f"configuration {k}")
@@ -241,15 +245,15 @@ class KinematicSystem:
         """:meth:`integrate` row by row: ``q (N, nq), v (N, nv) -> (N, nq)`` (closed forms as in
         :meth:`difference_many`; circular coordinates within pi of ``q``, as :meth:`integrate`)."""
         q, v = _same_rows(q, v)
-        if self.kind == "arm" and self.nv == self.nq:
+        if not self._closed_form:
+            return np.array([self.integrate(a, w) for a, w in zip(q, v)])
+        if self.kind == "arm":
             out = q + v
-        elif self.kind == "se2":
+        else:
             a, b = _se2_v_entries(v[:, 2])
             x, y = a * v[:, 0] - b * v[:, 1], b * v[:, 0] + a * v[:, 1]
             c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
             out = np.stack([q[:, 0] + c * x - s * y, q[:, 1] + s * x + c * y, q[:, 2] + v[:, 2]], 1)
-        else:
-            return np.array([self.integrate(a, w) for a, w in zip(q, v)])
         circular = self.circular
         out[:, circular] = q[:, circular] + wrap_angle(out[:, circular] - q[:, circular])
         return out
