@@ -171,6 +171,28 @@ def test_motion_through_a_thin_wall_is_invalid(arrowhead):
     assert checker.motion_valid(np.array([[-1.0, 0.0, 0.0], [-1.0, 0.0, 2.0]]))
 
 
+def test_motion_valid_within_shrinks_the_obstacles_by_the_tolerance(arrowhead, arm):
+    """A motion whose end puts the tip 1 cm into a box (shapely: the arrowhead; coal: the arm's
+    tip) is refused; shrunk by 2 cm the box leaves 1 cm of clearance, more than the margin, so the
+    motion passes; shrunk by 5 mm it still collides. Obstacles thinner than twice the tolerance
+    are dropped."""
+    box = Box((0.0, 0.0), (1.0, 1.0))
+    checker = make_checker(arrowhead, [box], BOUNDS)
+    path = np.array([[-1.5, 0.0, 0.0], [-0.99, 0.0, 0.0]])  # tip from x = -1.0 to -0.49
+    assert not checker.motion_valid(path)
+    assert checker.motion_valid_within(path, 0.02) and not checker.motion_valid_within(path, 0.005)
+    thin = make_checker(arrowhead, [box, Box((-0.7, 0.0), (0.03, 2.0))], BOUNDS)
+    assert not thin.motion_valid(path) and thin.motion_valid_within(path, 0.02)
+    stretched = np.zeros((2, 2))  # both links along x: the tip at x = 2
+    for backend in ("coal", "shapely"):
+        arm_checker = make_checker(arm, [Box((2.49, 0.0), (1.0, 1.0))], BOUNDS, backend=backend)
+        assert not arm_checker.motion_valid(stretched), backend
+        assert arm_checker.motion_valid_within(stretched, 0.03), backend
+        assert not arm_checker.motion_valid_within(stretched, 0.005), backend
+    with pytest.raises(ValueError, match="tolerance"):
+        checker.motion_valid_within(path, -0.01)
+
+
 def test_bad_arguments_raise(arrowhead):
     with pytest.raises(ValueError, match="resolution"):
         make_checker(arrowhead, [], BOUNDS, resolution=0.0)

@@ -12,6 +12,7 @@ from msv_planner.metric import (
     path_swept_volume,
 )
 from msv_planner.metric.bounds import union_lower_bound
+from msv_planner.metric.riemannian import coordinate_difference
 from msv_planner.systems import load_system
 
 PLANAR = ["rod", "arrowhead", "bracket", "double_pendulum", "triple_pendulum"]
@@ -110,6 +111,41 @@ def test_the_long_way_round_is_found_when_it_is_shorter():
     assert result.lift.tolist() == [0, 1]  # b's elbow reached through +180 deg
     shortest_angle = np.radians(20)
     assert result.length < system.swept_volume_rate(a, np.array([0.0, 1.0])) * shortest_angle * 1.01
+
+
+@pytest.mark.parametrize("name", ["arrowhead", "double_pendulum"])
+def test_a_warm_started_geodesic_keeps_the_ends_and_lift_of_its_guess(name):
+    """geodesic(a, b, guess=path) polishes the guess instead of screening lifts and initial
+    guesses: exact ends, the guess's winding, no longer than the guess, and within 1 % of the
+    full solve when started from a perturbed straight line the short way round."""
+    system = load_system(name)
+    msv = SweptVolumeMetric(system, steps=12)
+    rng = np.random.default_rng(6)
+    a, b = system.random_configuration(rng), system.random_configuration(rng)
+    cold = msv.geodesic(a, b)
+    assert not cold.lift.any()  # the short way round, as the first guess below
+    circular = system.circular
+    delta = coordinate_difference(system, a, b)  # angles the short way
+    fraction = np.linspace(0.0, 1.0, 9)[:, None]
+    for winding in (0, 1):  # 1: every circular coordinate the long way round
+        end = a + delta - np.where(circular, 2 * np.pi * np.sign(delta) * winding, 0.0)
+        guess = a + fraction * (end - a) + 0.05 * np.sin(np.pi * fraction)
+        warm = msv.geodesic(a, b, guess=guess)
+        assert np.allclose(warm.path[0], a) and np.allclose(warm.path[-1], end, atol=1e-9)
+        assert warm.length <= path_swept_volume(system, guess) + 1e-9
+        if winding == 0:
+            assert warm.length == pytest.approx(cold.length, rel=0.01)
+            assert warm.iterations < cold.iterations
+    with pytest.raises(ValueError, match="guess must be a path"):
+        msv.geodesic(a, b, guess=a)
+
+
+def test_warm_starts_are_refused_in_se3():
+    system = load_system("rod3d")
+    with pytest.raises(NotImplementedError, match="SE\\(2\\) and arms"):
+        SweptVolumeMetric(system).geodesic(
+            system.neutral(), system.neutral(), guess=np.tile(system.neutral(), (3, 1))
+        )
 
 
 def test_metric_interface_is_shared():

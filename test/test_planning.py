@@ -253,6 +253,32 @@ def test_goal_memory_explores_once_every_node_has_stepped_toward_the_goal(blocke
     assert report.nodes == 60
 
 
+def test_a_tabulated_step_that_nearly_passes_is_solved_and_then_passes(cache):
+    """A pure translation through the 0.68 m tunnel at the arrowhead's best heading: the blend of
+    the (coarse) table's geodesics strays into the walls, the solved geodesic passes. With an
+    edge deviation larger than the blend's stray, the planner solves the refused step and
+    reaches the goal in one step (the path re-checked at 5 mm); with none it refuses the step."""
+    scene = load_scene("narrow_passage", tunnel_width=0.68)
+    metric = planning_metric(scene.system, "msv")
+    estimator = make_estimator(scene.system, metric, TableGrid.coarse(), cache, progress=False)
+    a, b = np.array([-0.9, 0.165, 0.3367]), np.array([0.9, 0.165, 0.3367])
+    checker = scene.checker()
+    blend = scene.space(metric, estimator=estimator).edge(a, b)
+    assert blend.tabulated and not checker.motion_valid(blend.path)
+    assert checker.motion_valid_within(blend.path, 0.1)
+    for deviation, nodes in ((0.1, 2), (0.0, None)):
+        space = scene.space(metric, estimator=estimator, edge_deviation=deviation)
+        planner = RRT(space, checker, step_size=10.0, goal_bias=1.0)
+        report = planner.solve(a, b, max_nodes=60, time_limit=30)
+        assert report.solved, report.message
+        if nodes:
+            assert report.nodes == nodes and space.stats["solved from table"] == 1
+            assert np.allclose(report.path[0], a) and np.allclose(report.path[-1], b)
+            assert_collision_free(scene, report.path)
+        else:
+            assert report.nodes > 2 and space.stats["solved from table"] == 0
+
+
 def test_nearest_passes_over_excluded_nodes_and_checks_the_mask(riemannian_space, wide):
     index = riemannian_space.nearest_neighbors()
     for q in ([-2.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]):

@@ -133,7 +133,7 @@ def test_space_uses_tabulated_edges_within_tolerance(arrowhead, msv, table_estim
             assert edge.length <= 1.05 * table_estimator(a[None], b)[0] + 1e-6
         assert edge.length <= exact.edge(a, b).length * 1.3
     assert space.stats["tabulated"] + space.stats["solved"] == 6
-    assert exact.stats == {"tabulated": 0, "solved": 6}
+    assert exact.stats == {"tabulated": 0, "solved": 6, "solved from table": 0}
 
 
 def test_table_estimator_error_is_measured_and_small(arrowhead, msv, table_estimator):
@@ -187,6 +187,30 @@ def test_steer_truncates_by_metric_length(arrowhead, msv, table_estimator):
     for first, second in zip(pieces, pieces[1:]):
         assert np.allclose(first.path[-1], second.path[0])
     assert np.allclose(pieces[-1].path[-1], edge.path[-1])
+
+
+def test_solve_edge_replaces_a_tabulated_edge_by_the_solved_geodesic(
+    arrowhead, msv, table_estimator
+):
+    """solve_edge polishes the blend into the metric's geodesic between the same ends (no longer,
+    close to a full solve), which the memo then returns; pieces and cuts keep the flag; edges
+    that are not tabulated come back as they are."""
+    space = load_scene("random_boxes").space(msv, estimator=table_estimator)
+    a, b = np.array([0.0, 0.0, 0.0]), np.array([2.0, 1.0, 2.0])
+    blend = space.edge(a, b)
+    assert blend.tabulated and space.truncate(blend, 0.3).tabulated
+    assert all(piece.tabulated for piece in space.split(blend, 0.3))
+    solved = space.solve_edge(blend)
+    assert not solved.tabulated and solved.success and space.stats["solved from table"] == 1
+    assert np.allclose(solved.path[0], a) and np.allclose(solved.path[-1], blend.path[-1])
+    assert solved.length <= blend.length + 1e-9
+    assert solved.length == pytest.approx(msv.dist(a, b), rel=0.02)
+    assert space.edge(a, b) is solved and space.solve_edge(solved) is solved
+    riemannian = load_scene("random_boxes").space(planning_metric(arrowhead, "riemannian"))
+    line = riemannian.edge(a, b)
+    assert not line.tabulated and riemannian.solve_edge(line) is line
+    with pytest.raises(ValueError, match="edge_deviation"):
+        load_scene("random_boxes").space(msv, estimator=table_estimator, edge_deviation=-1.0)
 
 
 def test_unknown_systems_fall_back_to_refined_preselection():

@@ -43,6 +43,7 @@ from msv_planner.systems import KinematicSystem
 SMOOTHING_SCHEDULE = ((1e-1, 1e-2), (1e-2, 1e-4), (1e-3, 0.0))  # (eps / s_ref, reg)
 MAX_SCREENED_LIFTS = 8  # more lifts than this are pre-ranked by their straight line's sweep
 SCREENING_STEPS = 6  # M of the coarse problem on which every (lift, guess) pair is screened
+WARM_START_STAGES = 2  # continuation stages run from a supplied guess (the sharper ones)
 
 
 class SweptVolumeMetric:
@@ -95,8 +96,21 @@ class SweptVolumeMetric:
             raise RuntimeError(f"geodesic solver did not converge: {result.status}")
         return result.length
 
-    def geodesic(self, a: np.ndarray, b: np.ndarray, steps: int | None = None) -> GeodesicResult:
-        """The minimum swept-volume geodesic from ``a`` to ``b`` (see the module docstring)."""
+    def geodesic(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        steps: int | None = None,
+        guess: np.ndarray | None = None,
+    ) -> GeodesicResult:
+        """The minimum swept-volume geodesic from ``a`` to ``b`` (see the module docstring).
+
+        ``guess`` ``(K, nq)``, optional: a path from ``a`` to ``b`` (user coordinates, continuous,
+        ending at ``b`` up to 2 pi; e.g. a tabulated geodesic). The screening of lifts and initial
+        guesses is then skipped: the guess keeps its lift, is resampled to M steps and goes
+        through the last :data:`WARM_START_STAGES` continuation stages only (planar systems and
+        arms; a few milliseconds on the arrowhead against tens for a full solve).
+        """
         system = self.system
         a = system.validate_configuration(a, "start")
         b = system.validate_configuration(b, "goal")
@@ -104,26 +118,22 @@ class SweptVolumeMetric:
         started = time.perf_counter()
         start_chart, goal_chart = self._chart_endpoints(a, b)
         problem = self._problem(steps)
-        rng = np.random.default_rng(self.seed)
         screen = self._problem(min(SCREENING_STEPS, steps))
-        candidates = []
-        for goal in self._ranked_lifts(start_chart, goal_chart, screen.steps):
-            line = self._chart_line(start_chart, goal, screen.steps)
-            scale = self._reference_speed(line)
-            for name, guess in self._guesses(line, rng):
-                eps, reg = SMOOTHING_SCHEDULE[0]
-                path, status, iters = screen.solve(start_chart, goal, guess, eps * scale, reg)
-                candidates.append([self._action(path), path, status, iters, name, goal, scale])
-        candidates.sort(key=lambda c: c[0])
-        for candidate in candidates[: self.refine]:
+        if guess is None:
+            candidates = self._screened(start_chart, goal_chart, screen)
+            schedule, refine = SMOOTHING_SCHEDULE, self.refine
+        else:
+            candidates = [self._warm_start(a, start_chart, goal_chart, guess, screen.steps)]
+            schedule, refine = SMOOTHING_SCHEDULE[-WARM_START_STAGES:], 1
+        for candidate in candidates[:refine]:
             _, path, status, iters, _, goal, scale = candidate
             path = _resample(path, steps)
-            for eps, reg in SMOOTHING_SCHEDULE:
+            for eps, reg in schedule:
                 path, status, more = problem.solve(start_chart, goal, path, eps * scale, reg)
                 iters += more
             candidate[:4] = [self._action(path), path, status, iters]
-        refined = [c for c in candidates[: self.refine] if c[2] in CONVERGED]
-        best = min(refined or candidates[: self.refine], key=lambda c: c[0])
+        refined = [c for c in candidates[:refine] if c[2] in CONVERGED]
+        best = min(refined or candidates[:refine], key=lambda c: c[0])
         length, path, status, _, name, _, _ = best
         path = self._from_chart(a, path, b)
         circular = system.circular
@@ -149,6 +159,45 @@ class SweptVolumeMetric:
         )
 
     # ------------------------------------------------------------------ charts and guesses
+    def _screened(self, start: np.ndarray, goal: np.ndarray, screen: ShootingProblem) -> list:
+        """Every (lift, initial guess) pair after the first continuation stage on the coarse
+        problem, best action first: ``[action, path, status, iterations, name, goal, scale]``."""
+        rng = np.random.default_rng(self.seed)
+        candidates = []
+        for lifted in self._ranked_lifts(start, goal, screen.steps):
+            line = self._chart_line(start, lifted, screen.steps)
+            scale = self._reference_speed(line)
+            for name, guess in self._guesses(line, rng):
+                eps, reg = SMOOTHING_SCHEDULE[0]
+                path, status, iters = screen.solve(start, lifted, guess, eps * scale, reg)
+                candidates.append([self._action(path), path, status, iters, name, lifted, scale])
+        candidates.sort(key=lambda c: c[0])
+        return candidates
+
+    def _warm_start(
+        self, a: np.ndarray, start: np.ndarray, goal: np.ndarray, guess, screen_steps: int
+    ) -> list:
+        """The candidate of a user-supplied path from ``a`` (chart form, its own lift)."""
+        if self.system.kind == "se3":
+            raise NotImplementedError("warm-started geodesics handle SE(2) and arms, not SE(3)")
+        guess = np.asarray(guess, dtype=float)
+        if guess.ndim != 2 or guess.shape[1] != self.system.nq or len(guess) < 2:
+            raise ValueError(f"guess must be a path (K >= 2, {self.system.nq}), got {guess.shape}")
+        if self.system.kind == "se2":
+            c, s = np.cos(a[2]), np.sin(a[2])
+            d = guess[:, :2] - a[:2]
+            chart = np.column_stack(
+                [c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], guess[:, 2] - a[2]]
+            )
+        else:
+            chart = guess - guess[0] + start
+        circular = self.system.circular
+        lifted = goal.copy()
+        lifted[circular] += 2 * np.pi * np.rint((chart[-1] - goal)[circular] / (2 * np.pi))
+        chart[0], chart[-1] = start, lifted
+        scale = self._reference_speed(self._chart_line(start, lifted, screen_steps))
+        return [self._action(chart), chart, "warm start", 0, "warm start", lifted, scale]
+
     def _chart_endpoints(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Endpoints in the shooting chart; rigid bodies are moved to ``e -> a^-1 b``."""
         if self.system.kind == "se3":

@@ -170,6 +170,8 @@ class CollisionChecker:
         if np.any(self.bounds[1] - self.bounds[0] <= 2 * margin):
             raise ValueError(f"bounds {bounds!r} are too small for the {margin:g} m margin")
         self.checks = 0  # configurations checked so far (statistics)
+        self._options: dict = {}  # back-end constructor options, for the relaxed twins
+        self._relaxed: dict[float, CollisionChecker] = {}
 
     # ------------------------------------------------------------------ configurations
     def is_valid(self, q: np.ndarray) -> bool:
@@ -222,6 +224,22 @@ class CollisionChecker:
         if not self.valid_many(path[-1:])[0]:
             return False
         return bool(self.valid_many(self.checkpoints(path)[:-1]).all())
+
+    def motion_valid_within(self, path: np.ndarray, tolerance: float) -> bool:
+        """``motion_valid`` with every obstacle shrunk and the workspace grown by ``tolerance``
+        (m): a motion refused here comes more than ``tolerance`` inside an obstacle's margin
+        somewhere. Planners use it to decide whether a nearby motion (a solved geodesic in place
+        of a tabulated one) may be valid; obstacles thinner than ``2 tolerance`` are dropped."""
+        if not tolerance >= 0:
+            raise ValueError(f"tolerance must be >= 0 (m), got {tolerance}")
+        key = float(tolerance)
+        if key not in self._relaxed:
+            obstacles = [box.grown(-key) for box in self.obstacles if min(box.size) > 2 * key]
+            bounds = self.bounds + np.array([[-key], [key]])
+            self._relaxed[key] = type(self)(
+                self.system, obstacles, bounds, self.resolution, self.margin, **self._options
+            )
+        return self._relaxed[key].motion_valid(path)
 
     def checkpoints(self, path: np.ndarray) -> np.ndarray:
         """The configurations checked along ``path``: ``subdivide(path, resolution)``."""
@@ -296,6 +314,7 @@ class CoalChecker(CollisionChecker):
         if system.geometry_model is None:
             raise ValueError(f"system {system.name!r} has no geometry_model (a URDF arm is needed)")
         super().__init__(system, obstacles, bounds, resolution, margin)
+        self._options = {"height": height}
         model = system.geometry_model.copy()
         links = list(range(model.ngeoms))
         self._first_obstacle = model.ngeoms

@@ -1,8 +1,10 @@
 """RRT and RRT-Connect over a :class:`~msv_planner.planning.space.MotionSpace`.
 
-The planner only calls the space (``sample``, ``steer``, ``edge``, ``split``, nearest neighbours)
-and the validity checker (``explain(q)``, ``motion_valid(path)``), so the same code plans with the
-MSV metric or with the Riemannian one. As OMPL's ``solve(ptc)``, :meth:`RRT.solve` returns a
+The planner only calls the space (``sample``, ``steer``, ``edge``, ``split``, ``solve_edge``,
+nearest neighbours) and the validity checker (``explain(q)``, ``motion_valid(path)``,
+``motion_valid_within(path, tolerance)``), so the same code plans with the MSV metric or with the
+Riemannian one. An edge the space only tabulated (an approximate geodesic) that collides, but by
+less than the space's ``edge_deviation``, is solved once and checked again before it is refused. As OMPL's ``solve(ptc)``, :meth:`RRT.solve` returns a
 report whose status says how it ended; only misuse (a bad start or goal) raises ``ValueError``.
 """
 
@@ -31,6 +33,9 @@ class ValidityChecker(Protocol):
 
     def motion_valid(self, path: np.ndarray) -> bool:
         """True when the motion along ``path`` ``(K, nq)`` is valid."""
+
+    def motion_valid_within(self, path: np.ndarray, tolerance: float) -> bool:
+        """Whether the motion is valid once obstacles are shrunk by ``tolerance`` (m)."""
 
 
 class PlanStatus(StrEnum):
@@ -246,12 +251,21 @@ class RRT:
             return None, None
         target = grow.node(new)
         i, _ = other.index.nearest(target)
-        for piece in self.space.split(self.space.edge(other.node(i), target), self.step_size):
+        pieces = self.space.split(self.space.edge(other.node(i), target), self.step_size)
+        solved = False  # a colliding tabulated connection is solved once, from where it stopped
+        while pieces:
+            piece = pieces.pop(0)
             status = self._clock.check(self._size(trees), self._best)
             if status is not None:
                 return None, status
             if not self.checker.motion_valid(piece.path):
-                return None, None
+                edge = (
+                    None if solved else self._solved(self.space.edge(other.node(i), target), piece)
+                )
+                if edge is None:
+                    return None, None
+                pieces, solved = self.space.split(edge, self.step_size), True
+                continue
             i = other.add(piece.path[-1], i, piece.path)
             self._track(other, i)
         # Connected: node `new` of `grow` and node `i` of `other` are the same configuration.
@@ -269,12 +283,29 @@ class RRT:
         i, _ = tree.index.nearest(target, tried)
         if tried is not None:
             tree.goal_tried[i] = True
-        edge: Edge = self.space.steer(tree.node(i), target, self.step_size)
-        if len(edge.path) < 2 or not self.checker.motion_valid(edge.path):
-            return None, edge.reached
-        new = tree.add(edge.path[-1], i, edge.path)
+        step = self.space.steer(tree.node(i), target, self.step_size)
+        if len(step.path) < 2:
+            return None, step.reached
+        if not self.checker.motion_valid(step.path):
+            solved = self._solved(self.space.edge(tree.node(i), target), step)
+            if solved is None:
+                return None, step.reached
+            step = self.space.truncate(solved, self.step_size)
+            if not self.checker.motion_valid(step.path):
+                return None, step.reached
+        new = tree.add(step.path[-1], i, step.path)
         self._track(tree, new)
-        return new, edge.reached
+        return new, step.reached
+
+    def _solved(self, edge: Edge, failed: Edge) -> Edge | None:
+        """The solved geodesic in place of a tabulated ``edge`` whose piece ``failed`` collided,
+        when it collided by less than the space's ``edge_deviation`` (the solved path may then
+        pass); None otherwise, or when the edge is not tabulated."""
+        if not edge.tabulated:
+            return None
+        if not self.checker.motion_valid_within(failed.path, self.space.edge_deviation):
+            return None
+        return self.space.solve_edge(edge)
 
     def _track(self, tree: _GrowingTree, new: int) -> None:
         """Keep the best estimated distance from the start tree to the goal."""

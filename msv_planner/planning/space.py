@@ -32,6 +32,7 @@ from msv_planner.systems import KinematicSystem, wrap_angle
 MEMO_SIZE = 16  # geodesics kept for reuse between the nearest-neighbour refine and the steer
 LINE_STEP = 0.1  # rad (m for prismatic joints): largest coordinate change per step of a line edge
 STEERINGS = ("geodesic", "line")
+EDGE_DEVIATION = 0.03  # m, largest vertex stray of a tabulated step from its solved geodesic
 
 
 @dataclass
@@ -48,12 +49,16 @@ class Edge:
         True when the edge ends at the requested target (up to 2 pi on circular coordinates).
     success : bool
         False when the geodesic solver did not converge (the path is still a valid motion).
+    tabulated : bool
+        True when the path is blended from the estimator's table rather than solved;
+        :meth:`MotionSpace.solve_edge` solves it, warm-started from the blend.
     """
 
     path: np.ndarray
     cumulative: np.ndarray
     reached: bool = True
     success: bool = True
+    tabulated: bool = False
 
     @property
     def length(self) -> float:
@@ -88,11 +93,17 @@ class MotionSpace:
         segments (angles the short way), in steps of at most :data:`LINE_STEP`, lengths still in the
         metric's units. Default: the estimator's ``steering`` attribute, else "geodesic".
 
+    edge_deviation : float
+        How far (m) a vertex of a tabulated edge may stray from the solved geodesic (see
+        :data:`EDGE_DEVIATION`); planners solve a colliding tabulated edge only when it collides
+        by less than this.
+
     Attributes
     ----------
     stats : dict
-        Counts of edges taken from the table ("tabulated") and solved by the metric ("solved");
-        with steering "line", of the straight segments laid ("line").
+        Counts of edges taken from the table ("tabulated"), solved by the metric ("solved") and
+        solved from a tabulated edge ("solved from table"); with steering "line", of the
+        straight segments laid ("line").
     """
 
     def __init__(
@@ -106,7 +117,11 @@ class MotionSpace:
         tabulated_edges: bool = True,
         edge_tolerance: float = 0.03,
         steering: str | None = None,
+        edge_deviation: float = EDGE_DEVIATION,
     ) -> None:
+        if not edge_deviation >= 0:
+            raise ValueError(f"edge_deviation must be >= 0 (m), got {edge_deviation}")
+        self.edge_deviation = float(edge_deviation)
         self.system = system
         self.metric = metric
         self.lower = system.lower if lower is None else np.asarray(lower, dtype=float)
@@ -123,7 +138,9 @@ class MotionSpace:
         self.steering = steering or getattr(self.estimator, "steering", "geodesic")
         if self.steering not in STEERINGS:
             raise ValueError(f"unknown steering {self.steering!r}: expected one of {STEERINGS}")
-        self.stats = {"line": 0} if self.steering == "line" else {"tabulated": 0, "solved": 0}
+        self.stats = {"line": 0}
+        if self.steering != "line":
+            self.stats = {"tabulated": 0, "solved": 0, "solved from table": 0}
 
     @property
     def metric_name(self) -> str:
@@ -165,10 +182,14 @@ class MotionSpace:
                 self.stats["solved"] += 1
             else:
                 self.stats["tabulated"] += 1
+        self._remember(key, edge)
+        return edge
+
+    def _remember(self, key: bytes, edge: Edge) -> None:
         self._memo[key] = edge
+        self._memo.move_to_end(key)
         if len(self._memo) > MEMO_SIZE:
             self._memo.popitem(last=False)
-        return edge
 
     def _line_edge(self, a: np.ndarray, b: np.ndarray) -> Edge:
         """The straight chart segment from ``a`` to ``b`` (angles the short way)."""
@@ -187,7 +208,23 @@ class MotionSpace:
         cumulative = self.cumulative_length(path)
         if cumulative[-1] > (1.0 + self.edge_tolerance) * estimate + 1e-6:
             return None
-        return Edge(path, cumulative)
+        return Edge(path, cumulative, tabulated=True)
+
+    def solve_edge(self, edge: Edge) -> Edge:
+        """The metric's geodesic between the ends of a tabulated ``edge``, warm-started from its
+        blended path (a few milliseconds); it replaces the blend in the memo. Planners call it
+        when a tabulated motion collides by less than :attr:`edge_deviation`: the blend strays
+        from the geodesic by up to a few centimetres where the corners of its table cell
+        disagree, more than the play of a tight passage. Edges that are not tabulated come back
+        unchanged."""
+        if not edge.tabulated:
+            return edge
+        a, b = edge.path[0], edge.path[-1]
+        result = self.metric.geodesic(a, b, guess=edge.path)
+        solved = Edge(result.path, self.cumulative_length(result.path), True, bool(result.success))
+        self.stats["solved from table"] += 1
+        self._remember(np.concatenate((a, b)).tobytes(), solved)
+        return solved
 
     def steer(self, a: np.ndarray, b: np.ndarray, step: float) -> Edge:
         """From ``a`` toward ``b`` along the geodesic, for at most ``step`` metric units."""
@@ -210,6 +247,7 @@ class MotionSpace:
             np.r_[edge.cumulative[: k + 1], length],
             reached=False,
             success=edge.success,
+            tabulated=edge.tabulated,
         )
 
     def split(self, edge: Edge, length: float) -> list[Edge]:
@@ -221,7 +259,7 @@ class MotionSpace:
             k = len(head.path) - 2  # rest.path[k] -> head.path[-1] is the cut step
             tail = np.vstack([head.path[-1], rest.path[k + 1 :]])
             cumulative = np.r_[length, rest.cumulative[k + 1 :]] - length
-            rest = Edge(tail, cumulative, edge.reached, edge.success)
+            rest = Edge(tail, cumulative, edge.reached, edge.success, edge.tabulated)
         out.append(rest)
         return out
 
