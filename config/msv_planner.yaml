@@ -20,6 +20,7 @@ msv_planner:
       max_nodes_limit: 200000    # largest tree size limit a goal may ask for (goals must set one)
       shortcut_attempts: 100     # shortcut attempts on each found plan (0: the tree's path as found)
       goal_memory: true          # RRT: each node steps toward the goal once (false: textbook RRT)
+      edge_deviation: 0.03       # m: a tabulated msv edge colliding by less is solved and re-checked
       # Scene-less goals only (a scene brings its own step size, goal bias and resolution):
       step_size:
         msv: 0.25                # m^2 of swept area per RRT extension (planar models)

@@ -212,6 +212,15 @@ SPECS: tuple[Spec, ...] = (
         "yet (false: the textbook RRT, which retries the nearest node). Every goal, scene or not.",
     ),
     Spec(
+        "planner.edge_deviation",
+        "float",
+        0.03,
+        "m: an MSV edge blended from the d' table that collides, but by less than this (its stray "
+        "from the solved geodesic), is solved warm-started (a few ms) and checked again, in [0, 1]; "
+        "0 refuses it at once. Every goal, scene or not.",
+        _between(0.0, 1.0),
+    ),
+    Spec(
         "planner.workspace",
         "float_list",
         [-5.0, -5.0, 5.0, 5.0],
@@ -305,6 +314,7 @@ class NodeParameters:
     planner_resolution: float
     planner_shortcut_attempts: int
     planner_goal_memory: bool
+    planner_edge_deviation: float
     planner_workspace: tuple[float, ...]
     planner_workspace_z: tuple[float, ...]
     planner_estimator_grid: str

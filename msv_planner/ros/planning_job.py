@@ -245,7 +245,9 @@ def run(
         status = PlanStatus.CANCELLED if should_stop() else PlanStatus.TIMEOUT
         elapsed = time.perf_counter() - started
         return PlanReport(status, 0, 0, elapsed, None, float("nan"), float("nan"))
-    space = job.scene.space(metric, estimator=estimate)
+    space = job.scene.space(
+        metric, estimator=estimate, edge_deviation=backend.params.planner_edge_deviation
+    )
     planner = job.scene.planner(
         metric,
         space=space,

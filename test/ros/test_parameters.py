@@ -40,6 +40,7 @@ def test_integers_are_accepted_for_floats():
         ("planner.estimator_grid", "fine", "must be one of"),
         ("markers.tree", 1, "expected bool"),
         ("planner.goal_memory", "yes", "expected bool"),
+        ("planner.edge_deviation", -0.01, "[0.0, 1.0]"),
         ("threads", 1, "[2, 64]"),
         ("no.such.parameter", 1, "unknown parameter"),
     ],

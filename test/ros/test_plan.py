@@ -33,9 +33,11 @@ def core_plan(scene_name: str, metric_name: str, seed: int, **overrides):
     scene = load_scene(scene_name, **overrides)
     metric = METRICS[metric_name](scene.system, **PLANNING_METRIC_OPTIONS[metric_name])
     estimator = make_estimator(scene.system, metric, grid=TableGrid.coarse(), progress=False)
-    shortcuts = NodeParameters.defaults().planner_shortcut_attempts  # as the node, by default
-    space = scene.space(metric, estimator=estimator)
-    planner = scene.planner(metric, space=space, shortcut_attempts=shortcuts)
+    defaults = NodeParameters.defaults()  # as the node, by default
+    space = scene.space(metric, estimator=estimator, edge_deviation=defaults.planner_edge_deviation)
+    planner = scene.planner(
+        metric, space=space, shortcut_attempts=defaults.planner_shortcut_attempts
+    )
     return planner.solve(scene.start, scene.goal, seed=seed, time_limit=120.0, max_nodes=20000)
 
 
