@@ -119,6 +119,7 @@ def test_goal_extension_log_observes_without_changing_the_run(tmp_path, capsys):
     tried, collided = int(row["goal_extensions"]), int(row["collided"])
     assert tried > 0 and 0 <= int(row["collided_facing_away"]) <= collided < tried
     assert int(row["retried"]) == 0  # goal memory: each node steps toward the goal once
+    assert int(row["collided_then_solved"]) == 0  # Riemannian edges are exact, never tabulated
     with pytest.raises(SystemExit):
         goal_extensions.main(["--scene", "arm_tight", "--seeds", "1", "--out", str(tmp_path)])
     assert "not an SE(2) body" in capsys.readouterr().err

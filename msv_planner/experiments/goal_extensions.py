@@ -8,9 +8,10 @@ With probability ``goal_bias`` the RRT steers from the node nearest to the goal 
 metric's distance) toward the goal. In a corridor narrower than the body is long, a node facing
 away from the goal cannot turn round, yet a distance that ignores obstacles may rank it nearest.
 This command counts, per metric, the goal extensions, those that collide, and those that collide
-from a node whose heading differs from the goal's by more than 90 degrees, and the steps retried
-from a node that already stepped toward the goal (none with goal memory, the planner's default;
-``--no-goal-memory`` is the textbook RRT). It changes nothing in the planner (each goal extension
+from a node whose heading differs from the goal's by more than 90 degrees, the steps retried from
+a node that already stepped toward the goal (none with goal memory, the planner's default;
+``--no-goal-memory`` is the textbook RRT), and the colliding tabulated steps that the planner then
+solved and checked again (``collided_then_solved``; counted among the collided). It changes nothing in the planner (each goal extension
 is checked once more, by the same checker). Writes ``summary.csv``.
 """
 
@@ -29,11 +30,14 @@ from msv_planner.systems import wrap_angle
 
 
 class GoalExtensionLog:
-    """A motion space that records every steer toward ``goal``: (start node, valid)."""
+    """A motion space that records every steer toward ``goal``: (start node, valid), and counts
+    the colliding tabulated steps toward the goal that the planner then solves (``solved``;
+    their validity is the planner's business, the log records the step as steered)."""
 
     def __init__(self, space: MotionSpace, checker, goal: np.ndarray) -> None:
         self._space, self._checker, self._goal = space, checker, goal
         self.extensions: list[tuple[np.ndarray, bool]] = []
+        self.solved = 0
 
     def __getattr__(self, name):
         return getattr(self._space, name)
@@ -45,10 +49,16 @@ class GoalExtensionLog:
             self.extensions.append((np.array(a), bool(valid)))
         return edge
 
+    def solve_edge(self, edge: Edge) -> Edge:
+        end = edge.path[-1] - self._goal
+        end[self._space.system.circular] = wrap_angle(end[self._space.system.circular])
+        self.solved += bool(edge.tabulated and np.allclose(end, 0.0, atol=1e-9))
+        return self._space.solve_edge(edge)
+
 
 def count(scene, runner: TrialRunner, metric: str, seeds: int, progress) -> dict:
     """Goal extensions of ``seeds`` RRT runs of ``scene`` under ``metric``."""
-    tried = failed = facing_away = retried = 0
+    tried = failed = facing_away = retried = solved = 0
     nodes = []
     logs: list[GoalExtensionLog] = []
 
@@ -59,6 +69,7 @@ def count(scene, runner: TrialRunner, metric: str, seeds: int, progress) -> dict
     for seed in range(seeds):
         nodes.append(runner.run(scene, metric, seed, observe=observe).report.nodes)
         log = logs[-1]
+        solved += log.solved
         seen: set[bytes] = set()
         for node, valid in log.extensions:
             tried += 1
@@ -78,6 +89,7 @@ def count(scene, runner: TrialRunner, metric: str, seeds: int, progress) -> dict
         "collided_facing_away": int(facing_away),
         "facing_away_share": round(facing_away / max(failed, 1), 3),
         "retried": int(retried),
+        "collided_then_solved": int(solved),
     }
 
 
