@@ -17,7 +17,7 @@ from msv_planner.metric.shooting_se3 import (
     se3_log,
 )
 from msv_planner.systems import load_system, planar_arm_urdf
-from msv_planner.systems.batched import link_twists_many, swept_volume_rates_many
+from msv_planner.systems.batched import link_twists_many
 from msv_planner.systems.symbolic import symbolic_link_twists, symbolic_swept_volume_rate
 from msv_planner.systems.urdf import arm_from_urdf
 
@@ -257,10 +257,12 @@ def test_batched_twists_and_f_match_pinocchio(name):
     system = load_system(name)
     q = np.array([system.random_configuration(RNG) for _ in range(40)])
     v = RNG.normal(size=(40, system.nv))
-    expected = np.array([system.link_twists(qi, vi) for qi, vi in zip(q, v)])
+    expected = np.array([system.link_twists(qi, vi) for qi, vi in zip(q, v)])  # Pinocchio, per row
     assert np.allclose(link_twists_many(system, q, v), expected, atol=1e-12)
-    rates = swept_volume_rates_many(system, q, v)
-    assert np.allclose(rates, system.swept_volume_rates(q, v), rtol=1e-12)
+    if system.planar:
+        expected = expected[..., [0, 1, 5]]
+    rates = sum(b.shape.swept_volume_rate(expected[:, i]) for i, b in enumerate(system.bodies))
+    assert np.allclose(system.swept_volume_rates(q, v), rates, rtol=1e-12)
     with pytest.raises(ValueError, match="expected q"):
         link_twists_many(system, q[:, :-1], v)
 

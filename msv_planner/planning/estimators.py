@@ -47,7 +47,6 @@ from msv_planner.planning.table import (
     periodic_axis,
 )
 from msv_planner.systems import KinematicSystem
-from msv_planner.systems.batched import swept_volume_rates_many
 
 LINE_ESTIMATE_STEPS = 2  # midpoint-rule steps of the straight-segment estimate (LineSweepEstimator)
 TABLE_FORMAT = 2  # bump when the stored arrays change (part of the cache key)
@@ -199,7 +198,7 @@ class LineSweepEstimator:
         fractions = (np.arange(steps) + 0.5) / steps
         midpoints = nodes[:, None, :] + fractions[None, :, None] * delta[:, None, :]
         rates = np.repeat(delta / steps, steps, axis=0)
-        values = swept_volume_rates_many(self.system, midpoints.reshape(-1, nodes.shape[1]), rates)
+        values = self.system.swept_volume_rates(midpoints.reshape(-1, nodes.shape[1]), rates)
         return values.reshape(len(nodes), steps).sum(axis=1)
 
 

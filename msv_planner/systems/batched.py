@@ -1,10 +1,10 @@
-"""Vectorised arm kinematics: link body twists and F for many ``(q, qdot)`` pairs at once.
+"""Vectorised arm kinematics: link body twists for many ``(q, qdot)`` pairs at once.
 
 The forward velocity recursion of :mod:`msv_planner.systems.symbolic` (the Pinocchio model's own
 ``jointPlacements``, ``parents`` and joint axes), written over NumPy arrays of ``N`` rows, so that F
 at thousands of configurations costs one pass over the joints instead of one Pinocchio call per
-row (``KinematicSystem.swept_volume_rates`` loops over rows). The planning layer's straight-line
-estimator for spatial arms uses it; a test checks it against Pinocchio. With ``pMi = M_j X_J(q_j)
+row: ``KinematicSystem.swept_volume_rates`` uses it for arms (``link_twists``, one row, stays on
+Pinocchio, and a test checks one against the other). With ``pMi = M_j X_J(q_j)
 = (R, t)`` the joint's placement in its parent's frame::
 
     omega_i = R^T omega_p + S_omega qdot_j
@@ -67,16 +67,3 @@ def link_twists_many(system: KinematicSystem, q: np.ndarray, v: np.ndarray) -> n
             lin = lin + np.outer(v[:, j - 1], axis)
         velocity.append((lin, w))
     return np.stack([np.hstack(velocity[b.joint_id]) for b in system.bodies], axis=1)
-
-
-def swept_volume_rates_many(system: KinematicSystem, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``F(q_k, v_k)`` for each row of an arm's ``q (N, nq)``, ``v (N, nv)``, shape ``(N,)``.
-
-    The same values as ``system.swept_volume_rates`` (up to rounding), without its per-row loop and
-    without its configuration checks (the caller passes configurations it made itself).
-    """
-    twists = link_twists_many(system, q, v)
-    if system.planar:
-        twists = twists[..., [0, 1, 5]]
-    moving = [(i, b) for i, b in enumerate(system.bodies) if b.joint_id > 0]  # the base sweeps 0
-    return sum(b.shape.swept_volume_rate(twists[:, i]) for i, b in moving)

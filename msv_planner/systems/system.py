@@ -279,17 +279,22 @@ class KinematicSystem:
         return float(self.swept_volume_rates(np.asarray(q)[None], np.asarray(v)[None])[0])
 
     def swept_volume_rates(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """F for a batch: ``q (N, nq)``, ``v (N, nv)`` -> ``(N,)``; one G call per body."""
+        """F for a batch: ``q (N, nq)``, ``v (N, nv)`` -> ``(N,)``; one G call per body (arms: link
+        twists from :func:`msv_planner.systems.batched.link_twists_many`, all rows at once)."""
         q, v = np.asarray(q, dtype=float), np.asarray(v, dtype=float)
         if q.ndim != 2 or v.shape != (len(q), self.nv):
             raise ValueError(
                 f"expected q (N, {self.nq}) and v (N, {self.nv}), got {q.shape}, {v.shape}"
             )
+        self.validate_configurations(q)
+        if not np.all(np.isfinite(v)):
+            raise ValueError("velocity contains NaN or inf")
         if self.is_rigid_body:  # left invariant: the body twist is the velocity itself
             twists = v[:, None, :]
-            self.validate_configurations(q)
-        else:
-            twists = np.array([self.link_twists(qi, vi) for qi, vi in zip(q, v)])
+        else:  # the joint recursion over all rows at once (checked against Pinocchio in tests)
+            from msv_planner.systems.batched import link_twists_many
+
+            twists = link_twists_many(self, q, v)
         if self.planar and twists.shape[-1] == 6:
             twists = twists[..., [0, 1, 5]]
         if not np.all(np.isfinite(twists)):
