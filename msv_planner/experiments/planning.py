@@ -34,7 +34,7 @@ from msv_planner.planning import (
     scene_names,
 )
 from msv_planner.planning.motion import world_vertices
-from msv_planner.planning.space import MotionSpace
+from msv_planner.planning.space import EDGE_DEVIATION, MotionSpace
 
 METRICS = ("msv", "riemannian")
 #: Shortcut attempts on each found path: nodes, RRT time (``time_s``) and the raw path's
@@ -88,7 +88,9 @@ class TrialRunner:
     """Runs queries, reusing one metric / motion space (and its d' table) per scene and metric.
 
     ``solve_edges`` makes every MSV edge a solved geodesic (no tabulated edges); ``goal_memory``
-    False runs the textbook RRT (see :class:`~msv_planner.planning.rrt.RRT`).
+    False runs the textbook RRT (see :class:`~msv_planner.planning.rrt.RRT`); ``edge_deviation``
+    (m) is the spaces' (see :class:`~msv_planner.planning.space.MotionSpace`; 0: a colliding
+    tabulated edge is never solved).
     """
 
     def __init__(
@@ -98,8 +100,10 @@ class TrialRunner:
         solve_edges: bool = False,
         shortcut_attempts: int = DEFAULT_SHORTCUTS,
         goal_memory: bool = True,
+        edge_deviation: float = EDGE_DEVIATION,
     ) -> None:
         self.time_limit, self.max_nodes = time_limit, max_nodes
+        self.edge_deviation = edge_deviation
         self.solve_edges = solve_edges
         self.shortcut_attempts = shortcut_attempts
         self.goal_memory = goal_memory
@@ -110,7 +114,9 @@ class TrialRunner:
         key = (scene.system.name, metric_name, solve_edges)
         if key not in self._spaces:
             metric = planning_metric(scene.system, metric_name)
-            self._spaces[key] = scene.space(metric, tabulated_edges=not solve_edges)
+            self._spaces[key] = scene.space(
+                metric, tabulated_edges=not solve_edges, edge_deviation=self.edge_deviation
+            )
         space = self._spaces[key]
         lower, upper = scene.sampling_box()  # same system, maybe another workspace
         space.lower, space.upper = lower, upper
@@ -380,6 +386,12 @@ def main(argv: list[str] | None = None) -> None:
         action="store_true",
         help="textbook RRT: retry the goal from the nearest node even after its step collided",
     )
+    parser.add_argument(
+        "--edge-deviation",
+        type=float,
+        default=EDGE_DEVIATION,
+        help="m: colliding tabulated MSV edges within this are solved (0: never)",
+    )
     parser.add_argument("--out", type=Path, default=Path("results/planning"))
     parser.add_argument("--calibrate", action="store_true", help="print step reaches and exit")
     parser.add_argument(
@@ -403,6 +415,7 @@ def main(argv: list[str] | None = None) -> None:
         args.solve_edges,
         args.shortcuts,
         goal_memory=not args.no_goal_memory,
+        edge_deviation=args.edge_deviation,
     )
     if args.calibrate:
         calibrate(scenes, runner)
