@@ -200,15 +200,15 @@ def test_solve_edge_replaces_a_tabulated_edge_by_the_solved_geodesic(
     blend = space.edge(a, b)
     assert blend.tabulated and space.truncate(blend, 0.3).tabulated
     assert all(piece.tabulated for piece in space.split(blend, 0.3))
-    solved = space.solve_edge(blend)
+    solved = space.solve_edge(a, b)
     assert not solved.tabulated and solved.success and space.stats["solved from table"] == 1
     assert np.allclose(solved.path[0], a) and np.allclose(solved.path[-1], blend.path[-1])
     assert solved.length <= blend.length + 1e-9
     assert solved.length == pytest.approx(msv.dist(a, b), rel=0.02)
-    assert space.edge(a, b) is solved and space.solve_edge(solved) is solved
+    assert space.edge(a, b) is solved and space.solve_edge(a, b) is solved
     riemannian = load_scene("random_boxes").space(planning_metric(arrowhead, "riemannian"))
     line = riemannian.edge(a, b)
-    assert not line.tabulated and riemannian.solve_edge(line) is line
+    assert not line.tabulated and riemannian.solve_edge(a, b) is line
     with pytest.raises(ValueError, match="edge_deviation"):
         load_scene("random_boxes").space(msv, estimator=table_estimator, edge_deviation=-1.0)
 

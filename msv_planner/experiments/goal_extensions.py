@@ -49,11 +49,9 @@ class GoalExtensionLog:
             self.extensions.append((np.array(a), bool(valid)))
         return edge
 
-    def solve_edge(self, edge: Edge) -> Edge:
-        end = edge.path[-1] - self._goal
-        end[self._space.system.circular] = wrap_angle(end[self._space.system.circular])
-        self.solved += bool(edge.tabulated and np.allclose(end, 0.0, atol=1e-9))
-        return self._space.solve_edge(edge)
+    def solve_edge(self, a: np.ndarray, b: np.ndarray) -> Edge:
+        self.solved += bool(np.array_equal(b, self._goal) and self._space.edge(a, b).tabulated)
+        return self._space.solve_edge(a, b)
 
 
 def count(scene, runner: TrialRunner, metric: str, seeds: int, progress) -> dict:

@@ -4,8 +4,9 @@ The planner only calls the space (``sample``, ``steer``, ``edge``, ``split``, ``
 nearest neighbours) and the validity checker (``explain(q)``, ``motion_valid(path)``,
 ``motion_valid_within(path, tolerance)``), so the same code plans with the MSV metric or with the
 Riemannian one. An edge the space only tabulated (an approximate geodesic) that collides, but by
-less than the space's ``edge_deviation``, is solved once and checked again before it is refused. As OMPL's ``solve(ptc)``, :meth:`RRT.solve` returns a
-report whose status says how it ended; only misuse (a bad start or goal) raises ``ValueError``.
+less than the space's ``edge_deviation``, is solved once and checked again before it is refused.
+As OMPL's ``solve(ptc)``, :meth:`RRT.solve` returns a report whose status says how it ended; only
+misuse (a bad start or goal) raises ``ValueError``.
 """
 
 from __future__ import annotations
@@ -259,9 +260,7 @@ class RRT:
             if status is not None:
                 return None, status
             if not self.checker.motion_valid(piece.path):
-                edge = (
-                    None if solved else self._solved(self.space.edge(other.node(i), target), piece)
-                )
+                edge = None if solved else self._solved(other.node(i), target, piece)
                 if edge is None:
                     return None, None
                 pieces, solved = self.space.split(edge, self.step_size), True
@@ -287,7 +286,7 @@ class RRT:
         if len(step.path) < 2:
             return None, step.reached
         if not self.checker.motion_valid(step.path):
-            solved = self._solved(self.space.edge(tree.node(i), target), step)
+            solved = self._solved(tree.node(i), target, step)
             if solved is None:
                 return None, step.reached
             step = self.space.truncate(solved, self.step_size)
@@ -297,15 +296,15 @@ class RRT:
         self._track(tree, new)
         return new, step.reached
 
-    def _solved(self, edge: Edge, failed: Edge) -> Edge | None:
-        """The solved geodesic in place of a tabulated ``edge`` whose piece ``failed`` collided,
-        when it collided by less than the space's ``edge_deviation`` (the solved path may then
-        pass); None otherwise, or when the edge is not tabulated."""
-        if not edge.tabulated:
+    def _solved(self, a: np.ndarray, b: np.ndarray, failed: Edge) -> Edge | None:
+        """The solved geodesic ``a -> b`` in place of the tabulated edge whose piece ``failed``
+        collided, when it collided by less than the space's ``edge_deviation`` (the solved path
+        may then pass); None otherwise, or when the edge is not tabulated."""
+        if not self.space.edge(a, b).tabulated:
             return None
         if not self.checker.motion_valid_within(failed.path, self.space.edge_deviation):
             return None
-        return self.space.solve_edge(edge)
+        return self.space.solve_edge(a, b)
 
     def _track(self, tree: _GrowingTree, new: int) -> None:
         """Keep the best estimated distance from the start tree to the goal."""

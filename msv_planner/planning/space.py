@@ -210,16 +210,16 @@ class MotionSpace:
             return None
         return Edge(path, cumulative, tabulated=True)
 
-    def solve_edge(self, edge: Edge) -> Edge:
-        """The metric's geodesic between the ends of a tabulated ``edge``, warm-started from its
-        blended path (a few milliseconds); it replaces the blend in the memo. Planners call it
-        when a tabulated motion collides by less than :attr:`edge_deviation`: the blend strays
-        from the geodesic by up to a few centimetres where the corners of its table cell
-        disagree, more than the play of a tight passage. Edges that are not tabulated come back
-        unchanged."""
+    def solve_edge(self, a: np.ndarray, b: np.ndarray) -> Edge:
+        """The metric's geodesic from ``a`` to ``b``, warm-started from the tabulated
+        ``edge(a, b)`` (a few milliseconds), which it then replaces in the memo; ``edge(a, b)``
+        itself when that is not tabulated. Planners call it when a tabulated motion collides by
+        less than :attr:`edge_deviation`: the blend strays from the geodesic by up to a few
+        centimetres where the corners of its table cell disagree, more than the play of a tight
+        passage."""
+        edge = self.edge(a, b)
         if not edge.tabulated:
             return edge
-        a, b = edge.path[0], edge.path[-1]
         result = self.metric.geodesic(a, b, guess=edge.path)
         solved = Edge(result.path, self.cumulative_length(result.path), True, bool(result.success))
         self.stats["solved from table"] += 1
