@@ -80,6 +80,7 @@ class Trial:
             "shortcut_s": round(r.shortcut_time, 4),
             "edges_tabulated": self.edges.get("tabulated", 0),
             "edges_solved": self.edges.get("solved", 0),
+            "edges_solved_from_table": self.edges.get("solved from table", 0),
             "edges_line": self.edges.get("line", 0),
         }
 
