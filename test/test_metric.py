@@ -136,8 +136,12 @@ def test_a_warm_started_geodesic_keeps_the_ends_and_lift_of_its_guess(name):
         if winding == 0:
             assert warm.length == pytest.approx(cold.length, rel=0.01)
             assert warm.iterations < cold.iterations
+    turned = guess + np.where(circular, 2 * np.pi, 0.0)  # the same path, angles a turn up
+    assert msv.geodesic(a, b, guess=turned).length == pytest.approx(warm.length, rel=1e-9)
     with pytest.raises(ValueError, match="guess must be a path"):
         msv.geodesic(a, b, guess=a)
+    with pytest.raises(ValueError, match="guess must start at the start"):
+        msv.geodesic(a, b, guess=guess + 0.1)
 
 
 def test_warm_starts_are_refused_in_se3():

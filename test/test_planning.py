@@ -279,6 +279,56 @@ def test_a_tabulated_step_that_nearly_passes_is_solved_and_then_passes(cache):
             assert report.nodes > 2 and space.stats["solved from table"] == 0
 
 
+class SolveLog:
+    """A motion space that records the ends of every ``solve_edge`` call."""
+
+    def __init__(self, space) -> None:
+        self._space, self.calls = space, []
+
+    def __getattr__(self, name):
+        return getattr(self._space, name)
+
+    def solve_edge(self, a, b):
+        self.calls.append((np.array(a), np.array(b)))
+        return self._space.solve_edge(a, b)
+
+
+def test_rrt_connect_solves_a_near_miss_connection_and_its_path_is_collision_free(cache):
+    """RRT-Connect solves tabulated connections too: some solve_edge call ends at a node of a
+    tree (a connection target, where extensions end at samples); the path is still checked."""
+    scene = load_scene("narrow_passage")
+    metric = planning_metric(scene.system, "msv")
+    estimator = make_estimator(scene.system, metric, TableGrid.coarse(), cache, progress=False)
+    space = SolveLog(scene.space(metric, estimator=estimator, edge_deviation=0.1))
+    report = RRT(space, scene.checker(), step_size=0.3, connect=True).solve(
+        scene.start, scene.goal, seed=0, max_nodes=600, time_limit=60
+    )
+    assert report.solved, report.message
+    nodes = np.vstack([tree.nodes for tree in report.trees])
+    assert any((nodes == b).all(axis=1).any() for _, b in space.calls)
+    assert_ends(scene, report.path)
+    assert_collision_free(scene, report.path)
+
+
+def test_goal_extension_log_counts_solved_goal_steps_without_changing_the_run(cache):
+    """The tunnel translation of the test above, under the goal-extension log: the one refused
+    tabulated goal step is counted as solved, and the run is the one without the log."""
+    scene = load_scene("narrow_passage", tunnel_width=0.68)
+    metric = planning_metric(scene.system, "msv")
+    estimator = make_estimator(scene.system, metric, TableGrid.coarse(), cache, progress=False)
+    a, b = np.array([-0.9, 0.165, 0.3367]), np.array([0.9, 0.165, 0.3367])
+    checker = scene.checker()
+    space = scene.space(metric, estimator=estimator, edge_deviation=0.1)
+    log = GoalExtensionLog(space, checker, b)
+    reports = [
+        RRT(s, checker, step_size=10.0, goal_bias=1.0).solve(a, b, max_nodes=60, time_limit=30)
+        for s in (log, space)
+    ]
+    assert log.solved == 1 and log.extensions and not log.extensions[0][1]
+    assert reports[0].nodes == reports[1].nodes == 2
+    assert np.array_equal(reports[0].path, reports[1].path)
+
+
 def test_nearest_passes_over_excluded_nodes_and_checks_the_mask(riemannian_space, wide):
     index = riemannian_space.nearest_neighbors()
     for q in ([-2.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]):

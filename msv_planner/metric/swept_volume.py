@@ -180,9 +180,15 @@ class SweptVolumeMetric:
         """The candidate of a user-supplied path from ``a`` (chart form, its own lift)."""
         if self.system.kind == "se3":
             raise NotImplementedError("warm-started geodesics handle SE(2) and arms, not SE(3)")
-        guess = np.asarray(guess, dtype=float)
+        guess = np.array(guess, dtype=float)
         if guess.ndim != 2 or guess.shape[1] != self.system.nq or len(guess) < 2:
             raise ValueError(f"guess must be a path (K >= 2, {self.system.nq}), got {guess.shape}")
+        circular = self.system.circular
+        offset = guess[0] - a
+        turns = np.where(circular, np.rint(offset / (2 * np.pi)), 0.0)
+        if not np.allclose(offset - 2 * np.pi * turns, 0.0, atol=1e-9):
+            raise ValueError(f"guess must start at the start {a} (up to 2 pi), not at {guess[0]}")
+        guess -= 2 * np.pi * turns  # the same path, starting at a itself
         if self.system.kind == "se2":
             c, s = np.cos(a[2]), np.sin(a[2])
             d = guess[:, :2] - a[:2]
@@ -190,8 +196,7 @@ class SweptVolumeMetric:
                 [c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], guess[:, 2] - a[2]]
             )
         else:
-            chart = guess - guess[0] + start
-        circular = self.system.circular
+            chart = guess
         lifted = goal.copy()
         lifted[circular] += 2 * np.pi * np.rint((chart[-1] - goal)[circular] / (2 * np.pi))
         chart[0], chart[-1] = start, lifted

@@ -152,7 +152,8 @@ class RRT:
     ----------
     space : MotionSpace
     checker : ValidityChecker
-        ``explain(q) -> str | None`` (why ``q`` is invalid) and ``motion_valid(path) -> bool``.
+        ``explain(q) -> str | None`` (why ``q`` is invalid), ``motion_valid(path) -> bool`` and
+        ``motion_valid_within(path, tolerance) -> bool`` (obstacles shrunk by ``tolerance`` m).
     step_size : float
         Longest edge, in the metric's units (m^2 of swept area for MSV on planar systems).
     goal_bias : float
@@ -213,6 +214,7 @@ class RRT:
         best_distance_to_goal)`` is called at most every ``progress_period`` seconds.
         """
         start, goal = self._check_endpoints(start, goal)
+        self.space.clear()  # a query never reuses edges solved for an earlier one
         self._clock = _Clock(time_limit, max_nodes, should_stop, progress, progress_period)
         self._rng = np.random.default_rng(seed)
         self._goal = goal
@@ -297,12 +299,13 @@ class RRT:
         return new, step.reached
 
     def _solved(self, a: np.ndarray, b: np.ndarray, failed: Edge) -> Edge | None:
-        """The solved geodesic ``a -> b`` in place of the tabulated edge whose piece ``failed``
-        collided, when it collided by less than the space's ``edge_deviation`` (the solved path
-        may then pass); None otherwise, or when the edge is not tabulated."""
-        if not self.space.edge(a, b).tabulated:
+        """The solved geodesic ``a -> b`` in place of the tabulated step ``failed`` that collided,
+        when it collided by less than the space's ``edge_deviation`` (the solved path may then
+        pass); None otherwise, when ``failed`` is not tabulated, or when the deviation is 0."""
+        deviation = self.space.edge_deviation
+        if not failed.tabulated or deviation <= 0:
             return None
-        if not self.checker.motion_valid_within(failed.path, self.space.edge_deviation):
+        if not self.checker.motion_valid_within(failed.path, deviation):
             return None
         return self.space.solve_edge(a, b)
 
