@@ -11,8 +11,9 @@ This command counts, per metric, the goal extensions, those that collide, and th
 from a node whose heading differs from the goal's by more than 90 degrees, the steps retried from
 a node that already stepped toward the goal (none with goal memory, the planner's default;
 ``--no-goal-memory`` is the textbook RRT), and the colliding tabulated steps that the planner then
-solved and checked again (``collided_then_solved``; counted among the collided). It changes nothing in the planner (each goal extension
-is checked once more, by the same checker). Writes ``summary.csv``.
+solved and checked again (``collided_then_solved``; counted among the collided). It changes
+nothing in the planner (each goal extension is checked once more, by the same checker). Writes
+``summary.csv``.
 """
 
 from __future__ import annotations

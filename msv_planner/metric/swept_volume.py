@@ -201,7 +201,8 @@ class SweptVolumeMetric:
         lifted[circular] += 2 * np.pi * np.rint((chart[-1] - goal)[circular] / (2 * np.pi))
         chart[0], chart[-1] = start, lifted
         scale = self._reference_speed(self._chart_line(start, lifted, screen_steps))
-        return [self._action(chart), chart, "warm start", 0, "warm start", lifted, scale]
+        # action: filled in once the candidate is solved (a single candidate is never ranked)
+        return [np.inf, chart, "warm start", 0, "warm start", lifted, scale]
 
     def _chart_endpoints(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Endpoints in the shooting chart; rigid bodies are moved to ``e -> a^-1 b``."""

@@ -297,8 +297,6 @@ class KinematicSystem:
             twists = link_twists_many(self, q, v)
         if self.planar and twists.shape[-1] == 6:
             twists = twists[..., [0, 1, 5]]
-        if not np.all(np.isfinite(twists)):
-            raise ValueError("velocity contains NaN or inf")
         return sum(b.shape.swept_volume_rate(twists[:, i]) for i, b in enumerate(self.bodies))
 
     @property
