@@ -24,12 +24,14 @@ from msv_planner.systems.urdf import arm_from_urdf
 RNG = np.random.default_rng(17)
 
 
-def _action(system, path):
-    """Midpoint action recomputed step by step from the system's own Lie group operations and F."""
+def _action(system, path, substeps=1):
+    """Action recomputed step by step from the system's own Lie group operations and F: each step
+    cut into ``substeps`` pieces, midpoint rule (exact for free bodies, F being constant)."""
     total = 0.0
     for q0, q1 in zip(path[:-1], path[1:]):
         w = system.difference(q0, q1)
-        total += system.swept_volume_rate(system.integrate(q0, w / 2), w)
+        for t in (np.arange(substeps) + 0.5) / substeps:
+            total += system.swept_volume_rate(system.integrate(q0, t * w), w) / substeps
     return total
 
 
@@ -138,7 +140,10 @@ def test_the_long_way_round_is_a_candidate_and_solvable(rod3d):
     b = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, np.sin(np.radians(85)), np.cos(np.radians(85))]
     msv = SweptVolumeMetric(rod3d, steps=12)
     result = msv.geodesic(a, b)
-    assert len(result.candidates) == 2 * (1 + msv.perturbations)  # two lifts, three guesses each
+    names = [name for name, _ in result.candidates]  # two lifts, the same guesses for each
+    half = len(names) // 2
+    assert len(names) == 2 * half and names[:half] == names[half:]
+    assert "straight line" in names and "perturbation 2" in names
     assert _turned(rod3d, result.path) < np.pi
     # The straight turn about z is optimal here; the smoothed problem lands within 1e-3 of it (|f|
     # is smoothed at eps = 1e-3 s_ref and the top and bottom faces sit exactly at f = 0).
@@ -246,9 +251,11 @@ def test_ur5_geodesic_ends_exactly_and_its_length_is_its_action(ur5):
     metric = SweptVolumeMetric(ur5, steps=8)
     result = metric.geodesic(a, b)
     assert result.success, result.status
-    assert len(result.candidates) == 1 + metric.perturbations
+    names = [name for name, _ in result.candidates]  # one lift: every guess once
+    assert len(names) == len(set(names)) and "straight line" in names
     assert np.array_equal(result.path[0], a) and np.array_equal(result.path[-1], b)
-    assert result.length == pytest.approx(_action(ur5, result.path), rel=1e-12)
+    # the Gauss-Legendre rule of each step against a fine subdivision of it (0.1 %)
+    assert result.length == pytest.approx(_action(ur5, result.path, substeps=32), rel=1e-3)
     assert result.length <= RiemannianMetric(ur5, steps=8).geodesic(a, b).length * (1 + 1e-9)
 
 

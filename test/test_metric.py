@@ -41,18 +41,22 @@ def test_paths_start_and_end_at_the_requested_configurations(pairs):
         assert np.all(np.abs(np.diff(forward.path[:, system.circular], axis=0)) < np.pi)
 
 
+def _fine_action(system, path, substeps=64):
+    """The action of a path with each step subdivided along the chart geodesic (midpoint rule on
+    ``substeps`` pieces): an independent reference for the length."""
+    total = 0.0
+    for q0, q1 in zip(path, path[1:]):
+        w = system.difference(q0, q1)
+        for t in (np.arange(substeps) + 0.5) / substeps:
+            total += system.swept_volume_rate(system.integrate(q0, t * w), w) / substeps
+    return total
+
+
 def test_length_is_the_exact_action_of_the_returned_path(pairs):
     system, results = pairs
     for _, _, forward, _ in results:
-        recomputed = sum(
-            system.swept_volume_rate(system.integrate(q, w / 2), w)
-            for q, w in (
-                (q0, system.difference(q0, q1)) for q0, q1 in zip(forward.path, forward.path[1:])
-            )
-        )
-        # 1e-9: the length uses the closed-form SE(2) log (round trip Exp(Log) within 1e-15);
-        # Pinocchio's, used here, is off by up to ~3e-10 at small turns.
-        assert forward.length == pytest.approx(recomputed, rel=1e-9)
+        # arms: the Gauss-Legendre rule of each step against a fine subdivision (0.1 %)
+        assert forward.length == pytest.approx(_fine_action(system, forward.path), rel=1e-3)
 
 
 def test_distance_is_symmetric_within_one_percent(pairs):
@@ -181,14 +185,17 @@ def test_bad_metric_and_quaternion_are_named():
         RiemannianMetric(load_system("rod3d")).dist([0, 0, 0, 0, 0, 0, 2], [0, 0, 0, 0, 0, 0, 1])
 
 
-def test_non_convergence_is_reported_not_hidden(monkeypatch):
-    from msv_planner.metric import shooting
+@pytest.mark.parametrize("solver", ["newton", "ipopt"])
+def test_non_convergence_is_reported_not_hidden(monkeypatch, solver):
+    from msv_planner.metric import shooting, swept_volume
 
     monkeypatch.setitem(shooting.IPOPT_OPTIONS, "ipopt.max_iter", 1)
-    msv = SweptVolumeMetric(load_system("arrowhead"))
+    monkeypatch.setattr(swept_volume, "NEWTON_REFINE", ((1e-2, 1e-4, 1, 1e-30),))
+    msv = SweptVolumeMetric(load_system("arrowhead"), solver=solver)
     result = msv.geodesic([0.0, 0.0, 0.0], [1.0, 0.5, 2.5])
     assert not result.success
     assert result.status not in shooting.CONVERGED
+    assert np.isnan(msv.dist_many([0.0, 0.0, 0.0], [[1.0, 0.5, 2.5]])[0])
     with pytest.raises(RuntimeError, match="did not converge"):
         msv.dist([0.0, 0.0, 0.0], [1.0, 0.5, 2.5])
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,25 +19,47 @@ def step_twists(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
     return system.difference_many(path[:-1], path[1:])
 
 
-def step_swept_volumes(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
-    """Exact swept volume ``F(q_{k+1/2}, w_k)`` of each step of a path ``(M+1, nq)``, ``(M,)``.
+#: Gauss-Legendre points per arm step: F varies along a joint segment (free bodies: constant).
+ARM_QUADRATURE = 3
 
-    ``F`` is the exact (non-smoothed) operator; it is evaluated at the step's midpoint
-    ``q_{k+1/2} = Exp_{q_k}(w_k / 2)``, a second-order rule (the paper's left node is first order and
-    under-estimates the swept volume of arms by up to ~2 % at M = 32). For free bodies F does not
-    depend on the configuration and both rules coincide.
+
+def gauss_legendre(points: int = ARM_QUADRATURE) -> tuple[np.ndarray, np.ndarray]:
+    """Nodes in ``[0, 1]`` and weights (summing to 1) of the ``points``-point Gauss-Legendre rule."""
+    nodes, weights = np.polynomial.legendre.leggauss(points)
+    return (nodes + 1.0) / 2.0, weights / 2.0
+
+
+def step_swept_volumes(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
+    """Swept volume ``int_0^1 F(q_k(t), w_k) dt`` of each step of a path ``(M+1, nq)``, ``(M,)``.
+
+    A step is the geodesic of the chart between consecutive nodes: ``q_k(t) = Exp_{q_k}(t w_k)``.
+    Free bodies: F is left invariant, so constant along the step and the value is exact. Arms: the
+    joint segment is integrated with the :data:`ARM_QUADRATURE`-point Gauss-Legendre rule (the
+    midpoint rule, second order too, understates the action of arm paths by up to 4 % at M = 20
+    and the optimiser exploits it; the Gauss rule is within 0.1 % of the exact action of the path).
     """
     path = np.asarray(path, dtype=float)
     if path.ndim != 2 or len(path) < 2:
         raise ValueError(f"a path needs shape (M+1, nq) with M >= 1, got {path.shape}")
-    twists = step_twists(system, path)
-    midpoints = system.integrate_many(path[:-1], 0.5 * twists)
-    return system.swept_volume_rates(midpoints, twists)
+    return segment_swept_volumes(system, path[:-1], path[1:])
+
+
+def segment_swept_volumes(system: KinematicSystem, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+    """:func:`step_swept_volumes` of independent steps ``q0[i] -> q1[i]`` ``(N, nq)``, ``(N,)``."""
+    twists = system.difference_many(q0, q1)
+    q0 = np.broadcast_to(np.atleast_2d(np.asarray(q0, dtype=float)), (len(twists), system.nq))
+    if system.is_rigid_body:
+        return system.swept_volume_rates(q0, twists)
+    nodes, weights = gauss_legendre()
+    total = np.zeros(len(twists))
+    for t, weight in zip(nodes, weights):
+        total += weight * system.swept_volume_rates(system.integrate_many(q0, t * twists), twists)
+    return total
 
 
 def path_swept_volume(system: KinematicSystem, path: np.ndarray) -> float:
-    """Exact discrete action ``sum_k F(q_{k+1/2}, w_k)`` of a path ``(M+1, nq)`` (m^2 or m^3); see
-    :func:`step_swept_volumes`."""
+    """The action ``sum_k int F`` of a path ``(M+1, nq)`` (m^2 or m^3): its flux-based swept volume
+    V' (section II-B), exact for free bodies; see :func:`step_swept_volumes`."""
     return float(step_swept_volumes(system, path).sum())
 
 
@@ -63,10 +86,10 @@ class GeodesicResult:
         Name of the candidate (lift and guess) the path came from; ``candidates`` lists every
         candidate's name and action.
     lower_bound, upper_bound : float or None
-        Rigid bodies: ``V(B_a ∪ B_b) - V(B)`` (SE(2), exact with shapely; ``None`` in SE(3), where
-        :func:`msv_planner.metric.bounds.union_lower_bound_3d` gives a Monte Carlo bound with its
-        error, about 0.2 s per pair) and the swept volume of the Riemannian straight line.
-        ``None`` for arms.
+        Certified bounds on d' (computed on first access): the swept volume of each body's
+        union of its two placements (:func:`msv_planner.metric.bounds.lower_bound`; Monte Carlo
+        with a 3-sigma confidence limit in 3D) and the swept volume of the Riemannian straight line.
+        ``None`` where a metric gives none.
     """
 
     path: np.ndarray
@@ -78,5 +101,24 @@ class GeodesicResult:
     solve_time: float = 0.0
     initial_guess: str = "straight line"
     candidates: list[tuple[str, float]] = field(default_factory=list)
-    lower_bound: float | None = None
-    upper_bound: float | None = None
+    bounds: Callable[[], tuple[float | None, float | None]] | None = field(
+        default=None, repr=False, compare=False
+    )
+    _bounds: tuple[float | None, float | None] | None = field(
+        default=None, init=False, repr=False, compare=False
+    )
+
+    def _bound_values(self) -> tuple[float | None, float | None]:
+        if self._bounds is None:
+            self._bounds = self.bounds() if self.bounds is not None else (None, None)
+        return self._bounds
+
+    @property
+    def lower_bound(self) -> float | None:
+        """A lower bound on d' (m^2 or m^3), or None."""
+        return self._bound_values()[0]
+
+    @property
+    def upper_bound(self) -> float | None:
+        """An upper bound on d' (m^2 or m^3): the straight line's swept volume, or None."""
+        return self._bound_values()[1]

@@ -74,10 +74,14 @@ def union_lower_bound_3d(
     samples = int(samples)
     a = system.validate_configuration(a, "start")
     b = system.validate_configuration(b, "goal")
-    shape = system.bodies[0].shape
+    relative = pin.XYZQUATToSE3(a).actInv(pin.XYZQUATToSE3(b))  # B_b in the frame of B_a
+    return _polyhedron_union_bound(system.bodies[0].shape, relative, samples, seed)
+
+
+def _polyhedron_union_bound(shape, relative: pin.SE3, samples: int, seed: int) -> UnionBound3D:
+    """:func:`union_lower_bound_3d` of one polyhedron and the placement of its second copy."""
     volume = float(shape.volume)
     vertices = np.asarray(shape.vertices, dtype=float)
-    relative = pin.XYZQUATToSE3(a).actInv(pin.XYZQUATToSE3(b))  # B_b in the frame of B_a
     centre = 0.5 * (vertices.min(axis=0) + vertices.max(axis=0))
     radius = float(np.linalg.norm(vertices - centre, axis=1).max())
     if np.linalg.norm(relative.act(centre) - centre) > 2 * radius:
@@ -89,6 +93,40 @@ def union_lower_bound_3d(
     error = volume * np.sqrt(outside * (1.0 - outside) / samples)
     bound = volume * _wilson_lower(outside, samples)
     return UnionBound3D(volume * outside, float(error), float(bound), samples)
+
+
+def lower_bound(
+    system: KinematicSystem, a: np.ndarray, b: np.ndarray, samples: int = 2000
+) -> float:
+    """A lower bound on ``d'(a, b)`` for any system: ``sum_i V(B_i(a) ∪ B_i(b)) - V(B_i)``.
+
+    Every link must move from its placement at ``a`` to its placement at ``b``, so it sweeps at
+    least the part of ``B_i(b)`` outside ``B_i(a)``, and F sums the links' rates (eq. fin).
+    Planar systems: exact polygon unions (shapely). 3D: each link's Monte Carlo estimate with
+    ``samples`` points and its 3-sigma Wilson lower limit (:func:`union_lower_bound_3d`).
+    """
+    a = system.validate_configuration(a, "start")
+    b = system.validate_configuration(b, "goal")
+    if system.kind == "se2":
+        return union_lower_bound(system, a, b)
+    if system.kind == "se3":
+        return union_lower_bound_3d(system, a, b, samples=samples).bound
+    placements = []
+    for q in (a, b):
+        data = system.data()
+        pin.forwardKinematics(system.model, data, system.to_pinocchio(q))
+        placements.append([data.oMi[body.joint_id].copy() for body in system.bodies])
+    total = 0.0
+    for body, at_a, at_b in zip(system.bodies, *placements):
+        if system.planar:
+            polygons = [
+                shapely.Polygon(body.shape.vertices @ m.rotation[:2, :2].T + m.translation[:2])
+                for m in (at_a, at_b)
+            ]
+            total += max(polygons[0].union(polygons[1]).area - body.shape.area, 0.0)
+        else:
+            total += _polyhedron_union_bound(body.shape, at_a.actInv(at_b), samples, 0).bound
+    return total
 
 
 def _uniform_in(shape, vertices: np.ndarray, count: int, rng: np.random.Generator) -> np.ndarray:

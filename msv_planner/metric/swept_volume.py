@@ -2,8 +2,18 @@
 
 ``d'(a, b)`` is the least flux-based swept volume of a path from ``a`` to ``b``. It is computed as the
 minimum, over *lifts* of the goal (winding choices of each circular coordinate) and over initial
-guesses (the Riemannian straight line plus smooth perturbations), of the exact action of IPOPT's
-solution of the eliminated multiple-shooting problem (``shooting.py``).
+guesses, of the exact action of a solution of the eliminated multiple-shooting problem.
+
+Two solvers (``solver=``):
+
+- ``"newton"`` (default): the batched damped-Newton solver of :mod:`msv_planner.metric.newton`
+  (block-tridiagonal Hessian, compiled C), with the structured guesses of
+  :mod:`msv_planner.metric.guesses` (heading bumps, turnpikes, folded arms) besides the straight line
+  and random perturbations. Every (lift, guess) candidate of every pair of a batch is screened in
+  one call on a coarse problem (``SCREENING_STEPS``) with the first two continuation stages; then
+  the best candidate *of each lift* and the ``refine`` best overall are resampled to M and solved
+  through the continuation down to ``eps = 1e-6 s_ref`` (no smoothing floor), in a second call.
+- ``"ipopt"``: the reference backend (``shooting.py``, ``shooting_se3.py``), described below.
 
 Defaults and why:
 - ``steps = 20``: the midpoint action converges at second order; M = 20 is within ~0.3 % of M = 64
@@ -28,22 +38,35 @@ from __future__ import annotations
 
 import itertools
 import time
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
-import pinocchio as pin
 
 from msv_planner.metric import shooting_se3
-from msv_planner.metric.action import GeodesicResult, path_swept_volume
-from msv_planner.metric.bounds import union_lower_bound
+from msv_planner.metric.action import GeodesicResult, path_swept_volume, segment_swept_volumes
+from msv_planner.metric.bounds import lower_bound
+from msv_planner.metric.guesses import initial_guesses
 from msv_planner.metric.riemannian import _check_steps, coordinate_difference, straight_line
 from msv_planner.metric.shooting import CONVERGED, ShootingProblem
-from msv_planner.systems import KinematicSystem
+from msv_planner.systems import KinematicSystem, wrap_angle
 
 SMOOTHING_SCHEDULE = ((1e-1, 1e-2), (1e-2, 1e-4), (1e-3, 0.0))  # (eps / s_ref, reg)
 MAX_SCREENED_LIFTS = 8  # more lifts than this are pre-ranked by their straight line's sweep
 SCREENING_STEPS = 6  # M of the coarse problem on which every (lift, guess) pair is screened
 WARM_START_STAGES = 2  # continuation stages run from a supplied guess (the sharper ones)
+SOLVERS = ("newton", "ipopt")
+# Newton continuation stages: (eps / s_ref, reg, max iterations, tolerance on the Newton decrement / J)
+NEWTON_SCREEN = ((1e-1, 1e-2, 30, 1e-6), (1e-2, 1e-4, 30, 1e-6))
+NEWTON_REFINE = (
+    (1e-2, 1e-4, 40, 1e-6),
+    (1e-3, 0.0, 40, 1e-7),
+    (1e-4, 0.0, 40, 1e-8),
+    (1e-6, 0.0, 60, 1e-10),
+)
+NEWTON_WARM = NEWTON_REFINE[1:]  # from a supplied guess (or a coarser M of steps="auto")
+NEWTON_SCREENING_STEPS = 8
+AUTO_STEPS = (10, 20, 40, 80, 160)  # M tried in turn by steps="auto"
+AUTO_TOLERANCE = 1e-3  # steps="auto" stops when d' changes by less than this (relative)
 
 
 class SweptVolumeMetric:
@@ -60,6 +83,8 @@ class SweptVolumeMetric:
         How many (lift, guess) candidates go through the full continuation.
     seed : int
         Seed of the perturbations (results are deterministic).
+    solver : {"newton", "ipopt"}
+        The batched Newton solver (default) or the IPOPT reference backend.
     """
 
     name = "msv"
@@ -71,7 +96,11 @@ class SweptVolumeMetric:
         perturbations: int = 2,
         refine: int = 2,
         seed: int = 0,
+        solver: str = "newton",
     ) -> None:
+        if solver not in SOLVERS:
+            raise ValueError(f"unknown solver {solver!r}: expected one of {', '.join(SOLVERS)}")
+        self.solver = solver
         self.system = system
         self.steps = _check_steps(steps)
         self.perturbations = int(perturbations)
@@ -96,11 +125,35 @@ class SweptVolumeMetric:
             raise RuntimeError(f"geodesic solver did not converge: {result.status}")
         return result.length
 
+    def dist_many(self, starts: np.ndarray, goals: np.ndarray, steps=None) -> np.ndarray:
+        """``d'`` of each pair ``(starts[i], goals[i])`` ``(N, nq)``, ``(N,)``; NaN where the solver
+        did not converge. One batched solve (Newton); a single row broadcasts."""
+        results = self.geodesics(starts, goals, steps=steps)
+        return np.array([r.length if r.success else np.nan for r in results])
+
+    def geodesics(self, starts: np.ndarray, goals: np.ndarray, steps=None) -> list[GeodesicResult]:
+        """:meth:`geodesic` of each pair ``(starts[i], goals[i])`` ``(N, nq)``, solved as one batch."""
+        starts = np.atleast_2d(np.asarray(starts, dtype=float))
+        goals = np.atleast_2d(np.asarray(goals, dtype=float))
+        rows = max(len(starts), len(goals))
+        if len(starts) not in (1, rows) or len(goals) not in (1, rows):
+            raise ValueError(f"starts {starts.shape} and goals {goals.shape} do not pair up")
+        starts = self.system.validate_configurations(
+            np.broadcast_to(starts, (rows, starts.shape[1]))
+        )
+        goals = self.system.validate_configurations(np.broadcast_to(goals, (rows, goals.shape[1])))
+        if self.solver == "ipopt":
+            return [self.geodesic(a, b, steps=steps) for a, b in zip(starts, goals)]
+        if steps == "auto":
+            return [self.geodesic(a, b, steps="auto") for a, b in zip(starts, goals)]
+        steps = self.steps if steps is None else _check_steps(steps)
+        return self._newton_geodesics(starts, goals, steps)
+
     def geodesic(
         self,
         a: np.ndarray,
         b: np.ndarray,
-        steps: int | None = None,
+        steps: int | str | None = None,
         guess: np.ndarray | None = None,
     ) -> GeodesicResult:
         """The minimum swept-volume geodesic from ``a`` to ``b`` (see the module docstring).
@@ -110,7 +163,21 @@ class SweptVolumeMetric:
         guesses is then skipped: the guess keeps its lift, is resampled to M steps and goes
         through the last :data:`WARM_START_STAGES` continuation stages only (planar systems and
         arms; a few milliseconds on the arrowhead against tens for a full solve).
+
+        ``steps="auto"`` (Newton): M = 10, 20, 40, ... (:data:`AUTO_STEPS`), each warm-started
+        from the previous path, until d' changes by less than :data:`AUTO_TOLERANCE` (relative).
         """
+        if self.solver == "newton":
+            a = self.system.validate_configuration(a, "start")
+            b = self.system.validate_configuration(b, "goal")
+            if steps == "auto":
+                return self._auto_steps(a, b, guess)
+            steps = self.steps if steps is None else _check_steps(steps)
+            if guess is not None:
+                return self._newton_warm(a, b, steps, guess)
+            return self._newton_geodesics(a[None], b[None], steps)[0]
+        if steps == "auto":
+            raise ValueError('steps="auto" needs the Newton solver')
         system = self.system
         a = system.validate_configuration(a, "start")
         b = system.validate_configuration(b, "goal")
@@ -140,10 +207,6 @@ class SweptVolumeMetric:
         lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
         path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
         length = path_swept_volume(system, path)
-        rigid = system.is_rigid_body
-        lower = union_lower_bound(system, a, b) if system.kind == "se2" else None
-        line = straight_line(system, a, coordinate_difference(system, a, b), steps)
-        upper = path_swept_volume(system, line) if rigid else None
         return GeodesicResult(
             path=path,
             length=length,
@@ -154,9 +217,141 @@ class SweptVolumeMetric:
             solve_time=time.perf_counter() - started,
             initial_guess=name,
             candidates=[(c[4], float(c[0])) for c in candidates],
-            lower_bound=lower,
-            upper_bound=upper,
+            bounds=self._bounds(a, b, steps),
         )
+
+    def _bounds(self, a: np.ndarray, b: np.ndarray, steps: int):
+        """The lazy (lower, upper) bounds of a result: unions of placements, the straight line."""
+
+        def compute() -> tuple[float, float]:
+            line = straight_line(self.system, a, coordinate_difference(self.system, a, b), steps)
+            return lower_bound(self.system, a, b), path_swept_volume(self.system, line)
+
+        return compute
+
+    # ------------------------------------------------------------------ the Newton solver
+    @cached_property
+    def _newton(self):
+        from msv_planner.metric.newton import NewtonSolver
+
+        return NewtonSolver(self.system)
+
+    def _newton_geodesics(
+        self, starts: np.ndarray, goals: np.ndarray, steps: int
+    ) -> list[GeodesicResult]:
+        """Screen every (pair, lift, guess) at once, refine each lift's best at M, at once."""
+        started = time.perf_counter()
+        coarse = min(NEWTON_SCREENING_STEPS, steps)
+        pairs, screen, owners = [], [], []  # owners: (pair, lift index, name, goal, scale)
+        for i, (a, b) in enumerate(zip(starts, goals)):
+            start, goal = self._chart_endpoints(a, b)
+            pairs.append((a, b, start))
+            rng = np.random.default_rng(self.seed)
+            for li, lifted in enumerate(self._ranked_lifts(start, goal, coarse)):
+                scale = self._reference_speed(self._chart_line(start, lifted, coarse))
+                for name, path in initial_guesses(
+                    self.system, start, lifted, coarse, self.perturbations, rng
+                ):
+                    screen.append(path)
+                    owners.append((i, li, name, lifted, scale))
+        scales = np.array([o[4] for o in owners])
+        paths, _, iters, _ = self._newton.solve(np.array(screen), scales, NEWTON_SCREEN)
+        actions = self._chart_actions(paths)
+        chosen = _refined_candidates(owners, actions, self.refine)
+        fine = np.array([_resample(paths[c], steps) for c in chosen])
+        fine, converged, more, _ = self._newton.solve(fine, scales[chosen], NEWTON_REFINE)
+        fine_actions = self._chart_actions(fine)
+        elapsed = (time.perf_counter() - started) / len(pairs)
+        results = []
+        for i, (a, b, _) in enumerate(pairs):
+            mine = [k for k, c in enumerate(chosen) if owners[c][0] == i]
+            ok = [k for k in mine if converged[k]]
+            best = min(ok or mine, key=lambda k: fine_actions[k])
+            candidates = [(o[2], float(actions[k])) for k, o in enumerate(owners) if o[0] == i]
+            iterations = sum(int(iters[k]) for k, o in enumerate(owners) if o[0] == i)
+            results.append(
+                self._newton_result(
+                    a,
+                    b,
+                    fine[best],
+                    bool(ok),
+                    owners[chosen[best]][2],
+                    steps,
+                    iterations + sum(int(more[k]) for k in mine),
+                    elapsed,
+                    candidates,
+                )
+            )
+        return results
+
+    def _newton_warm(self, a: np.ndarray, b: np.ndarray, steps: int, guess) -> GeodesicResult:
+        """A geodesic from a supplied path (its lift kept): the sharper continuation stages only."""
+        started = time.perf_counter()
+        start, goal = self._chart_endpoints(a, b)
+        candidate = self._warm_start(a, start, goal, guess, min(SCREENING_STEPS, steps))
+        path, scale = _resample(candidate[1], steps), candidate[6]
+        fine, converged, iters, _ = self._newton.solve(path[None], np.array([scale]), NEWTON_WARM)
+        return self._newton_result(
+            a,
+            b,
+            fine[0],
+            bool(converged[0]),
+            "warm start",
+            steps,
+            int(iters[0]),
+            time.perf_counter() - started,
+            [("warm start", float(self._chart_actions(fine)[0]))],
+        )
+
+    def _auto_steps(self, a: np.ndarray, b: np.ndarray, guess) -> GeodesicResult:
+        """Double M until d' changes by less than AUTO_TOLERANCE (each M warm-started)."""
+        started = time.perf_counter()
+        result = (
+            self._newton_warm(a, b, AUTO_STEPS[0], guess)
+            if guess is not None
+            else self._newton_geodesics(a[None], b[None], AUTO_STEPS[0])[0]
+        )
+        iterations = result.iterations
+        for steps in AUTO_STEPS[1:]:
+            previous = result
+            result = self._newton_warm(a, b, steps, previous.path)
+            iterations += result.iterations
+            if abs(result.length - previous.length) <= AUTO_TOLERANCE * previous.length:
+                break
+        result.iterations = iterations
+        result.solve_time = time.perf_counter() - started
+        return result
+
+    def _newton_result(
+        self, a, b, chart_path, success, name, steps, iterations, elapsed, candidates
+    ) -> GeodesicResult:
+        system = self.system
+        path = self._from_chart(a, chart_path, b)
+        circular = system.circular
+        lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
+        path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
+        return GeodesicResult(
+            path=path,
+            length=path_swept_volume(system, path),
+            success=success,
+            status="converged" if success else "not converged",
+            lift=lift,
+            iterations=iterations,
+            solve_time=elapsed,
+            initial_guess=name,
+            candidates=candidates,
+            bounds=self._bounds(a, b, steps),
+        )
+
+    def _chart_actions(self, paths: np.ndarray) -> np.ndarray:
+        """Exact action of each chart path of ``paths (B, K, n)``, ``(B,)`` (one batched call)."""
+        if self.system.kind == "se3":
+            return np.array([self._action(p) for p in paths])
+        count, nodes, n = paths.shape
+        rates = segment_swept_volumes(
+            self.system, paths[:, :-1].reshape(-1, n), paths[:, 1:].reshape(-1, n)
+        )
+        return rates.reshape(count, nodes - 1).sum(axis=1)
 
     # ------------------------------------------------------------------ charts and guesses
     def _screened(self, start: np.ndarray, goal: np.ndarray, screen: ShootingProblem) -> list:
@@ -208,11 +403,11 @@ class SweptVolumeMetric:
         """Endpoints in the shooting chart; rigid bodies are moved to ``e -> a^-1 b``."""
         if self.system.kind == "se3":
             return np.zeros(6), shooting_se3.relative_chart(a, b)
-        if self.system.kind == "se2":
-            relative = pin.integrate(
-                self.system.model, pin.neutral(self.system.model), self.system.difference(a, b)
-            )
-            return np.zeros(3), self.system.from_pinocchio(relative)
+        if self.system.kind == "se2":  # a^-1 b, heading in [-pi, pi)
+            c, s = np.cos(a[2]), np.sin(a[2])
+            dx, dy = b[0] - a[0], b[1] - a[1]
+            theta = float(wrap_angle(b[2] - a[2]))
+            return np.zeros(3), np.array([c * dx + s * dy, -s * dx + c * dy, theta])
         return a, a + coordinate_difference(self.system, a, b)
 
     def _from_chart(self, a: np.ndarray, path: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -221,16 +416,10 @@ class SweptVolumeMetric:
             out[0], out[-1] = a, b
             return out
         if self.system.kind != "se2":
-            return path
-        model = self.system.model
-        out = []
-        for g in path:
-            q = self.system.from_pinocchio(
-                pin.integrate(model, self.system.to_pinocchio(a), _se2_log_numeric(model, g))
-            )
-            q[2] = a[2] + g[2]  # keep theta continuous (the lift)
-            out.append(q)
-        return np.array(out)
+            return np.array(path, dtype=float)
+        c, s = np.cos(a[2]), np.sin(a[2])  # a * g for each node, theta continuous (the lift)
+        x, y = path[:, 0], path[:, 1]
+        return np.column_stack([a[0] + c * x - s * y, a[1] + s * x + c * y, a[2] + path[:, 2]])
 
     def _ranked_lifts(self, start: np.ndarray, goal: np.ndarray, steps: int) -> list[np.ndarray]:
         """The lifts to screen: all of them, or the ``MAX_SCREENED_LIFTS`` whose straight line
@@ -295,9 +484,22 @@ def _resample(path: np.ndarray, steps: int) -> np.ndarray:
     return np.column_stack([np.interp(new, old, column) for column in path.T])
 
 
-def _se2_log_numeric(model: pin.Model, g: np.ndarray) -> np.ndarray:
-    identity = pin.neutral(model)
-    return pin.difference(model, identity, np.array([g[0], g[1], np.cos(g[2]), np.sin(g[2])]))
+def _refined_candidates(owners: list, actions: np.ndarray, refine: int) -> list[int]:
+    """Indices of the screened candidates to refine: each (pair, lift)'s best, and each pair's
+    ``refine`` best overall."""
+    chosen: dict[int, None] = {}
+    by_lift: dict[tuple[int, int], int] = {}
+    by_pair: dict[int, list[int]] = {}
+    for k, (pair, lift, *_rest) in enumerate(owners):
+        if (pair, lift) not in by_lift or actions[k] < actions[by_lift[pair, lift]]:
+            by_lift[pair, lift] = k
+        by_pair.setdefault(pair, []).append(k)
+    for members in by_pair.values():
+        for k in sorted(members, key=lambda k: actions[k])[:refine]:
+            chosen[k] = None
+    for k in by_lift.values():
+        chosen[k] = None
+    return sorted(chosen)
 
 
 def _boundary_measure(shape) -> float:

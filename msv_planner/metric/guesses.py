@@ -1,0 +1,166 @@
+"""Initial guesses of the geodesic solver, in the shooting chart: structured first, random last.
+
+The problem is not convex, and its global minima hide where the straight line is a stationary point:
+a sideways slide of an elongated body with no change of heading is a local minimum whose basin is
+a few hundredths of a radian wide, while d' turns the body, slides it along its long axis and turns
+it back (the paper's *turnpike*). So every lift of the goal gets, besides the straight line:
+
+- heading bumps (free bodies): the rotation coordinates lifted by ``beta sin(pi t)``, ``beta`` in
+  ``HEADING_BUMPS`` rad, about each rotation axis;
+- turnpikes (free bodies): rotate in place until a principal axis of the body points along the
+  translation, translate, rotate to the goal's heading; for each principal axis, both ways round;
+- bumps of each joint by ``JOINT_BUMP`` rad (arms), and *folded* turnpikes: fold the outer joints
+  to ``FOLD_ANGLE`` (either sign), turn the base joint, unfold (the paper's arm turnpike: a base
+  rotation with the outer links folded sweeps least);
+- ``perturbations`` random smooth perturbations (seeded), as before.
+
+Every guess is a path ``(steps + 1, n)`` in the chart from ``start`` to the lifted ``goal``.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Iterator
+
+import numpy as np
+
+from msv_planner.systems import KinematicSystem
+
+HEADING_BUMPS = (0.3, -0.3, 0.6, -0.6)  # rad
+JOINT_BUMP = 0.5  # rad
+FOLD_ANGLE = 2.1  # rad: about 120 degrees, where a base turn of equal links sweeps least
+MAX_FOLDS = 4  # folded turnpikes per lift (sign patterns of the outer joints)
+MAX_BUMPED_JOINTS = 3  # joints bumped one at a time (the base side of long arms)
+
+
+def principal_axes(system: KinematicSystem) -> list[np.ndarray]:
+    """Unit principal axes of a free body's vertices (body frame), longest first."""
+    vertices = np.vstack([body.shape.vertices for body in system.bodies])
+    centred = vertices - vertices.mean(axis=0)
+    _, _, axes = np.linalg.svd(centred, full_matrices=False)
+    return [axis / np.linalg.norm(axis) for axis in axes]
+
+
+def initial_guesses(
+    system: KinematicSystem,
+    start: np.ndarray,
+    goal: np.ndarray,
+    steps: int,
+    perturbations: int,
+    rng: np.random.Generator,
+) -> Iterator[tuple[str, np.ndarray]]:
+    """``(name, path)`` of every initial guess from ``start`` to the lifted ``goal`` (chart)."""
+    t = np.linspace(0.0, 1.0, steps + 1)[:, None]
+    line = start + t * (goal - start)
+    yield "straight line", line
+    bump = np.sin(np.pi * t)
+    if system.kind == "se2":
+        for beta in HEADING_BUMPS:
+            yield f"heading bump {beta:+.1f}", line + bump * np.array([0.0, 0.0, beta])
+        yield from _planar_turnpikes(system, goal, t[:, 0])
+    elif system.kind == "se3":
+        for axis, beta in itertools.product(range(3), (0.5, -0.5)):
+            offset = np.zeros(6)
+            offset[3 + axis] = beta
+            yield f"rotation bump {'xyz'[axis]}{beta:+.1f}", line + bump * offset
+        yield from _spatial_turnpikes(system, goal, t[:, 0])
+    else:
+        for joint in range(min(system.nv, MAX_BUMPED_JOINTS)):
+            for beta in (JOINT_BUMP, -JOINT_BUMP):
+                offset = np.zeros(system.nv)
+                offset[joint] = beta
+                yield f"joint {joint} bump {beta:+.1f}", _clip(system, line + bump * offset)
+        yield from _folded_turnpikes(system, start, goal, t[:, 0])
+    span = np.maximum(np.abs(goal - start), 0.25)
+    for i in range(perturbations):
+        noise = rng.normal(scale=0.5, size=len(start)) * span
+        yield f"perturbation {i + 1}", _clip(system, line + bump * noise)
+
+
+def _phases(t: np.ndarray, first: float = 0.25, second: float = 0.75) -> tuple[np.ndarray, ...]:
+    """Progress ``(0..1)`` of each of three phases ``[0, first]``, ``[first, second]``, ``[second, 1]``."""
+    one = np.clip(t / first, 0.0, 1.0)
+    two = np.clip((t - first) / (second - first), 0.0, 1.0)
+    three = np.clip((t - second) / (1.0 - second), 0.0, 1.0)
+    return one, two, three
+
+
+def _planar_turnpikes(system: KinematicSystem, goal: np.ndarray, t: np.ndarray):
+    """Rotate to align a principal axis with the translation, slide, rotate to the goal (SE(2))."""
+    distance = float(np.hypot(goal[0], goal[1]))
+    if distance < 1e-9:
+        return
+    direction = np.arctan2(goal[1], goal[0])
+    one, two, three = _phases(t)
+    for index, axis in enumerate(principal_axes(system)[:2]):
+        base = direction - np.arctan2(axis[1], axis[0])
+        # the two headings (pi apart) of this axis closest to the middle of the goal's rotation
+        middle = goal[2] / 2
+        nearest = base + np.pi * np.round((middle - base) / np.pi)
+        for heading in sorted(
+            (nearest, nearest + np.pi, nearest - np.pi), key=lambda h: abs(h - middle)
+        )[:2]:
+            theta = one * heading + three * (goal[2] - heading)
+            path = np.column_stack([two * goal[0], two * goal[1], theta])
+            yield f"turnpike axis {index} heading {heading:+.2f}", path
+
+
+def _spatial_turnpikes(system: KinematicSystem, goal: np.ndarray, t: np.ndarray):
+    """SE(3): rotate the long axis onto the translation (either sense), slide, rotate to the goal."""
+    distance = float(np.linalg.norm(goal[:3]))
+    if distance < 1e-9:
+        return
+    direction = goal[:3] / distance
+    axis = principal_axes(system)[0]
+    one, two, three = _phases(t)
+    for sense in (1.0, -1.0):
+        target = sense * direction
+        cross, cos = np.cross(axis, target), float(np.dot(axis, target))
+        sin = float(np.linalg.norm(cross))
+        if sin < 1e-9:
+            if cos > 0:
+                r_mid = np.zeros(3)
+            else:  # half turn about any axis perpendicular to the long axis
+                perpendicular = np.cross(axis, np.eye(3)[np.argmin(np.abs(axis))])
+                r_mid = np.pi * perpendicular / np.linalg.norm(perpendicular)
+        else:
+            r_mid = cross / sin * np.arctan2(sin, cos)
+        # a guess only: rotation vectors interpolated linearly in the chart
+        r = one[:, None] * r_mid + three[:, None] * (goal[3:] - r_mid)
+        path = np.column_stack([two[:, None] * goal[:3], r])
+        yield f"turnpike {'+' if sense > 0 else '-'}long axis", path
+
+
+def _folded_turnpikes(system: KinematicSystem, start: np.ndarray, goal: np.ndarray, t: np.ndarray):
+    """Fold the outer joints, turn the base joint, unfold (arms with at least two joints)."""
+    if system.nv < 2:
+        return
+    one, two, three = _phases(t, 1 / 3, 2 / 3)
+    outer = np.arange(1, system.nv)
+    middle = (start + goal) / 2
+    circular = system.circular
+    signs = list(itertools.product((1.0, -1.0), repeat=len(outer)))[:MAX_FOLDS]
+    for pattern in signs:
+        fold = middle.copy()
+        for joint, sign in zip(outer, pattern):
+            angle = sign * FOLD_ANGLE
+            if circular[joint]:  # the fold's lift closest to the joint's middle value
+                angle += 2 * np.pi * np.round((middle[joint] - angle) / (2 * np.pi))
+            fold[joint] = angle
+        fold = np.clip(fold, system.lower, system.upper)
+        path = np.empty((len(t), system.nv))
+        path[:, 0] = start[0] + two * (goal[0] - start[0])
+        path[:, 1:] = (
+            start[1:]
+            + one[:, None] * (fold[1:] - start[1:])
+            + three[:, None] * (goal[1:] - fold[1:])
+        )
+        name = "".join("+" if s > 0 else "-" for s in pattern)
+        yield f"folded turnpike {name}", _clip(system, path)
+
+
+def _clip(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
+    """A guess kept inside the joint limits (arms); free bodies are unbounded."""
+    if system.kind != "arm":
+        return path
+    return np.clip(path, system.lower, system.upper)

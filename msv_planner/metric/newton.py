@@ -1,0 +1,240 @@
+"""The default geodesic solver: batched damped Newton on the eliminated shooting problem, in C.
+
+The problem is that of :mod:`msv_planner.metric.shooting` (eq. EM with the constraints eliminated):
+the unknowns are the interior nodes of a chart path and the objective is a sum of *step* terms
+``phi(q_k, q_{k+1}) = M ((L_k / s)^2 + reg |w_k|^2)``, each touching two consecutive nodes, so the
+Hessian is block tridiagonal and a Newton step costs ``O(M nq^3)``. ``L_k`` is the step's swept
+volume with |.| smoothed by ``eps``: ``F_eps(w_k)`` with ``w_k = Log(q_k^-1 q_{k+1})`` for free
+bodies (exact: F is constant along the step), and the ``action.ARM_QUADRATURE``-point Gauss-Legendre rule
+of ``F_eps(q(t), q_{k+1} - q_k)`` along the joint segment for arms (the midpoint rule understates
+the action of the returned path by up to 4 % at M = 20, and the optimiser exploits it). ``s`` is 1
+for planar systems and the volume scale of :func:`shooting_se3._volume_scale` in 3D.
+
+Why C: the solve is dominated by fixed per-call costs, not arithmetic (a rigid step term and its
+6 x 6 Hessian are a few hundred flops). CasADi derives the step term, its gradient and Hessian
+symbolically (from the same kinematic description as the IPOPT backend) and generates C for them;
+``newton_driver.c`` holds the Newton iteration (block Cholesky, Levenberg-Marquardt damping, the
+continuation) and runs every problem of a batch (pairs x lifts x guesses) in one call, so Python
+touches each batch twice, not each iteration. The library is compiled once per system with the
+machine's C compiler and cached (content-addressed) under the package cache folder.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import subprocess
+import tempfile
+import threading
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from msv_planner.metric.action import gauss_legendre
+from msv_planner.metric.shooting import se2_log
+from msv_planner.metric.shooting_se3 import _volume_scale, se3_log
+from msv_planner.systems import KinematicSystem
+from msv_planner.systems.symbolic import symbolic_swept_volume_rate
+
+CACHE_ENV = "MSV_PLANNER_CACHE"
+COMPILER_ENV = "CC"
+_DRIVER = Path(__file__).with_name("newton_driver.c")
+_LOCK = threading.Lock()
+_DOUBLE_P = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
+_INT_P = np.ctypeslib.ndpointer(dtype=np.int32, flags="C_CONTIGUOUS")
+
+
+def _link_twist_terms(system: KinematicSystem, z: ca.SX) -> tuple[list, ca.SX]:
+    """The twists the step's swept volume is made of: ``([(weight, shape, twist(z)), ...], w)``.
+
+    ``L = sum weight * G_shape(twist)``; ``w`` is the step's tangent vector (regulariser).
+    """
+    n = system.nv
+    qa, qb = z[:n], z[n:]
+    if system.is_rigid_body:
+        w = se2_log(qa, qb) if system.kind == "se2" else se3_log(qa, qb)
+        return [(1.0, system.bodies[0].shape, w)], w
+    from msv_planner.systems.symbolic import arm_link_twists
+
+    w = qb - qa
+    terms = []
+    nodes, weights = gauss_legendre()
+    for t, weight in zip(nodes, weights):
+        for body, twist in zip(system.bodies, arm_link_twists(system, qa + t * w, w)):
+            if system.planar:
+                twist = ca.vertcat(twist[0], twist[1], twist[5])
+            terms.append((float(weight), body.shape, twist))
+    return terms, w
+
+
+def step_derivatives(system: KinematicSystem) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
+    """``(z, p, phi, gradient, Hessian)`` of the step term, ``z = [q_k, q_{k+1}]`` (chart),
+    ``p = [eps, reg, M]``, ``phi = M ((L / s)^2 + reg |w|^2)``.
+
+    The Hessian is assembled by the chain rule through the link twists ``xi_j(z)``:
+    ``d2L = sum_j c_j (J_j^T d2G_j J_j + d2(dG_j . xi_j))``, the second term differentiating the
+    kinematics only (``dG_j`` held fixed). It has the same value as CasADi's Hessian of the whole
+    expression at a fraction of its size (G's Hessian is taken in twist space, 3 or 6 variables,
+    not in the 2 nq of the step).
+    """
+    n = system.nv
+    z, p = ca.SX.sym("z", 2 * n), ca.SX.sym("p", 3)
+    eps, reg, steps = p[0], p[1], p[2]
+    scale = 1.0 if system.planar else _volume_scale(system)
+    terms, w = _link_twist_terms(system, z)
+    length, gradient, hessian = 0, ca.SX.zeros(2 * n), ca.SX.zeros(2 * n, 2 * n)
+    curvature_weights, twists = [], []
+    operators = {}
+    for weight, shape, twist in terms:
+        key = id(shape)
+        if key not in operators:
+            xi = ca.SX.sym("xi", twist.numel())
+            g_value = shape.swept_volume_rate_symbolic(xi, eps)
+            g_hess, g_grad = ca.hessian(g_value, xi)
+            operators[key] = ca.Function("G", [xi, eps], [g_value, g_grad, g_hess])
+        value, g_grad, g_hess = operators[key](twist, eps)
+        jac = ca.jacobian(twist, z)
+        length += weight * value
+        gradient += weight * (jac.T @ g_grad)
+        hessian += weight * (jac.T @ g_hess @ jac)
+        curvature_weights.append(weight * g_grad)
+        twists.append(twist)
+    stacked = ca.vertcat(*twists)
+    lam = ca.SX.sym("lam", stacked.numel())
+    curvature = ca.Function("curvature", [z, lam], [ca.hessian(ca.dot(lam, stacked), z)[0]])
+    hessian += curvature(z, ca.vertcat(*curvature_weights))
+    length, gradient, hessian = length / scale, gradient / scale, hessian / scale
+    jw = ca.jacobian(w, z)
+    reg_curvature = ca.Function("reg_curvature", [z, lam[: w.numel()]], [ca.hessian(ca.dot(lam[: w.numel()], w), z)[0]])
+    phi = steps * (length**2 + reg * ca.sumsqr(w))
+    grad_phi = steps * (2 * length * gradient + 2 * reg * (jw.T @ w))
+    hess_phi = steps * (
+        2 * (gradient @ gradient.T + length * hessian)
+        + 2 * reg * (jw.T @ jw + reg_curvature(z, w))
+    )
+    return z, p, phi, grad_phi, hess_phi
+
+
+def _generated_source(system: KinematicSystem) -> str:
+    z, p, phi, gradient, hessian = step_derivatives(system)
+    value = ca.Function("step_val", [z, p], [phi])
+    full = ca.Function("step_hes", [z, p], [phi, gradient, ca.densify(hessian)])
+    generator = ca.CodeGenerator("msv_step.c", {"with_header": False, "casadi_int": "long long int"})
+    generator.add(value)
+    generator.add(full)
+    return generator.dump() + "\n" + _DRIVER.read_text()
+
+
+def _cache_folder() -> Path:
+    root = os.environ.get(CACHE_ENV) or str(Path.home() / ".cache" / "msv_planner")
+    return Path(root) / "newton"
+
+
+def _compile(source: str) -> Path:
+    """The shared library of ``source``, compiled once (content-addressed); RuntimeError on failure."""
+    digest = hashlib.sha256(source.encode()).hexdigest()[:20]
+    folders = [_cache_folder(), Path(tempfile.gettempdir()) / f"msv_planner_newton_{os.getuid()}"]
+    for folder in folders:
+        library = folder / f"geodesic_{digest}.so"
+        if library.exists():
+            return library
+    compiler = os.environ.get(COMPILER_ENV, "cc")
+    errors = []
+    for folder in folders:
+        try:
+            folder.mkdir(parents=True, exist_ok=True)
+            with tempfile.TemporaryDirectory(dir=folder) as work:
+                c_file = Path(work) / "geodesic.c"
+                c_file.write_text(source)
+                out = Path(work) / "geodesic.so"
+                cmd = [compiler, "-O2", "-shared", "-fPIC", "-o", str(out), str(c_file), "-lm"]
+                done = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+                if done.returncode != 0:
+                    raise RuntimeError(done.stderr.strip()[-2000:])
+                library = folder / f"geodesic_{digest}.so"
+                os.replace(out, library)  # atomic: concurrent builders never see half a file
+                return library
+        except (OSError, RuntimeError, subprocess.TimeoutExpired) as exc:
+            errors.append(f"{folder}: {exc}")
+    raise RuntimeError("cannot compile the Newton geodesic solver: " + "; ".join(errors))
+
+
+class NewtonSolver:
+    """The compiled batched solver of one system (built on first use, shared by all M).
+
+    ``solve(paths, scale, stages)`` runs the continuation ``stages`` (``(eps_rel, reg, max_iter,
+    ftol)``: a stage ends when the Newton decrement falls below ``ftol * J``)
+    on every path of ``paths (B, M+1, n)`` (chart coordinates; the ends are fixed) in place.
+    """
+
+    def __init__(self, system: KinematicSystem) -> None:
+        self.system = system
+        n = system.nv
+        bounded = system.kind == "arm"
+        self.lower = np.ascontiguousarray(system.lower if bounded else np.full(n, -np.inf))
+        self.upper = np.ascontiguousarray(system.upper if bounded else np.full(n, np.inf))
+        with _LOCK:
+            library = ctypes.CDLL(str(_compile(_generated_source(system))))
+        self._solve = library.msv_solve
+        self._solve.restype = ctypes.c_int
+        self._solve.argtypes = [
+            ctypes.c_int,
+            ctypes.c_int,
+            ctypes.c_int,
+            _DOUBLE_P,
+            _DOUBLE_P,
+            ctypes.c_int,
+            _DOUBLE_P,
+            _DOUBLE_P,
+            _INT_P,
+            _DOUBLE_P,
+            _DOUBLE_P,
+            _DOUBLE_P,
+            _INT_P,
+            _INT_P,
+            _DOUBLE_P,
+        ]
+
+    def solve(
+        self,
+        paths: np.ndarray,
+        scale: np.ndarray,
+        stages: tuple[tuple[float, float, int, float], ...],
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Returns ``(paths, converged (B,) bool, iterations (B,), energy (B,))``."""
+        paths = np.ascontiguousarray(paths, dtype=np.float64).copy()
+        batch, nodes, n = paths.shape
+        if n != self.system.nv:
+            raise ValueError(f"paths have {n} coordinates, the chart has {self.system.nv}")
+        if batch == 0:
+            return paths, np.zeros(0, bool), np.zeros(0, int), np.zeros(0)
+        eps = np.ascontiguousarray([s[0] for s in stages], dtype=np.float64)
+        reg = np.ascontiguousarray([s[1] for s in stages], dtype=np.float64)
+        maxit = np.ascontiguousarray([s[2] for s in stages], dtype=np.int32)
+        ftol = np.ascontiguousarray([s[3] for s in stages], dtype=np.float64)
+        converged = np.zeros(batch, dtype=np.int32)
+        iterations = np.zeros(batch, dtype=np.int32)
+        energy = np.zeros(batch)
+        scale = np.ascontiguousarray(np.broadcast_to(scale, (batch,)), dtype=np.float64)
+        code = self._solve(
+            batch,
+            nodes - 1,
+            n,
+            paths,
+            scale,
+            len(stages),
+            eps,
+            reg,
+            maxit,
+            self.lower,
+            self.upper,
+            ftol,
+            converged,
+            iterations,
+            energy,
+        )
+        if code != 0:
+            raise ValueError(f"the Newton solver refused the problem shape {paths.shape}")
+        return paths, converged.astype(bool), iterations, energy

@@ -1,0 +1,292 @@
+/* Batched damped-Newton solver of the eliminated multiple-shooting problem (eq. EM).
+ *
+ * Appended by msv_planner/metric/newton.py to the CasADi-generated C code of two step functions
+ *   step_val (z, p) -> phi                       z = [q_k, q_{k+1}] (2n), p = [eps, reg, M]
+ *   step_hes (z, p) -> phi, dphi/dz, d2phi/dz2   (dense, column-major)
+ * and compiled into one shared library. The objective of one problem is J(x) = sum_k phi(q_k, q_{k+1})
+ * over the M steps of a path whose ends q_0, q_M are fixed; the unknowns are the interior nodes, so
+ * the Hessian is block tridiagonal ((M-1) blocks of n x n) and a Newton step is a block Cholesky
+ * sweep, O(M n^3). Levenberg-Marquardt damping (lambda times the mean diagonal; raised until the
+ * block Cholesky succeeds, lowered after full steps) keeps every step a descent step, and a
+ * backtracking (Armijo) line search on the value alone accepts it. A stage ends when the Newton
+ * decrement falls below ftol * J, or when the damped direction no longer decreases J. Stages of a
+ * continuation (eps, reg) run in sequence from the previous stage's solution. Nodes are projected
+ * onto [lower, upper] (joint limits; +-inf where none).
+ */
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define MSV_NMAX 8
+
+typedef struct {
+  casadi_int sz_arg, sz_res, sz_iw, sz_w;
+  casadi_int* iw;
+  casadi_real* w;
+  const casadi_real* arg[16];
+  casadi_real* res[16];
+} msv_work;
+
+static void msv_work_init(msv_work* k) {
+  casadi_int a, r, i, w;
+  k->sz_arg = k->sz_res = k->sz_iw = k->sz_w = 0;
+  step_val_work(&a, &r, &i, &w);
+  k->sz_iw = i; k->sz_w = w;
+  step_hes_work(&a, &r, &i, &w);
+  if (i > k->sz_iw) k->sz_iw = i;
+  if (w > k->sz_w) k->sz_w = w;
+  k->iw = (casadi_int*)malloc(sizeof(casadi_int) * (k->sz_iw + 1));
+  k->w = (casadi_real*)malloc(sizeof(casadi_real) * (k->sz_w + 1));
+}
+
+static void msv_work_free(msv_work* k) {
+  free(k->iw);
+  free(k->w);
+}
+
+/* J of a path (M+1, n); with derivatives: the gradient g (M-1, n), diagonal blocks D (M-1, n, n)
+ * and upper blocks C (M-2, n, n), C[i] = d2J / dx_i dx_{i+1} (row-major blocks). */
+static double msv_eval(msv_work* k, const double* path, int M, int n, const double* p, double* g,
+                       double* D, double* C) {
+  double J = 0.0, val, z[2 * MSV_NMAX], grad[2 * MSV_NMAX], hes[4 * MSV_NMAX * MSV_NMAX];
+  int m = M - 1, nn = 2 * n, s, i, j;
+  if (g) {
+    memset(g, 0, sizeof(double) * m * n);
+    memset(D, 0, sizeof(double) * m * n * n);
+  }
+  for (s = 0; s < M; ++s) {
+    memcpy(z, path + s * n, sizeof(double) * nn);
+    k->arg[0] = z;
+    k->arg[1] = p;
+    k->res[0] = &val;
+    if (!g) {
+      step_val(k->arg, k->res, k->iw, k->w, 0);
+    } else {
+      k->res[1] = grad;
+      k->res[2] = hes;
+      step_hes(k->arg, k->res, k->iw, k->w, 0);
+      /* node s is interior index s-1, node s+1 is interior index s */
+      if (s >= 1) {
+        for (i = 0; i < n; ++i) {
+          g[(s - 1) * n + i] += grad[i];
+          for (j = 0; j < n; ++j) D[((s - 1) * n + i) * n + j] += hes[j * nn + i];
+        }
+      }
+      if (s + 1 <= m) {
+        for (i = 0; i < n; ++i) {
+          g[s * n + i] += grad[n + i];
+          for (j = 0; j < n; ++j) D[(s * n + i) * n + j] += hes[(n + j) * nn + n + i];
+        }
+      }
+      if (s >= 1 && s + 1 <= m) {
+        for (i = 0; i < n; ++i)
+          for (j = 0; j < n; ++j) C[((s - 1) * n + i) * n + j] = hes[(n + j) * nn + i];
+      }
+    }
+    if (!isfinite(val)) return INFINITY;
+    J += val;
+  }
+  return J;
+}
+
+/* In-place lower Cholesky of a row-major n x n block; 0 on success. */
+static int msv_chol(double* A, int n) {
+  int i, j, l;
+  for (j = 0; j < n; ++j) {
+    double s = A[j * n + j];
+    for (l = 0; l < j; ++l) s -= A[j * n + l] * A[j * n + l];
+    if (!(s > 0.0) || !isfinite(s)) return 1;
+    s = sqrt(s);
+    A[j * n + j] = s;
+    for (i = j + 1; i < n; ++i) {
+      double t = A[i * n + j];
+      for (l = 0; l < j; ++l) t -= A[i * n + l] * A[j * n + l];
+      A[i * n + j] = t / s;
+    }
+    for (i = 0; i < j; ++i) A[i * n + j] = 0.0;
+  }
+  return 0;
+}
+
+/* x <- L^-1 x and x <- L^-T x for a lower-triangular block L. */
+static void msv_lsolve(const double* L, double* x, int n) {
+  int i, l;
+  for (i = 0; i < n; ++i) {
+    double t = x[i];
+    for (l = 0; l < i; ++l) t -= L[i * n + l] * x[l];
+    x[i] = t / L[i * n + i];
+  }
+}
+static void msv_ltsolve(const double* L, double* x, int n) {
+  int i, l;
+  for (i = n - 1; i >= 0; --i) {
+    double t = x[i];
+    for (l = i + 1; l < n; ++l) t -= L[l * n + i] * x[l];
+    x[i] = t / L[i * n + i];
+  }
+}
+
+/* Solve (H + shift I) d = -g for the block-tridiagonal H = (D, C); L and X are work blocks. */
+static int msv_newton_step(const double* D, const double* C, const double* g, double shift, int m,
+                           int n, double* L, double* X, double* d) {
+  int i, r, c, l, nn = n * n;
+  for (i = 0; i < m; ++i) {
+    double* Li = L + i * nn;
+    memcpy(Li, D + i * nn, sizeof(double) * nn);
+    for (r = 0; r < n; ++r) Li[r * n + r] += shift;
+    if (i > 0) { /* S = D_i - X_{i-1}^T X_{i-1} */
+      const double* Xp = X + (i - 1) * nn;
+      for (r = 0; r < n; ++r)
+        for (c = 0; c < n; ++c) {
+          double t = 0.0;
+          for (l = 0; l < n; ++l) t += Xp[l * n + r] * Xp[l * n + c];
+          Li[r * n + c] -= t;
+        }
+    }
+    if (msv_chol(Li, n)) return 1;
+    if (i + 1 < m) { /* X_i = L_i^-1 C_i, column by column */
+      double col[MSV_NMAX];
+      double* Xi = X + i * nn;
+      for (c = 0; c < n; ++c) {
+        for (r = 0; r < n; ++r) col[r] = C[i * nn + r * n + c];
+        msv_lsolve(Li, col, n);
+        for (r = 0; r < n; ++r) Xi[r * n + c] = col[r];
+      }
+    }
+  }
+  for (i = 0; i < m; ++i) { /* forward: y_i = L_i^-1 (-g_i - X_{i-1}^T y_{i-1}) */
+    double* y = d + i * n;
+    for (r = 0; r < n; ++r) y[r] = -g[i * n + r];
+    if (i > 0) {
+      const double* Xp = X + (i - 1) * nn;
+      const double* yp = d + (i - 1) * n;
+      for (r = 0; r < n; ++r)
+        for (l = 0; l < n; ++l) y[r] -= Xp[l * n + r] * yp[l];
+    }
+    msv_lsolve(L + i * nn, y, n);
+  }
+  for (i = m - 1; i >= 0; --i) { /* backward: x_i = L_i^-T (y_i - X_i x_{i+1}) */
+    double* y = d + i * n;
+    if (i + 1 < m) {
+      const double* Xi = X + i * nn;
+      const double* xn = d + (i + 1) * n;
+      for (r = 0; r < n; ++r)
+        for (l = 0; l < n; ++l) y[r] -= Xi[r * n + l] * xn[l];
+    }
+    msv_ltsolve(L + i * nn, y, n);
+  }
+  for (i = 0; i < m * n; ++i)
+    if (!isfinite(d[i])) return 1;
+  return 0;
+}
+
+/* d^T H d for the block-tridiagonal H. */
+static double msv_quadratic(const double* D, const double* C, const double* d, int m, int n) {
+  double q = 0.0;
+  int i, r, c, nn = n * n;
+  for (i = 0; i < m; ++i) {
+    for (r = 0; r < n; ++r)
+      for (c = 0; c < n; ++c) q += d[i * n + r] * D[i * nn + r * n + c] * d[i * n + c];
+    if (i + 1 < m)
+      for (r = 0; r < n; ++r)
+        for (c = 0; c < n; ++c) q += 2.0 * d[i * n + r] * C[i * nn + r * n + c] * d[(i + 1) * n + c];
+  }
+  return q;
+}
+
+/* Solve B problems. paths (B, M+1, n): initial guesses in, solutions out (ends untouched).
+ * scale (B): the smoothing reference s_ref of each problem (eps = eps_rel * s_ref).
+ * Stage s: eps_rel[s], reg[s], at most maxit[s] iterations, until the Newton decrement is below
+ * ftol[s] * J. Outputs per problem: converged (1 when
+ * the last stage met its tolerance), iterations (all stages), energy (J at the end). */
+int msv_solve(int B, int M, int n, double* paths, const double* scale, int nstages,
+              const double* eps_rel, const double* reg, const int* maxit, const double* lower,
+              const double* upper, const double* ftol, int* converged, int* iterations, double* energy) {
+  int m = M - 1, size = m * n, nn = n * n, b, s, it, i;
+  if (n > MSV_NMAX || M < 2) return -1;
+  msv_work k;
+  msv_work_init(&k);
+  double* g = (double*)malloc(sizeof(double) * size);
+  double* D = (double*)malloc(sizeof(double) * m * nn);
+  double* C = (double*)malloc(sizeof(double) * (m > 1 ? m - 1 : 1) * nn);
+  double* L = (double*)malloc(sizeof(double) * m * nn);
+  double* X = (double*)malloc(sizeof(double) * m * nn);
+  double* d = (double*)malloc(sizeof(double) * size);
+  double* trial = (double*)malloc(sizeof(double) * (M + 1) * n);
+  for (b = 0; b < B; ++b) {
+    double* x = paths + (size_t)b * (M + 1) * n;
+    int total = 0, ok = 0;
+    double J = INFINITY, lambda = 1e-6;
+    for (s = 0; s < nstages; ++s) {
+      double p[3] = {eps_rel[s] * scale[b], reg[s], (double)M};
+      ok = 0;
+      J = msv_eval(&k, x, M, n, p, g, D, C);
+      if (!isfinite(J)) break;
+      for (it = 0; it < maxit[s]; ++it) {
+        double mean = 0.0, pred, Jt;
+        for (i = 0; i < m; ++i) {
+          int r;
+          for (r = 0; r < n; ++r) mean += fabs(D[i * nn + r * n + r]);
+        }
+        mean = mean / size + 1e-300;
+        while (msv_newton_step(D, C, g, lambda * mean, m, n, L, X, d)) {
+          lambda *= 10.0;
+          if (lambda > 1e12) break;
+        }
+        if (lambda > 1e12) break;
+        pred = 0.0;
+        for (i = 0; i < size; ++i) pred -= g[i] * d[i];
+        pred -= 0.5 * msv_quadratic(D, C, d, m, n);
+        if (pred <= ftol[s] * fabs(J)) { /* Newton decrement below tolerance: converged */
+          ok = 1;
+          break;
+        }
+        {
+          double alpha = 1.0, slope = 0.0;
+          int tries;
+          for (i = 0; i < size; ++i) slope += g[i] * d[i];
+          for (tries = 0; tries < 30; ++tries) {
+            memcpy(trial, x, sizeof(double) * (M + 1) * n);
+            for (i = 0; i < size; ++i) {
+              int r = i % n;
+              double v = x[n + i] + alpha * d[i];
+              if (v < lower[r]) v = lower[r];
+              if (v > upper[r]) v = upper[r];
+              trial[n + i] = v;
+            }
+            Jt = msv_eval(&k, trial, M, n, p, NULL, NULL, NULL);
+            if (Jt <= J + 1e-4 * alpha * slope) break;
+            alpha *= 0.5;
+          }
+          if (!(Jt < J)) { /* no decrease along the damped Newton direction: stop this stage */
+            ok = (pred <= 1e3 * ftol[s] * fabs(J));
+            break;
+          }
+          {
+            double decrease = J - Jt;
+            memcpy(x, trial, sizeof(double) * (M + 1) * n);
+            J = msv_eval(&k, x, M, n, p, g, D, C);
+            if (alpha == 1.0) lambda = fmax(lambda / 10.0, 1e-12);
+            else lambda = fmin(lambda * 4.0, 1e6);
+            if (decrease <= 1e-3 * ftol[s] * fabs(J)) { ok = 1; break; }
+          }
+        }
+      }
+      total += it;
+      lambda = fmin(lambda, 1e-4); /* a new stage starts with little damping */
+    }
+    converged[b] = ok;
+    iterations[b] = total;
+    energy[b] = J;
+  }
+  msv_work_free(&k);
+  free(g);
+  free(D);
+  free(C);
+  free(L);
+  free(X);
+  free(d);
+  free(trial);
+  return 0;
+}
