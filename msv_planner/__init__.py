@@ -11,7 +11,9 @@ from msv_planner.metric import (
     RiemannianMetric,
     SweptVolumeMetric,
     distance,
+    distances,
     geodesic,
+    geodesics,
     path_swept_volume,
 )
 from msv_planner.systems import (
@@ -32,7 +34,9 @@ __all__ = [
     "RigidBody3D",
     "SweptVolumeMetric",
     "distance",
+    "distances",
     "geodesic",
+    "geodesics",
     "load_system",
     "path_swept_volume",
     "planar_arm",

@@ -143,7 +143,7 @@ def test_the_long_way_round_is_a_candidate_and_solvable(rod3d):
     names = [name for name, _ in result.candidates]  # two lifts, the same guesses for each
     half = len(names) // 2
     assert len(names) == 2 * half and names[:half] == names[half:]
-    assert "straight line" in names and "perturbation 2" in names
+    assert "straight line" in names and "rotation bump z+0.5" in names
     assert _turned(rod3d, result.path) < np.pi
     # The straight turn about z is optimal here; the smoothed problem lands within 1e-3 of it (|f|
     # is smoothed at eps = 1e-3 s_ref and the top and bottom faces sit exactly at f = 0).

@@ -1,6 +1,14 @@
-"""Benchmark: geodesic solve time of msv_planner against the straightforward paper-style solve.
+"""Benchmark: the default (batched Newton) geodesic solver against the IPOPT backend.
 
-The baseline is eq. (EM) as written: unknowns ``q_0..q_M`` and ``w_0..w_{M-1}``, constraints
+Both solvers of :class:`SweptVolumeMetric` run on the same random pairs in the same run (M = 20):
+median time per geodesic, the ratio of the medians, and the d' excess of the default over IPOPT
+(``newton / ipopt - 1`` on each pair where IPOPT converged; its maximum must stay below +0.1 %).
+Then the batched API: ``distances`` of ``--batch`` random rigid planar pairs in one call (pairs per
+second, one core) and the peak memory of that call.
+
+    python -m msv_planner.experiments.bench_geodesic --pairs 20
+
+``--paper-style`` also times the straightforward paper-style solve (slow). Its baseline is eq. (EM) as written: unknowns ``q_0..q_M`` and ``w_0..w_{M-1}``, constraints
 ``q_{k+1} = Exp_{q_k}(w_k)`` and the endpoint constraints, ``F`` at the left node, a fresh CasADi
 ``Opti`` problem (and IPOPT instance) per pair, the same M, the same lifts, the same initial guesses
 (straight line plus the same perturbations) and the same smoothing continuation. Both sides are
@@ -8,7 +16,6 @@ measured in the same run, on the same pairs; d' of each is the exact action of i
 The d' excess (ours / baseline - 1, negative = ours shorter) is averaged over the pairs where the
 baseline converged for at least one guess; the others are counted as "baseline failed".
 
-    python -m msv_planner.experiments.bench_geodesic --pairs 50
 """
 
 from __future__ import annotations
@@ -88,42 +95,112 @@ def paper_style_geodesic(
     return best
 
 
+def _random_pair(system, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    lower = np.where(np.isfinite(system.lower), system.lower, -np.pi)
+    upper = np.where(np.isfinite(system.upper), system.upper, np.pi)
+    if system.kind == "arm":  # bounded joints (UR5 +-2 pi): a pair within +-pi of each other
+        lower, upper = np.maximum(lower, -np.pi), np.minimum(upper, np.pi)
+    return (
+        system.random_configuration(rng, lower, upper),
+        system.random_configuration(rng, lower, upper),
+    )
+
+
+def compare_solvers(name: str, pairs: int, steps: int, paper_style: bool) -> dict:
+    """Time both solvers (and optionally the paper-style solve) on the same pairs of a system."""
+    system = load_system(name)
+    newton = SweptVolumeMetric(system, steps=steps)
+    ipopt = SweptVolumeMetric(system, steps=steps, solver="ipopt")
+    rng = np.random.default_rng(42)
+    warm = _random_pair(system, rng)
+    newton.geodesic(*warm), ipopt.geodesic(*warm)  # compile / build before timing
+    times = {"newton": [], "ipopt": [], "paper": []}
+    excess, failed = [], 0
+    for _ in range(pairs):
+        a, b = _random_pair(system, rng)
+        started = time.perf_counter()
+        ours = newton.geodesic(a, b)
+        times["newton"].append(time.perf_counter() - started)
+        started = time.perf_counter()
+        reference = ipopt.geodesic(a, b)
+        times["ipopt"].append(time.perf_counter() - started)
+        if paper_style:
+            started = time.perf_counter()
+            paper_style_geodesic(ipopt, a, b)
+            times["paper"].append(time.perf_counter() - started)
+        failed += not ours.success
+        if reference.success:
+            excess.append(ours.length / reference.length - 1)
+    excess = np.array(excess)
+    return {
+        "system": name,
+        "newton_ms": 1000 * np.median(times["newton"]),
+        "ipopt_ms": 1000 * np.median(times["ipopt"]),
+        "paper_ms": 1000 * np.median(times["paper"]) if paper_style else np.nan,
+        "speedup": np.median(times["ipopt"]) / np.median(times["newton"]),
+        "excess_max": float(excess.max()) if len(excess) else np.nan,
+        "excess_median": float(np.median(excess)) if len(excess) else np.nan,
+        "above_0.1%": int((excess > 1e-3).sum()),
+        "newton_failed": failed,
+        "pairs": pairs,
+    }
+
+
+def batched_throughput(name: str, count: int) -> tuple[float, float]:
+    """(pairs per second, peak MiB) of one ``distances`` call on ``count`` random pairs."""
+    import tracemalloc
+
+    from msv_planner.metric import distances
+
+    system = load_system(name)
+    rng = np.random.default_rng(7)
+    pairs = [_random_pair(system, rng) for _ in range(count)]
+    starts, goals = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+    distances(system, starts[:2], goals[:2])  # compile before timing
+    tracemalloc.start()
+    started = time.perf_counter()
+    values = distances(system, starts, goals)
+    elapsed = time.perf_counter() - started
+    peak = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    if np.isnan(values).any():
+        print(f"  ({int(np.isnan(values).sum())} of {count} batched pairs did not converge)")
+    return count / elapsed, peak
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument(
-        "--systems", nargs="+", default=["rod", "double_pendulum", "triple_pendulum"]
+        "--systems",
+        nargs="+",
+        default=["rod", "arrowhead", "double_pendulum", "triple_pendulum", "rod3d", "ur5"],
     )
-    parser.add_argument("--pairs", type=int, default=50)
+    parser.add_argument("--pairs", type=int, default=20)
     parser.add_argument("--steps", type=int, default=20)
-    args = parser.parse_args(argv)
-    print(
-        f"M = {args.steps}, {args.pairs} random pairs per system, medians; both measured in this run"
+    parser.add_argument("--batch", type=int, default=1000, help="pairs of the batched call (rod)")
+    parser.add_argument(
+        "--paper-style", action="store_true", help="also time the paper-style solve"
     )
+    args = parser.parse_args(argv)
+    print(f"M = {args.steps}, {args.pairs} random pairs per system, medians; all in this run")
     print(
-        f"{'system':16s} {'ours ms':>9s} {'paper-style ms':>15s} {'speed-up':>9s} "
-        f"{'d-prime excess':>15s} {'baseline failed':>16s}"
+        f"{'system':16s} {'newton ms':>10s} {'ipopt ms':>9s} {'speed-up':>9s} "
+        f"{'excess max':>11s} {'> 0.1 %':>8s} {'failed':>7s}"
+        + (f" {'paper-style ms':>15s}" if args.paper_style else "")
     )
     for name in args.systems:
-        system = load_system(name)
-        metric = SweptVolumeMetric(system, steps=args.steps)
-        metric.geodesic(system.neutral(), system.neutral() + 0.1)  # build the NLPs before timing
-        rng = np.random.default_rng(42)
-        ours, theirs, excess = [], [], []
-        for _ in range(args.pairs):
-            a, b = system.random_configuration(rng), system.random_configuration(rng)
-            started = time.perf_counter()
-            result = metric.geodesic(a, b)
-            ours.append(time.perf_counter() - started)
-            started = time.perf_counter()
-            baseline, _ = paper_style_geodesic(metric, a, b)
-            theirs.append(time.perf_counter() - started)
-            excess.append(result.length / baseline - 1)  # -1 when the baseline failed (inf)
-        ratio = np.median(theirs) / np.median(ours)
-        converged = np.array(excess) > -1
+        row = compare_solvers(name, args.pairs, args.steps, args.paper_style)
         print(
-            f"{name:16s} {1000 * np.median(ours):9.1f} {1000 * np.median(theirs):15.1f} "
-            f"{ratio:8.1f}x {100 * np.mean(np.array(excess)[converged]):+14.3f}% "
-            f"{int((~converged).sum()):9d} of {args.pairs}"
+            f"{name:16s} {row['newton_ms']:10.1f} {row['ipopt_ms']:9.1f} {row['speedup']:8.1f}x "
+            f"{100 * row['excess_max']:+10.3f}% {row['above_0.1%']:8d} {row['newton_failed']:7d}"
+            + (f" {row['paper_ms']:15.1f}" if args.paper_style else ""),
+            flush=True,
+        )
+    if args.batch:
+        rate, peak = batched_throughput("rod", args.batch)
+        print(
+            f"batched distances, rod, {args.batch} pairs in one call: {rate:.0f} pairs/s, "
+            f"peak {peak:.0f} MiB"
         )
 
 

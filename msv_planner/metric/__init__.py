@@ -6,7 +6,7 @@ from msv_planner.metric.action import (
     step_swept_volumes,
     step_twists,
 )
-from msv_planner.metric.api import distance, geodesic, make_metric
+from msv_planner.metric.api import distance, distances, geodesic, geodesics, make_metric
 from msv_planner.metric.riemannian import RiemannianMetric
 from msv_planner.metric.swept_volume import SweptVolumeMetric
 
@@ -15,7 +15,9 @@ __all__ = [
     "RiemannianMetric",
     "SweptVolumeMetric",
     "distance",
+    "distances",
     "geodesic",
+    "geodesics",
     "make_metric",
     "path_swept_volume",
     "step_swept_volumes",

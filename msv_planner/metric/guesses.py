@@ -26,11 +26,11 @@ import numpy as np
 
 from msv_planner.systems import KinematicSystem
 
-HEADING_BUMPS = (0.3, -0.3, 0.6, -0.6)  # rad
+HEADING_BUMPS = (0.3, -0.3)  # rad (+-0.6 as well found nothing more on the test families)
 JOINT_BUMP = 0.5  # rad
 FOLD_ANGLE = 2.1  # rad: about 120 degrees, where a base turn of equal links sweeps least
-MAX_FOLDS = 4  # folded turnpikes per lift (sign patterns of the outer joints)
-MAX_BUMPED_JOINTS = 3  # joints bumped one at a time (the base side of long arms)
+MAX_FOLDS = 2  # folded turnpikes per lift (sign patterns of the outer joints)
+MAX_BUMPED_JOINTS = 1  # joints bumped one at a time, from the base
 
 
 def principal_axes(system: KinematicSystem) -> list[np.ndarray]:

@@ -36,7 +36,6 @@ from msv_planner.metric.action import gauss_legendre
 from msv_planner.metric.shooting import se2_log
 from msv_planner.metric.shooting_se3 import _volume_scale, se3_log
 from msv_planner.systems import KinematicSystem
-from msv_planner.systems.symbolic import symbolic_swept_volume_rate
 
 CACHE_ENV = "MSV_PLANNER_CACHE"
 COMPILER_ENV = "CC"
@@ -107,12 +106,13 @@ def step_derivatives(system: KinematicSystem) -> tuple[ca.SX, ca.SX, ca.SX, ca.S
     hessian += curvature(z, ca.vertcat(*curvature_weights))
     length, gradient, hessian = length / scale, gradient / scale, hessian / scale
     jw = ca.jacobian(w, z)
-    reg_curvature = ca.Function("reg_curvature", [z, lam[: w.numel()]], [ca.hessian(ca.dot(lam[: w.numel()], w), z)[0]])
+    reg_curvature = ca.Function(
+        "reg_curvature", [z, lam[: w.numel()]], [ca.hessian(ca.dot(lam[: w.numel()], w), z)[0]]
+    )
     phi = steps * (length**2 + reg * ca.sumsqr(w))
     grad_phi = steps * (2 * length * gradient + 2 * reg * (jw.T @ w))
     hess_phi = steps * (
-        2 * (gradient @ gradient.T + length * hessian)
-        + 2 * reg * (jw.T @ jw + reg_curvature(z, w))
+        2 * (gradient @ gradient.T + length * hessian) + 2 * reg * (jw.T @ jw + reg_curvature(z, w))
     )
     return z, p, phi, grad_phi, hess_phi
 
@@ -121,7 +121,9 @@ def _generated_source(system: KinematicSystem) -> str:
     z, p, phi, gradient, hessian = step_derivatives(system)
     value = ca.Function("step_val", [z, p], [phi])
     full = ca.Function("step_hes", [z, p], [phi, gradient, ca.densify(hessian)])
-    generator = ca.CodeGenerator("msv_step.c", {"with_header": False, "casadi_int": "long long int"})
+    generator = ca.CodeGenerator(
+        "msv_step.c", {"with_header": False, "casadi_int": "long long int"}
+    )
     generator.add(value)
     generator.add(full)
     return generator.dump() + "\n" + _DRIVER.read_text()
@@ -177,6 +179,17 @@ class NewtonSolver:
         self.upper = np.ascontiguousarray(system.upper if bounded else np.full(n, np.inf))
         with _LOCK:
             library = ctypes.CDLL(str(_compile(_generated_source(system))))
+        self.volume_scale = 1.0 if system.planar else _volume_scale(system)
+        self._actions = library.msv_actions
+        self._actions.restype = ctypes.c_int
+        self._actions.argtypes = [
+            ctypes.c_int,
+            ctypes.c_int,
+            ctypes.c_int,
+            _DOUBLE_P,
+            _DOUBLE_P,
+            _DOUBLE_P,
+        ]
         self._solve = library.msv_solve
         self._solve.restype = ctypes.c_int
         self._solve.argtypes = [
@@ -196,6 +209,17 @@ class NewtonSolver:
             _INT_P,
             _DOUBLE_P,
         ]
+
+    def actions(self, paths: np.ndarray, scale: np.ndarray) -> np.ndarray:
+        """The action (m^2 or m^3) of each chart path of ``paths (B, K, n)``, ``(B,)``: the step terms
+        with the smoothing at ``1e-12 * scale`` (relative error about 1e-12)."""
+        paths = np.ascontiguousarray(paths, dtype=np.float64)
+        batch, nodes, _ = paths.shape
+        out = np.zeros(batch)
+        scale = np.ascontiguousarray(np.broadcast_to(scale, (batch,)), dtype=np.float64)
+        if batch and self._actions(batch, nodes - 1, paths.shape[2], paths, scale, out) != 0:
+            raise ValueError(f"the Newton solver refused the problem shape {paths.shape}")
+        return out * self.volume_scale
 
     def solve(
         self,

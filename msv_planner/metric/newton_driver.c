@@ -290,3 +290,29 @@ int msv_solve(int B, int M, int n, double* paths, const double* scale, int nstag
   free(trial);
   return 0;
 }
+
+/* The action sum_k L_k / s of each path (B, M+1, n): the step values with the smoothing at
+ * 1e-12 of the reference speed (within about 1e-12 of the exact |.|) and no regulariser, where
+ * phi = (L / s)^2. */
+int msv_actions(int B, int M, int n, const double* paths, const double* scale, double* actions) {
+  msv_work k;
+  double z[2 * MSV_NMAX], val;
+  int b, s;
+  if (n > MSV_NMAX || M < 1) return -1;
+  msv_work_init(&k);
+  for (b = 0; b < B; ++b) {
+    const double* x = paths + (size_t)b * (M + 1) * n;
+    double p[3] = {1e-12 * scale[b], 0.0, 1.0}, total = 0.0;
+    for (s = 0; s < M; ++s) {
+      memcpy(z, x + s * n, sizeof(double) * 2 * n);
+      k.arg[0] = z;
+      k.arg[1] = p;
+      k.res[0] = &val;
+      step_val(k.arg, k.res, k.iw, k.w, 0);
+      total += sqrt(fmax(val, 0.0));
+    }
+    actions[b] = total;
+  }
+  msv_work_free(&k);
+  return 0;
+}

@@ -43,7 +43,7 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from msv_planner.metric import shooting_se3
-from msv_planner.metric.action import GeodesicResult, path_swept_volume, segment_swept_volumes
+from msv_planner.metric.action import GeodesicResult, path_swept_volume
 from msv_planner.metric.bounds import lower_bound
 from msv_planner.metric.guesses import initial_guesses
 from msv_planner.metric.riemannian import _check_steps, coordinate_difference, straight_line
@@ -77,10 +77,12 @@ class SweptVolumeMetric:
     system : KinematicSystem
     steps : int
         Default number M of shooting steps.
-    perturbations : int
-        Perturbed initial guesses per lift, besides the straight line.
-    refine : int
-        How many (lift, guess) candidates go through the full continuation.
+    perturbations : int, optional
+        Random perturbed initial guesses per lift, besides the straight line (and, for Newton, the
+        structured guesses). Default: 0 for Newton, 2 for IPOPT.
+    refine : int, optional
+        How many of a pair's best screened candidates go through the full continuation (Newton:
+        besides the best of each lift). Default: 1 for Newton, 2 for IPOPT.
     seed : int
         Seed of the perturbations (results are deterministic).
     solver : {"newton", "ipopt"}
@@ -93,14 +95,17 @@ class SweptVolumeMetric:
         self,
         system: KinematicSystem,
         steps: int = 20,
-        perturbations: int = 2,
-        refine: int = 2,
+        perturbations: int | None = None,
+        refine: int | None = None,
         seed: int = 0,
         solver: str = "newton",
     ) -> None:
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}: expected one of {', '.join(SOLVERS)}")
         self.solver = solver
+        newton = solver == "newton"
+        perturbations = (0 if newton else 2) if perturbations is None else perturbations
+        refine = (1 if newton else 2) if refine is None else refine
         self.system = system
         self.steps = _check_steps(steps)
         self.perturbations = int(perturbations)
@@ -242,18 +247,28 @@ class SweptVolumeMetric:
         """Screen every (pair, lift, guess) at once, refine each lift's best at M, at once."""
         started = time.perf_counter()
         coarse = min(NEWTON_SCREENING_STEPS, steps)
-        pairs, screen, owners = [], [], []  # owners: (pair, lift index, name, goal, scale)
+        pairs, lifts = [], []
         for i, (a, b) in enumerate(zip(starts, goals)):
             start, goal = self._chart_endpoints(a, b)
             pairs.append((a, b, start))
-            rng = np.random.default_rng(self.seed)
-            for li, lifted in enumerate(self._ranked_lifts(start, goal, coarse)):
-                scale = self._reference_speed(self._chart_line(start, lifted, coarse))
-                for name, path in initial_guesses(
-                    self.system, start, lifted, coarse, self.perturbations, rng
-                ):
-                    screen.append(path)
-                    owners.append((i, li, name, lifted, scale))
+            lifts.extend((i, li, lifted) for li, lifted in enumerate(self._lifts(start, goal)))
+        lines = np.array([self._chart_line(pairs[i][2], lifted, coarse) for i, _, lifted in lifts])
+        speeds = self._reference_speeds(self._chart_actions(lines), coarse)
+        if len(lifts) > len(pairs) * MAX_SCREENED_LIFTS:
+            lifts, speeds = self._fewest_lifts(lifts, speeds)
+        screen, owners = [], []  # owners: (pair, lift index, guess name, lifted goal, s_ref)
+        rng_state = np.random.default_rng(self.seed).bit_generator.state
+        previous = -1
+        for (i, li, lifted), scale in zip(lifts, speeds):
+            if i != previous:  # the same random perturbations for every pair (batch-invariant)
+                rng = np.random.default_rng()
+                rng.bit_generator.state = rng_state
+                previous = i
+            for name, path in initial_guesses(
+                self.system, pairs[i][2], lifted, coarse, self.perturbations, rng
+            ):
+                screen.append(path)
+                owners.append((i, li, name, lifted, scale))
         scales = np.array([o[4] for o in owners])
         paths, _, iters, _ = self._newton.solve(np.array(screen), scales, NEWTON_SCREEN)
         actions = self._chart_actions(paths)
@@ -265,8 +280,10 @@ class SweptVolumeMetric:
         results = []
         for i, (a, b, _) in enumerate(pairs):
             mine = [k for k, c in enumerate(chosen) if owners[c][0] == i]
+            # the least action of any refined candidate: every path is valid and its length
+            # exact, so a better unconverged path beats a worse stationary one
             ok = [k for k in mine if converged[k]]
-            best = min(ok or mine, key=lambda k: fine_actions[k])
+            best = min(mine, key=lambda k: fine_actions[k])
             candidates = [(o[2], float(actions[k])) for k, o in enumerate(owners) if o[0] == i]
             iterations = sum(int(iters[k]) for k, o in enumerate(owners) if o[0] == i)
             results.append(
@@ -344,14 +361,22 @@ class SweptVolumeMetric:
         )
 
     def _chart_actions(self, paths: np.ndarray) -> np.ndarray:
-        """Exact action of each chart path of ``paths (B, K, n)``, ``(B,)`` (one batched call)."""
-        if self.system.kind == "se3":
-            return np.array([self._action(p) for p in paths])
-        count, nodes, n = paths.shape
-        rates = segment_swept_volumes(
-            self.system, paths[:, :-1].reshape(-1, n), paths[:, 1:].reshape(-1, n)
-        )
-        return rates.reshape(count, nodes - 1).sum(axis=1)
+        """Action of each chart path of ``paths (B, K, n)``, ``(B,)`` (one call into the solver)."""
+        return self._newton.actions(paths, 1.0)
+
+    def _reference_speeds(self, line_actions: np.ndarray, steps: int) -> np.ndarray:
+        """:meth:`_reference_speed` of straight lines of ``steps`` steps from their actions."""
+        return np.maximum(2.0 * line_actions / (steps * self._boundary), 1e-9)
+
+    def _fewest_lifts(self, lifts: list, speeds: np.ndarray) -> tuple[list, np.ndarray]:
+        """Each pair's ``MAX_SCREENED_LIFTS`` lifts whose straight line sweeps least (many
+        continuous joints: 2^k lifts)."""
+        keep = []
+        for pair in sorted({i for i, _, _ in lifts}):
+            mine = [k for k, lift in enumerate(lifts) if lift[0] == pair]
+            keep.extend(sorted(mine, key=lambda k: speeds[k])[:MAX_SCREENED_LIFTS])
+        keep.sort()
+        return [lifts[k] for k in keep], speeds[keep]
 
     # ------------------------------------------------------------------ charts and guesses
     def _screened(self, start: np.ndarray, goal: np.ndarray, screen: ShootingProblem) -> list:

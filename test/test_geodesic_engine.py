@@ -1,0 +1,187 @@
+"""The default geodesic engine (batched Newton): global minima, honest lengths, batches, bounds."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import msv_planner as msv
+from msv_planner.metric import SweptVolumeMetric, path_swept_volume
+from msv_planner.metric.newton import NewtonSolver
+from msv_planner.metric.swept_volume import NEWTON_REFINE, NEWTON_SCREEN
+from msv_planner.systems import load_system
+
+RIGID = ["rod", "arrowhead", "bracket"]
+TRANSLATIONS = [0.2, 0.6, 1.0, 1.5]
+
+
+def _multistart_reference(metric: SweptVolumeMetric, goal: np.ndarray, steps: int = 20) -> float:
+    """Best d' from the identity to ``goal`` over 25 heading bumps (-1.5..1.5 rad) and both lifts,
+    each solved at full M through the whole continuation: an exhaustive multi-start."""
+    system = metric.system
+    solver = NewtonSolver(system)
+    t = np.linspace(0.0, 1.0, steps + 1)[:, None]
+    guesses = []
+    for lifted in metric._lifts(np.zeros(3), goal):
+        line = t * lifted
+        for beta in np.linspace(-1.5, 1.5, 25):
+            guesses.append(line + np.sin(np.pi * t) * np.array([0.0, 0.0, beta]))
+    paths = np.array(guesses)
+    scale = metric._reference_speed(t * goal)
+    solved, converged, _, _ = solver.solve(paths, scale, NEWTON_SCREEN + NEWTON_REFINE)
+    return min(path_swept_volume(system, p) for p, ok in zip(solved, converged) if ok)
+
+
+@pytest.mark.parametrize("name", RIGID)
+def test_pure_translations_reach_the_multistart_optimum(name):
+    metric = SweptVolumeMetric(load_system(name))
+    for distance in TRANSLATIONS:
+        for axis in (0, 1):
+            goal = np.zeros(3)
+            goal[axis] = distance
+            found = metric.geodesic(np.zeros(3), goal)
+            assert found.success
+            reference = _multistart_reference(metric, goal)
+            assert found.length <= reference * 1.005, (name, distance, axis)
+
+
+def test_a_sideways_slide_turns_the_rod_as_the_turnpike_does():
+    # the straight slide of 0.6 sweeps 0.6; turning to slide along the axis sweeps about 0.444
+    rod = SweptVolumeMetric(load_system("rod"))
+    result = rod.geodesic([0.0, 0.0, 0.0], [0.0, 0.6, 0.0])
+    assert result.length == pytest.approx(0.4443, rel=2e-3)
+    assert np.abs(result.path[:, 2]).max() > 0.3  # the rod turned on the way
+
+
+@pytest.mark.parametrize("name", RIGID)
+def test_d_prime_is_continuous_at_zero_heading_change(name):
+    # |d'(a, b) - d'(a, b')| <= d'(b, b') <= the swept area of turning b into b' in place: the
+    # solver's answers at a heading change of 0 and 0.01 may differ by that much and no more
+    metric = SweptVolumeMetric(load_system(name))
+    turn = metric.system.swept_volume_rate(np.zeros(3), np.array([0.0, 0.0, 0.01]))
+    for distance in (0.3, 0.8):
+        for axis in (0, 1):
+            goal = np.zeros(3)
+            goal[axis] = distance
+            flat = metric.dist(np.zeros(3), goal)
+            goal[2] = 0.01
+            turned = metric.dist(np.zeros(3), goal)
+            assert abs(turned - flat) <= turn + 1e-3 * flat, (distance, axis)
+            assert abs(turned - flat) <= 1e-2 * flat or axis == 0  # sideways: within 1 %
+
+
+@pytest.mark.parametrize("name", ["rod", "arrowhead"])
+def test_rigid_d_prime_does_not_grow_with_more_steps(name):
+    system = load_system(name)
+    metric = SweptVolumeMetric(system)
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        a, b = system.random_configuration(rng), system.random_configuration(rng)
+        coarse = metric.geodesic(a, b, steps=20).length
+        fine = metric.geodesic(a, b, steps=80).length
+        assert fine <= coarse * (1 + 5e-4)
+
+
+@pytest.mark.parametrize("name", ["rod", "double_pendulum"])
+def test_default_solver_is_never_above_ipopt(name):
+    system = load_system(name)
+    newton, ipopt = SweptVolumeMetric(system), SweptVolumeMetric(system, solver="ipopt")
+    rng = np.random.default_rng(11)
+    for _ in range(4):
+        a, b = system.random_configuration(rng), system.random_configuration(rng)
+        reference = ipopt.geodesic(a, b)
+        assert reference.success
+        assert newton.geodesic(a, b).length <= reference.length * (1 + 1e-3)
+
+
+@pytest.mark.parametrize("name", ["arrowhead", "double_pendulum"])
+def test_d_prime_is_symmetric(name):
+    system = load_system(name)
+    metric = SweptVolumeMetric(system)
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        a, b = system.random_configuration(rng), system.random_configuration(rng)
+        assert metric.dist(a, b) == pytest.approx(metric.dist(b, a), rel=5e-3)
+
+
+@pytest.mark.parametrize("name", ["triple_pendulum", "ur5"])
+def test_arm_lengths_are_the_exact_action_of_their_paths(name):
+    system = load_system(name)
+    metric = SweptVolumeMetric(system, steps=10)
+    rng = np.random.default_rng(2)
+    lower = np.maximum(np.where(np.isfinite(system.lower), system.lower, -np.pi), -np.pi)
+    upper = np.minimum(np.where(np.isfinite(system.upper), system.upper, np.pi), np.pi)
+    a, b = (
+        system.random_configuration(rng, lower, upper),
+        system.random_configuration(rng, lower, upper),
+    )
+    result = metric.geodesic(a, b)
+    fine = 0.0
+    for q0, q1 in zip(result.path, result.path[1:]):
+        w = system.difference(q0, q1)
+        for t in (np.arange(64) + 0.5) / 64:
+            fine += system.swept_volume_rate(system.integrate(q0, t * w), w) / 64
+    assert result.length == pytest.approx(fine, rel=1e-3)
+    assert np.array_equal(result.path[0], a) and np.array_equal(result.path[-1], b)
+
+
+def test_batches_give_the_same_geodesics_as_single_calls():
+    system = load_system("arrowhead")
+    metric = SweptVolumeMetric(system)
+    rng = np.random.default_rng(8)
+    starts = np.array([system.random_configuration(rng) for _ in range(5)])
+    goals = np.array([system.random_configuration(rng) for _ in range(5)])
+    batched = metric.geodesics(starts, goals)
+    for a, b, result in zip(starts, goals, batched):
+        single = metric.geodesic(a, b)
+        assert result.length == pytest.approx(single.length, rel=1e-12)
+        assert np.allclose(result.path, single.path, atol=1e-12)
+    values = msv.distances(system, starts, goals)
+    assert values.shape == (5,)
+    assert np.allclose(values, [r.length for r in batched], rtol=1e-12)
+    # a single start broadcasts against many goals
+    assert np.allclose(
+        metric.dist_many(starts[0], goals[:2]), [metric.dist(starts[0], g) for g in goals[:2]]
+    )
+
+
+def test_batched_distances_refuse_mismatched_or_bad_rows():
+    with pytest.raises(ValueError, match="pair up"):
+        msv.distances("rod", np.zeros((2, 3)), np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="NaN or inf"):
+        msv.distances("rod", np.zeros((1, 3)), np.array([[np.nan, 0.0, 0.0]]))
+
+
+def test_auto_steps_stop_when_d_prime_settles():
+    metric = SweptVolumeMetric(load_system("double_pendulum"))
+    result = metric.geodesic([0.3, -0.2], [2.0, -1.0], steps="auto")
+    assert result.success
+    steps = len(result.path) - 1
+    assert steps in (20, 40, 80, 160)
+    coarser = metric.geodesic([0.3, -0.2], [2.0, -1.0], steps=steps // 2)
+    assert abs(result.length - coarser.length) <= 2e-3 * coarser.length
+    with pytest.raises(ValueError, match="Newton"):
+        SweptVolumeMetric(load_system("rod"), solver="ipopt").geodesic(
+            [0, 0, 0], [1, 0, 0], steps="auto"
+        )
+
+
+@pytest.mark.parametrize("name", ["rod", "double_pendulum", "rod3d", "ur5"])
+def test_every_system_has_a_lower_bound_below_its_length(name):
+    system = load_system(name)
+    metric = SweptVolumeMetric(system, steps=8)
+    rng = np.random.default_rng(4)
+    lower = np.maximum(np.where(np.isfinite(system.lower), system.lower, -np.pi), -np.pi)
+    upper = np.minimum(np.where(np.isfinite(system.upper), system.upper, np.pi), np.pi)
+    a, b = (
+        system.random_configuration(rng, lower, upper),
+        system.random_configuration(rng, lower, upper),
+    )
+    result = metric.geodesic(a, b)
+    assert result.lower_bound is not None and result.upper_bound is not None
+    assert 0.0 < result.lower_bound <= result.length <= result.upper_bound * (1 + 1e-9)
+
+
+def test_unknown_solver_is_refused():
+    with pytest.raises(ValueError, match="unknown solver"):
+        SweptVolumeMetric(load_system("rod"), solver="lbfgs")
