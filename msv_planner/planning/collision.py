@@ -4,9 +4,12 @@ Two back ends behind one interface (OMPL's ``StateValidityChecker`` plus a motio
 
 - :class:`PolygonChecker` (planar systems): shapely polygons of the bodies against the prepared
   union of the obstacle boxes, vectorised over many configurations.
-- :class:`CoalChecker` (arms): Pinocchio's ``GeometryModel`` of the system plus one ``coal.Box`` per
-  obstacle, through ``pin.computeCollisions``. Planar arms take 2D :class:`Box` obstacles, extruded
-  along z; spatial arms (UR5) take :class:`Box3D` obstacles, placed at their full 3D pose.
+- :class:`CoalChecker` (arms, SE(3) bodies): the links of the system's Pinocchio
+  ``GeometryModel`` (or an SE(3) body's convex hull) against one coal broad-phase structure of
+  ``coal.Box`` obstacles. Planar arms take 2D :class:`Box` obstacles, extruded along z; spatial
+  models (UR5, rod3d) take :class:`Box3D` obstacles, placed at their full 3D pose.
+
+Both build their obstacle structure once, in time linear in the number of obstacles.
 
 A configuration is valid when it respects the system's coordinate limits and its bodies keep a
 clearance ``margin`` from every obstacle and from the border of the workspace ``bounds`` (a
@@ -260,18 +263,23 @@ class CollisionChecker:
 
 
 class PolygonChecker(CollisionChecker):
-    """Planar bodies against the obstacle boxes with shapely (exact polygon intersection)."""
+    """Planar bodies against the obstacle boxes with shapely (exact polygon intersection).
+
+    The grown boxes are indexed once in a ``shapely.STRtree`` (set-up linear in the number of
+    obstacles, queries logarithmic), queried for every body polygon of many configurations at
+    once."""
 
     def __init__(
         self, system, obstacles, bounds, resolution=DEFAULT_RESOLUTION, margin=None
     ) -> None:
         if not system.planar:
-            raise ValueError(f"PolygonChecker needs a planar system, {system.name!r} is not")
+            raise ValueError(
+                f"model {system.name!r} moves in space: it takes 3D boxes (Box3D), not planar ones"
+            )
         super().__init__(system, obstacles, bounds, resolution, margin)
         self._sizes = [len(b.shape.vertices) for b in system.bodies]
-        self._boxes = [shapely.Polygon(box.corners()) for box in self._grown]
-        self._union = shapely.union_all(self._boxes) if self._boxes else shapely.Polygon()
-        shapely.prepare(self._union)
+        self._boxes = shapely.polygons(box_corners(self._grown))
+        self._tree = shapely.STRtree(self._boxes)
 
     def _polygons(self, configurations: np.ndarray) -> list[np.ndarray]:
         """One shapely polygon array ``(K,)`` per body."""
@@ -281,25 +289,49 @@ class PolygonChecker(CollisionChecker):
 
     def _collides(self, configurations: np.ndarray) -> np.ndarray:
         hits = np.zeros(len(configurations), dtype=bool)
-        if self._union.is_empty:
+        if not len(self._boxes):
             return hits
         for polygons in self._polygons(configurations):
-            hits |= shapely.intersects(self._union, polygons)
+            touching, _ = self._tree.query(polygons, predicate="intersects")
+            hits[touching] = True
         return hits
 
     def colliding_obstacles(self, q: np.ndarray) -> list[int]:
-        polygons = [p[0] for p in self._polygons(np.atleast_2d(q))]
-        return [i for i, box in enumerate(self._boxes) if any(box.intersects(p) for p in polygons)]
+        if not len(self._boxes):
+            return []
+        hits: set[int] = set()
+        for polygons in self._polygons(np.atleast_2d(q)):
+            _, boxes = self._tree.query(polygons, predicate="intersects")
+            hits.update(int(i) for i in boxes)
+        return sorted(hits)
+
+
+def box_corners(boxes: Sequence[Box]) -> np.ndarray:
+    """Corners of many 2D boxes at once, ``(N, 4, 2)`` (as :meth:`Box.corners`)."""
+    if not len(boxes):
+        return np.zeros((0, 4, 2))
+    centers = np.array([b.center for b in boxes], dtype=float)
+    half = 0.5 * np.array([b.size for b in boxes], dtype=float)
+    yaw = np.array([b.yaw for b in boxes], dtype=float)
+    local = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=float)[None] * half[:, None, :]
+    c, s = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+    x = local[..., 0] * c - local[..., 1] * s + centers[:, :1]
+    y = local[..., 0] * s + local[..., 1] * c + centers[:, 1:]
+    return np.stack([x, y], axis=-1)
 
 
 class CoalChecker(CollisionChecker):
-    """Arms against obstacle boxes through Pinocchio's GeometryModel and coal.
+    """Arms and SE(3) bodies against obstacle boxes with coal, through one broad-phase structure.
 
-    Obstacles (grown by the margin) are ``coal.Box`` objects fixed to the universe: for planar arms
-    ``coal.Box(size_x, size_y, height)`` centred at z = 0 (``height`` = :data:`OBSTACLE_HEIGHT`),
-    for spatial arms ``coal.Box(*size)`` at the :class:`Box3D`'s pose. Every link (the fixed base
-    link included) is paired with every obstacle; links are not paired with each other. One checker
-    owns one ``GeometryData``: use one checker per thread.
+    Obstacles (grown by the margin) are ``coal.Box`` objects registered once in a
+    ``coal.DynamicAABBTreeCollisionManager`` (set-up linear in the number of obstacles, queries
+    logarithmic): for planar arms ``coal.Box(size_x, size_y, height)`` centred at z = 0
+    (``height`` = :data:`OBSTACLE_HEIGHT`), for spatial models ``coal.Box(*size)`` at the
+    :class:`Box3D`'s pose. The moving links are the geometry objects of an arm's Pinocchio
+    ``GeometryModel`` (the fixed base link included), or, for an SE(3) body, the convex hull of
+    its polyhedron (exact for convex bodies such as ``rod3d``, conservative otherwise), placed by
+    Pinocchio's forward kinematics. Links are not checked against each other. One checker owns its
+    placement data: use one checker per thread.
     """
 
     def __init__(
@@ -311,51 +343,88 @@ class CoalChecker(CollisionChecker):
         margin=None,
         height=OBSTACLE_HEIGHT,
     ) -> None:
-        if system.geometry_model is None:
+        if system.geometry_model is None and system.kind != "se3":
             raise ValueError(f"system {system.name!r} has no geometry_model (a URDF arm is needed)")
         super().__init__(system, obstacles, bounds, resolution, margin)
         self._options = {"height": height}
-        model = system.geometry_model.copy()
-        links = list(range(model.ngeoms))
-        self._first_obstacle = model.ngeoms
-        for i, box in enumerate(self._grown):
+        self._links = _link_objects(system)  # (joint id, placement in the joint, object)
+        self._shapes, self._objects = [], []  # the obstacles (shapes kept alive with them)
+        self._manager = coal.DynamicAABBTreeCollisionManager()
+        lower, upper = [], []
+        for box in self._grown:
             if isinstance(box, Box3D):
-                placement, shape = box.placement(), coal.Box(*map(float, box.size))
+                rotation, center = box.rotation(), np.asarray(box.center, dtype=float)
+                shape = coal.Box(*map(float, box.size))
             else:
-                placement = pin.SE3(pin.utils.rotate("z", box.yaw), np.r_[box.center, 0.0])
+                rotation, center = pin.utils.rotate("z", box.yaw), np.r_[box.center, 0.0]
                 shape = coal.Box(float(box.size[0]), float(box.size[1]), float(height))
-            obstacle = model.addGeometryObject(
-                pin.GeometryObject(f"obstacle_{i}", 0, 0, placement, shape)
-            )
-            for link in links:
-                model.addCollisionPair(pin.CollisionPair(link, obstacle))
-        self._geometry = model
+            item = coal.CollisionObject(shape, coal.Transform3s(rotation, center))
+            item.computeAABB()
+            aabb = item.getAABB()
+            lower.append(np.array(aabb.min_))
+            upper.append(np.array(aabb.max_))
+            self._manager.registerObject(item)
+            self._shapes.append(shape)
+            self._objects.append(item)
+        self._manager.setup()
+        self._lower = np.array(lower).reshape(-1, 3)
+        self._upper = np.array(upper).reshape(-1, 3)
         self._data = system.model.createData()
-        self._geometry_data = pin.GeometryData(model)
+        self._request = coal.CollisionRequest()
 
-    def _collide_one(self, q: np.ndarray, stop_at_first: bool = True) -> bool:
-        q_pin = self.system.to_pinocchio(q)
-        return bool(
-            pin.computeCollisions(
-                self.system.model,
-                self._data,
-                self._geometry,
-                self._geometry_data,
-                q_pin,
-                stop_at_first,
-            )
-        )
+    def _place(self, q: np.ndarray) -> None:
+        pin.forwardKinematics(self.system.model, self._data, self.system.to_pinocchio(q))
+        for joint_id, placement, link in self._links:
+            world = self._data.oMi[joint_id] * placement
+            link.setTransform(coal.Transform3s(world.rotation, world.translation))
+            link.computeAABB()
+
+    def _collide_one(self, q: np.ndarray) -> bool:
+        if not self._objects:
+            return False
+        self._place(q)
+        for _, _, link in self._links:
+            callback = coal.CollisionCallBackDefault()
+            self._manager.collide(link, callback)
+            if callback.data.result.isCollision():
+                return True
+        return False
 
     def _collides(self, configurations: np.ndarray) -> np.ndarray:
         return np.array([self._collide_one(q) for q in configurations], dtype=bool)
 
     def colliding_obstacles(self, q: np.ndarray) -> list[int]:
-        self._collide_one(np.asarray(q, dtype=float), stop_at_first=False)
+        if not self._objects:
+            return []
+        self._place(np.asarray(q, dtype=float))
         hits = set()
-        for k, pair in enumerate(self._geometry.collisionPairs):
-            if self._geometry_data.collisionResults[k].isCollision():
-                hits.add(pair.second - self._first_obstacle)
+        for _, _, link in self._links:
+            aabb = link.getAABB()
+            low, high = np.array(aabb.min_), np.array(aabb.max_)
+            near = np.all((self._lower <= high) & (self._upper >= low), axis=1)
+            for i in np.flatnonzero(near):
+                result = coal.CollisionResult()
+                if coal.collide(link, self._objects[i], self._request, result):
+                    hits.add(int(i))
         return sorted(hits)
+
+
+def _link_objects(system: KinematicSystem) -> list[tuple[int, pin.SE3, coal.CollisionObject]]:
+    """The moving collision objects of a system: ``(joint id, placement in the joint, object)``."""
+    if system.geometry_model is not None:
+        out = []
+        for geometry in system.geometry_model.geometryObjects:
+            item = coal.CollisionObject(geometry.geometry, coal.Transform3s())
+            out.append((int(geometry.parentJoint), pin.SE3(geometry.placement), item))
+        return out
+    out = []
+    for body in system.bodies:
+        points = coal.StdVec_Vec3s()
+        for vertex in np.asarray(body.shape.vertices, dtype=float):
+            points.append(vertex)
+        hull = coal.Convex.convexHull(points, False, None)
+        out.append((int(body.joint_id), pin.SE3.Identity(), coal.CollisionObject(hull)))
+    return out
 
 
 def workspace_dimension(system: KinematicSystem) -> int:
@@ -377,9 +446,10 @@ def make_checker(
     ``margin`` defaults to ``MARGIN_FACTOR * resolution`` (see the module docstring).
     """
     if backend is None:
-        backend = (
-            "coal" if system.kind == "arm" and system.geometry_model is not None else "shapely"
+        coal_ok = system.kind == "se3" or (
+            system.kind == "arm" and system.geometry_model is not None
         )
+        backend = "coal" if coal_ok else "shapely"
     if backend == "coal":
         return CoalChecker(system, obstacles, bounds, resolution, margin)
     if backend == "shapely":

@@ -23,7 +23,11 @@ from which :meth:`TableEstimator.edge_path` blends approximate geodesics for ste
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import time
+import zipfile
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,7 +53,7 @@ from msv_planner.planning.table import (
 from msv_planner.systems import KinematicSystem
 
 LINE_ESTIMATE_STEPS = 2  # midpoint-rule steps of the straight-segment estimate (LineSweepEstimator)
-TABLE_FORMAT = 2  # bump when the stored arrays change (part of the cache key)
+TABLE_FORMAT = 3  # bump when the stored arrays or metadata change (part of the cache key)
 DEFAULT_RADII = (0.0, 0.05, 0.15, 0.3, 0.5, 0.75, 1.0, 1.4, 2.0, 3.0, 4.5, 6.5, 9.0)  # m
 
 
@@ -202,11 +206,119 @@ class LineSweepEstimator:
         return values.reshape(len(nodes), steps).sum(axis=1)
 
 
+def _rotations(quaternions: np.ndarray) -> np.ndarray:
+    """Rotation matrices ``(N, 3, 3)`` of unit quaternions ``(N, 4)`` in ``[x, y, z, w]`` order."""
+    q = quaternions / np.linalg.norm(quaternions, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        axis=1,
+    )
+
+
+def _relative_rotation_vectors(nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """``log3(R_node^T R_q)`` for each node (the rotation in the node's frame), ``(N, 3)``."""
+    a, b = nodes[:, 3:7], np.asarray(q, dtype=float)[3:7]
+    a = a / np.linalg.norm(a, axis=1, keepdims=True)
+    b = b / np.linalg.norm(b)
+    # conj(a) * b in [x, y, z, w] order
+    w = a[:, 3] * b[3] + np.sum(a[:, :3] * b[:3], axis=1)
+    v = a[:, 3:4] * b[:3] - b[3] * a[:, :3] - np.cross(a[:, :3], b[:3])
+    sign = np.where(w < 0, -1.0, 1.0)  # the short way round
+    w, v = w * sign, v * sign[:, None]
+    norm = np.linalg.norm(v, axis=1)
+    angle = 2.0 * np.arctan2(norm, w)
+    scale = np.where(norm > 1e-12, angle / np.maximum(norm, 1e-300), 2.0)
+    return v * scale[:, None]
+
+
+class SE3ChartDistance:
+    """The Riemannian chart distance of SE(3) bodies, vectorised (exact: relative error 0):
+    ``sqrt(|p_b - p_a|^2 + angle(R_a^T R_b)^2)``, as :func:`coordinate_difference`."""
+
+    relative_error = 0.0
+
+    def __init__(self, system: KinematicSystem) -> None:
+        if system.kind != "se3":
+            raise ValueError(f"SE3ChartDistance needs an SE(3) body, {system.name!r} is not")
+        self.system = system
+
+    def __call__(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        nodes = np.atleast_2d(np.asarray(nodes, dtype=float))
+        translation = np.asarray(q, dtype=float)[:3] - nodes[:, :3]
+        rotation = _relative_rotation_vectors(nodes, q)
+        return np.sqrt(np.sum(translation**2, axis=1) + np.sum(rotation**2, axis=1))
+
+
+class SE3LineSweepEstimator:
+    """Swept volume of the straight chart segment from each node to ``q`` (SE(3) bodies).
+
+    The segment is the Riemannian geodesic (:func:`~msv_planner.metric.riemannian.straight_line`:
+    position linear, rotation ``exp3(t w) R_a`` with ``w = R_a log3(R_a^T R_b)``), along which the
+    body twist is ``[R(t)^T (p_b - p_a), log3(R_a^T R_b)]``; its swept volume is integrated with
+    the midpoint rule in ``steps`` steps, for all nodes at once. As :class:`LineSweepEstimator`
+    for spatial arms it is an upper bound of d' (the segment is a path) and the space steers along
+    the same segments (``steering = "line"``); ``relative_error`` is the 90th percentile of
+    ``|estimate / fine - 1|`` against 64 steps on ``validation_pairs`` random pairs.
+    """
+
+    steering = "line"
+
+    def __init__(self, system: KinematicSystem, steps: int = 4, validation_pairs: int = 32) -> None:
+        if system.kind != "se3" or len(system.bodies) != 1:
+            raise ValueError(f"SE3LineSweepEstimator needs an SE(3) body, {system.name!r} is not")
+        if int(steps) < 1:
+            raise ValueError(f"steps must be >= 1, got {steps}")
+        self.system = system
+        self.steps = int(steps)
+        rng = np.random.default_rng(12345)
+        errors = []
+        for _ in range(validation_pairs):
+            a, b = random_pair(system, rng)
+            fine = self.segment_sweep(a[None], b, 64)[0]
+            errors.append(abs(self(a[None], b)[0] / fine - 1.0) if fine > 0 else 0.0)
+        self.relative_error = float(np.quantile(errors, 0.9)) if errors else float("inf")
+
+    def __call__(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Estimated ``d'(node, q)`` (m^3) for each row of ``nodes`` ``(N, 7)``, shape (N,)."""
+        return self.segment_sweep(nodes, q, self.steps)
+
+    def segment_sweep(self, nodes: np.ndarray, q: np.ndarray, steps: int) -> np.ndarray:
+        """Midpoint-rule swept volume of the segments ``node -> q`` in ``steps`` steps, (N,)."""
+        nodes = np.atleast_2d(np.asarray(nodes, dtype=float))
+        translation = np.asarray(q, dtype=float)[:3] - nodes[:, :3]
+        rotations = _rotations(nodes[:, 3:7])
+        body_rotation = _relative_rotation_vectors(nodes, q)  # log3(R_a^T R_b)
+        world_rotation = np.einsum("nij,nj->ni", rotations, body_rotation)
+        angle = np.linalg.norm(world_rotation, axis=1)
+        axis = world_rotation / np.maximum(angle, 1e-300)[:, None]
+        shape = self.system.bodies[0].shape
+        total = np.zeros(len(nodes))
+        for k in range(steps):
+            t = (k + 0.5) / steps
+            # exp3(-t w) d by Rodrigues, then into the node's frame: R(t)^T d = R_a^T exp3(-t w) d
+            c, s = np.cos(-t * angle)[:, None], np.sin(-t * angle)[:, None]
+            along = np.sum(axis * translation, axis=1, keepdims=True) * axis
+            turned = c * translation + s * np.cross(axis, translation) + (1 - c) * along
+            linear = np.einsum("nji,nj->ni", rotations, turned)
+            twists = np.concatenate([linear, body_rotation], axis=1)
+            total += shape.swept_volume_rate(twists) / steps
+        return total
+
+
 def supports_table(system: KinematicSystem) -> bool:
     """True when d' of the system reduces to a 3-D table (SE(2) bodies, planar 2-joint arms)."""
     if system.kind == "se2":
         return True
     return system.kind == "arm" and system.planar and system.nq == 2 and bool(system.circular[0])
+
+
+class InvalidTable(ValueError):  # noqa: N818 - reads as "the table is invalid"
+    """A cached table that cannot be used: unreadable, truncated, or built for something else."""
 
 
 def make_estimator(
@@ -216,36 +328,100 @@ def make_estimator(
     directory: str | Path | None = None,
     workers: int = 2,
     progress: bool = True,
+    on_invalid: Callable[[str], None] | None = None,
 ):
     """The fastest good estimator of ``metric`` on ``system`` (see the module docstring).
 
-    Riemannian metrics get :class:`ChartDistance`; MSV on SE(2) bodies and planar two-joint arms a
-    :class:`TableEstimator` (loaded from the cache or built, which takes about a minute per system
-    on 2 cores with the default grid); MSV on spatial arms a :class:`LineSweepEstimator`; others a
-    :class:`PreselectEstimator`.
+    Riemannian metrics get :class:`ChartDistance` (:class:`SE3ChartDistance` on SE(3)); MSV on
+    SE(2) bodies and planar two-joint arms a :class:`TableEstimator` (loaded from the cache or
+    built, which takes about a minute per system on 2 cores with the default grid); MSV on spatial
+    arms a :class:`LineSweepEstimator`, on SE(3) bodies an :class:`SE3LineSweepEstimator`; others
+    a :class:`PreselectEstimator`. A cached table that fails :func:`load_table` is rebuilt (and
+    overwritten); ``on_invalid(reason)`` is told why, once.
     """
     if getattr(metric, "name", "") != "msv":
-        return ChartDistance(system)
+        return SE3ChartDistance(system) if system.kind == "se3" else ChartDistance(system)
     if system.kind == "arm" and not system.planar:
         return LineSweepEstimator(system)
+    if system.kind == "se3":
+        return SE3LineSweepEstimator(system)
     if not supports_table(system):
         return PreselectEstimator(system)
     grid = grid or TableGrid()
     path = table_path(system, metric, grid, directory)
     if path.is_file():
-        return TableEstimator(system, GridTable.load(path))
+        try:
+            return TableEstimator(system, load_table(path, system, metric, grid))
+        except InvalidTable as error:
+            if on_invalid is not None:
+                on_invalid(str(error))
     table = build_table(system, metric, grid, workers=workers, progress=progress)
     table.save(path)
     return TableEstimator(system, table)
+
+
+def table_metadata(system: KinematicSystem, metric, grid: TableGrid) -> dict:
+    """What a table is built for (stored in ``info["built_for"]`` and checked on load)."""
+    return {
+        "format": TABLE_FORMAT,
+        "system": system.name,
+        "kind": system.kind,
+        "nq": system.nq,
+        "grid": json.loads(json.dumps(dataclasses.asdict(grid))),
+        "metric": _metric_settings(metric),
+        "key": table_path(system, metric, grid, directory=".").stem,
+    }
+
+
+def _metric_settings(metric) -> list:
+    return [getattr(metric, k, None) for k in ("name", "steps", "perturbations", "refine", "seed")]
+
+
+def table_shape(system: KinematicSystem, grid: TableGrid) -> tuple[int, ...]:
+    """Shape of the values of a table of ``system`` on ``grid``."""
+    if system.kind == "se2":
+        return (len(grid.radii), grid.angles, grid.angles)
+    return (grid.angles, grid.angles, grid.angles)
+
+
+def load_table(path: Path, system: KinematicSystem, metric, grid: TableGrid) -> GridTable:
+    """The cached table at ``path``, checked against what it must be built for.
+
+    Raises
+    ------
+    InvalidTable
+        Naming the problem: unreadable or truncated file, no or other metadata (another model,
+        grid, metric setting or format version), values of the wrong shape.
+    """
+    try:
+        table = GridTable.load(path)
+    except (OSError, EOFError, KeyError, ValueError, zipfile.BadZipFile) as error:
+        raise InvalidTable(f"{path} is unreadable ({type(error).__name__}: {error})") from error
+    expected = table_metadata(system, metric, grid)
+    found = table.info.get("built_for")
+    if found != expected:
+        if not isinstance(found, dict):
+            raise InvalidTable(f"{path} records no metadata (an older or foreign table)")
+        differ = sorted(k for k in expected if found.get(k) != expected[k])
+        raise InvalidTable(
+            f"{path} was built for another {', '.join(differ)} "
+            f"({', '.join(f'{k}={found.get(k)!r}' for k in differ)})"
+        )
+    if table.values.shape != table_shape(system, grid):
+        raise InvalidTable(f"{path} holds values of shape {table.values.shape}")
+    if not np.all(np.isfinite(table.values)):
+        raise InvalidTable(f"{path} holds non-finite values")
+    for name in ("displacement", "deviation"):
+        if name not in table.arrays or len(table.arrays[name]) != table.values.size:
+            raise InvalidTable(f"{path} lacks the per-node array {name!r}")
+    return table
 
 
 def table_path(
     system: KinematicSystem, metric, grid: TableGrid, directory: str | Path | None = None
 ) -> Path:
     """Cache file of the table of ``(system bodies, joint placements, grid, metric settings)``."""
-    settings = [
-        getattr(metric, k, None) for k in ("name", "steps", "perturbations", "refine", "seed")
-    ]
+    settings = _metric_settings(metric)
     placements = [system.model.jointPlacements[j].homogeneous for j in range(system.model.njoints)]
     key = cache_key(
         system.kind,
@@ -259,12 +435,19 @@ def table_path(
 
 
 def build_table(
-    system: KinematicSystem, metric, grid: TableGrid, workers: int = 2, progress: bool = True
+    system: KinematicSystem,
+    metric,
+    grid: TableGrid,
+    workers: int = 2,
+    progress: bool = True,
+    on_progress: Callable[[int, int], None] | None = None,
 ) -> GridTable:
     """Solve the geodesic of one node per symmetry orbit of the grid; fill lengths and paths.
 
     The table's ``arrays["displacement"]`` ``(nodes, nq)`` and ``arrays["deviation"]`` ``(nodes,
-    M+1, nq)`` hold each node's geodesic in chart form (see :mod:`msv_planner.planning.relative`).
+    M+1, nq)`` hold each node's geodesic in chart form (see :mod:`msv_planner.planning.relative`);
+    ``info["built_for"]`` is :func:`table_metadata`. ``on_progress(done, total)`` is called as the
+    solves finish (grid nodes, then the validation pairs).
     """
     started = time.perf_counter()
     angles = periodic_axis(grid.angles)
@@ -279,9 +462,16 @@ def build_table(
     table = GridTable(axes, periodic, np.zeros(shape))
     solve = _Solver(system, metric)
     bar = tqdm(total=len(roots), desc=f"d' table {system.name}", disable=not progress, leave=False)
-    solved = evaluate_points(
-        solve, table.grid_points()[roots], workers=workers, progress=bar.update
-    )
+    total = len(roots) + grid.validation_pairs
+    done = [0]
+
+    def advance(count: int) -> None:
+        bar.update(count)
+        done[0] += count
+        if on_progress is not None:
+            on_progress(done[0], total)
+
+    solved = evaluate_points(solve, table.grid_points()[roots], workers=workers, progress=advance)
     bar.close()
     values = np.zeros(table.values.size)
     paths = np.zeros((table.values.size, (solved.shape[1] - 1) // system.nq, system.nq))
@@ -299,7 +489,10 @@ def build_table(
         "deviation": paths - paths[:, :1] - fraction * displacement[:, None, :],
     }
     table.info = {"solves": len(roots), "build_time": time.perf_counter() - started}
-    table.info.update(measure_error(system, metric, TableEstimator(system, table), grid))
+    table.info.update(
+        measure_error(system, metric, TableEstimator(system, table), grid, lambda: advance(1))
+    )
+    table.info["built_for"] = table_metadata(system, metric, grid)
     return table
 
 
@@ -315,7 +508,9 @@ class _Solver:
         return np.r_[result.length, result.path.ravel()]
 
 
-def measure_error(system: KinematicSystem, metric, estimator, grid: TableGrid) -> dict:
+def measure_error(
+    system: KinematicSystem, metric, estimator, grid: TableGrid, each: Callable[[], None] = None
+) -> dict:
     """Median / 90th percentile of ``|estimate / d' - 1|`` over random pairs inside the grid."""
     rng = np.random.default_rng(12345)
     errors = []
@@ -323,6 +518,8 @@ def measure_error(system: KinematicSystem, metric, estimator, grid: TableGrid) -
         a, b = random_pair(system, rng, max(grid.radii))
         true = metric.geodesic(a, b).length
         errors.append(abs(float(estimator(a[None], b)[0]) / true - 1.0))
+        if each is not None:
+            each()
     return {
         "median_relative_error": float(np.median(errors)),
         "p90_relative_error": float(np.quantile(errors, 0.9)),

@@ -89,15 +89,16 @@ class Scene:
         return make_checker(self.system, self.obstacles, self.bounds, resolution, backend, margin)
 
     def sampling_box(self) -> tuple[np.ndarray, np.ndarray]:
-        """Sampling bounds in user coordinates: the workspace for positions, [-pi, pi] for
+        """Sampling bounds in user coordinates: the workspace for positions (SE(2), SE(3)), [-pi, pi] for
         unbounded angles, the joint limits (or the scene's ``joint_range``) for bounded joints.
 
         Straight-line steering keeps every edge inside this box (it is convex)."""
         if self.joint_range is not None:
             return self.joint_range[0].copy(), self.joint_range[1].copy()
         lower, upper = self.system.lower, self.system.upper
-        if self.system.kind == "se2":
-            lower[:2], upper[:2] = self.bounds[0], self.bounds[1]
+        if self.system.kind in ("se2", "se3"):  # a free body's position: the workspace
+            dim = self.bounds.shape[1]
+            lower[:dim], upper[:dim] = self.bounds[0], self.bounds[1]
         lower = np.where(np.isfinite(lower), lower, -np.pi)
         upper = np.where(np.isfinite(upper), upper, np.pi)
         return lower, upper

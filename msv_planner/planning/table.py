@@ -163,8 +163,21 @@ def cache_key(*parts: object) -> str:
 _WORKER_FN: Callable[[np.ndarray], float | np.ndarray] | None = None
 
 
+def die_with_parent() -> None:
+    """Linux: have the kernel kill this process (SIGKILL) when its parent exits, so that no
+    worker of a table build outlives the process that started it (a no-op elsewhere)."""
+    try:
+        import ctypes
+
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, 9, 0, 0, 0)  # PR_SET_PDEATHSIG = 1, SIGKILL = 9
+    except (OSError, AttributeError):
+        pass
+
+
 def _init_worker(fn: Callable[[np.ndarray], float | np.ndarray]) -> None:
     global _WORKER_FN
+    die_with_parent()
     _WORKER_FN = fn
 
 

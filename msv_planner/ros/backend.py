@@ -7,9 +7,11 @@ one metric object are serialised by a lock (CasADi solver objects are not re-ent
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -17,21 +19,39 @@ import numpy as np
 
 from msv_planner.metric import GeodesicResult, make_metric
 from msv_planner.planning import Scene, load_scene
+from msv_planner.planning.limits import configuration_problem
 from msv_planner.ros.conversions import as_vector
 from msv_planner.ros.errors import RequestError
 from msv_planner.ros.parameters import METRICS, NodeParameters, ParameterError
+from msv_planner.ros.tables import TableBuilds, needs_table
 from msv_planner.systems import BUILTIN_SYSTEMS, KinematicSystem, load_system
 from msv_planner_msgs.msg import ErrorCodes
 
 
+def _log(level: str, message: str) -> None:
+    getattr(logging.getLogger("msv_planner"), level)(message)
+
+
+def one_line(error: BaseException) -> str:
+    """An exception as one short line: its message (or type), whitespace collapsed."""
+    text = " ".join(str(error).split()) or type(error).__name__
+    return text if len(text) <= 1000 else text[:997] + "..."
+
+
 def resolve_path(entry: str) -> str:
-    """``package://<pkg>/<rel>`` through the ament index; other strings unchanged."""
+    """``package://<pkg>/<rel>`` through the ament index; other strings unchanged.
+
+    ValueError when the package is not installed."""
     if not entry.startswith("package://"):
         return entry
-    from ament_index_python.packages import get_package_share_directory
+    from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
 
     package, _, relative = entry[len("package://") :].partition("/")
-    return str(Path(get_package_share_directory(package)) / relative)
+    try:
+        share = get_package_share_directory(package)
+    except (PackageNotFoundError, ValueError, LookupError) as error:
+        raise ValueError(f"package {package!r} is not installed (ament index)") from error
+    return str(Path(share) / relative)
 
 
 def load_models(entries: tuple[str, ...]) -> dict[str, tuple[str, KinematicSystem]]:
@@ -43,12 +63,16 @@ def load_models(entries: tuple[str, ...]) -> dict[str, tuple[str, KinematicSyste
     for entry in entries:
         try:
             system = load_system(resolve_path(entry))
-        except (ValueError, OSError, RuntimeError) as error:
-            raise ParameterError(f"models: cannot load {entry!r}: {error}") from error
+        except Exception as error:  # noqa: BLE001 - any loader failure is a bad parameter
+            raise ParameterError(f"models: cannot load {entry!r}: {one_line(error)}") from error
+        if system.nq < 1:
+            raise ParameterError(
+                f"models: {entry!r} has no degrees of freedom (a model needs at least one joint)"
+            )
         key = entry if entry in BUILTIN_SYSTEMS else system.name
         if key in models:
             raise ParameterError(f"models: two entries load a model named {key!r}")
-        models[key] = (resolve_path(entry), system)
+        models[key] = (resolve_path(entry), system)  # resolved above
     return models
 
 
@@ -58,8 +82,8 @@ def load_scenes(entries: tuple[str, ...]) -> dict[str, Scene]:
     for entry in entries:
         try:
             scene = load_scene(resolve_path(entry))
-        except (ValueError, OSError) as error:
-            raise ParameterError(f"scenes: cannot load {entry!r}: {error}") from error
+        except Exception as error:  # noqa: BLE001 - any loader failure is a bad parameter
+            raise ParameterError(f"scenes: cannot load {entry!r}: {one_line(error)}") from error
         if scene.name in scenes:
             raise ParameterError(f"scenes: two entries load a scene named {scene.name!r}")
         scenes[scene.name] = scene
@@ -77,7 +101,9 @@ class DistanceOutcome:
 class Backend:
     """Loaded models and the metric calls of the node's services and action."""
 
-    def __init__(self, params: NodeParameters) -> None:
+    def __init__(
+        self, params: NodeParameters, log: Callable[[str, str], None] | None = None
+    ) -> None:
         loaded = load_models(params.models)
         self.models = {name: system for name, (_, system) in loaded.items()}
         self.model_entries = {name: entry for name, (entry, _) in loaded.items()}
@@ -88,6 +114,23 @@ class Backend:
         self.check_parameters(params)
         self._locks: dict[tuple[str, str], threading.Lock] = {}
         self._locks_guard = threading.Lock()
+        self.tables = TableBuilds(log or _log)  # d' tables: owned background builds
+
+    def prepare_tables(self) -> list[str]:
+        """Queue the d' table builds of every loaded model that plans with one (the default model
+        first); returns their model names."""
+        grid = self.params.planner_estimator_grid
+        names = sorted(self.models, key=lambda name: name != self.params.default_model)
+        queued = []
+        for name in names:
+            if needs_table(self.models[name], "msv"):
+                self.tables.request(name, self.model_entries[name], self.models[name], grid)
+                queued.append(name)
+        return queued
+
+    def shutdown(self) -> None:
+        """Stop the background table builds (their processes included)."""
+        self.tables.shutdown()
 
     # ------------------------------------------------------------------ parameters
     @property
@@ -135,7 +178,9 @@ class Backend:
 
     @staticmethod
     def configuration(system: KinematicSystem, values, what: str) -> np.ndarray:
-        """A start (INVALID_ROBOT_STATE) or goal (INVALID_GOAL_CONSTRAINTS) configuration."""
+        """A start or goal configuration: INVALID_ROBOT_STATE / INVALID_GOAL_CONSTRAINTS when
+        malformed (shape, NaN, limits), START_STATE_INVALID / GOAL_STATE_INVALID when beyond the
+        magnitude bounds of :mod:`msv_planner.planning.limits` (one rule for every model)."""
         code = (
             ErrorCodes.INVALID_ROBOT_STATE
             if what == "start"
@@ -143,9 +188,16 @@ class Backend:
         )
         try:
             q = as_vector(values, what)
-            return system.validate_configuration(q, what)
+            q = system.validate_configuration(q, what)
         except ValueError as error:
             raise RequestError(code, f"invalid {what}: {error}") from error
+        problem = configuration_problem(system, q)
+        if problem is not None:
+            code = (
+                ErrorCodes.START_STATE_INVALID if what == "start" else ErrorCodes.GOAL_STATE_INVALID
+            )
+            raise RequestError(code, f"invalid {what}: {problem}")
+        return q
 
     def steps(self, steps: int) -> int:
         """A request's geodesic steps; 0 means ``geodesic.steps``."""
@@ -203,10 +255,14 @@ class Backend:
         with lock:
             started = time.perf_counter()
             try:
-                value = metric_object.dist(start, goal)
+                value = float(metric_object.dist(start, goal))
             except RuntimeError as error:
                 raise RequestError(ErrorCodes.PLANNING_FAILED, str(error)) from error
-            return DistanceOutcome(float(value), time.perf_counter() - started)
+            if not math.isfinite(value) or value < 0:
+                raise RequestError(
+                    ErrorCodes.PLANNING_FAILED, f"the solver returned a distance of {value}"
+                )
+            return DistanceOutcome(value, time.perf_counter() - started)
 
     def geodesic(
         self, model: str, metric: str, start: np.ndarray, goal: np.ndarray, steps: int

@@ -11,6 +11,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
 from std_msgs.msg import Header
 
 from msv_planner.ros.backend import Backend
@@ -71,6 +72,12 @@ def compute_geodesic(
         steps = backend.steps(request.steps)
         started = time.perf_counter()
         result = backend.geodesic(name, metric, start, goal, steps)
+        finite = np.all(np.isfinite(result.path)) and np.isfinite(result.length)
+        if not finite or result.length < 0:
+            raise RequestError(
+                ErrorCodes.PLANNING_FAILED,
+                f"the solver returned a non-finite geodesic (length {result.length})",
+            )
         response.compute_time = time.perf_counter() - started
         response.length = float(result.length)
         response.status = str(result.status)

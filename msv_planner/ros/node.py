@@ -26,13 +26,14 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from msv_planner.ros import handlers, plan_action
-from msv_planner.ros.backend import Backend
+from msv_planner.ros.backend import Backend, one_line
 from msv_planner.ros.parameters import (
     NodeParameters,
     ParameterError,
     current_values,
     declare_parameters,
     make_validator,
+    unknown_overrides,
 )
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
@@ -51,7 +52,9 @@ class MsvPlannerNode(Node):
     def __init__(self, **kwargs) -> None:
         super().__init__("msv_planner", **kwargs)
         params = declare_parameters(self)  # ParameterError on a bad start-up value
-        self.backend = Backend(params)
+        for warning in unknown_overrides(self):
+            self.get_logger().warning(warning)
+        self.backend = Backend(params, log=self._log)
         self.add_on_set_parameters_callback(make_validator(self, self.backend.check_parameters))
         self.add_post_set_parameters_callback(self._parameters_set)
         self.stopping = threading.Event()
@@ -91,6 +94,17 @@ class MsvPlannerNode(Node):
         self.get_logger().info(
             f"ready: models {sorted(self.backend.models)}, scenes {sorted(self.backend.scenes)}"
         )
+        if params.planner_prepare_tables:
+            queued = self.backend.prepare_tables()
+            if queued:
+                self.get_logger().info(
+                    f"preparing d' tables in the background ({params.planner_estimator_grid} "
+                    f"grid, cache {self.backend.tables.directory}): {', '.join(queued)}"
+                )
+
+    def _log(self, level: str, message: str) -> None:
+        logger = self.get_logger()
+        (logger.warning if level == "warning" else logger.info)(message)
 
     @property
     def active_goals(self) -> int:
@@ -142,10 +156,15 @@ def main(args: list[str] | None = None) -> int:
     The node handles the signals itself (not rclpy's handler, which would invalidate the context
     at once): running plans are told to stop and their PREEMPTED results are sent before shutdown.
     """
-    rclpy.init(
-        args=args if args is not None else sys.argv,
-        signal_handler_options=SignalHandlerOptions.NO,
-    )
+    logger = rclpy.logging.get_logger("msv_planner")
+    try:
+        rclpy.init(
+            args=args if args is not None else sys.argv,
+            signal_handler_options=SignalHandlerOptions.NO,
+        )
+    except Exception as error:  # noqa: BLE001 - e.g. a missing --params-file: one line, exit 2
+        print(f"[FATAL] [msv_planner]: cannot start: {one_line(error)}", file=sys.stderr)
+        return 2
     stop = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: stop.set())
@@ -155,8 +174,11 @@ def main(args: list[str] | None = None) -> int:
         try:
             node = MsvPlannerNode()
         except ParameterError as error:
-            rclpy.logging.get_logger("msv_planner").fatal(f"invalid parameters: {error}")
+            logger.fatal(f"invalid parameters: {one_line(error)}")
             return 2
+        except Exception as error:  # noqa: BLE001 - every start-up failure: one line, exit 1
+            logger.fatal(f"cannot start: {type(error).__name__}: {one_line(error)}")
+            return 1
         executor = MultiThreadedExecutor(num_threads=node.params.threads)
         executor.add_node(node)
         # spin_once in a loop: executor.spin() sometimes ignores the first SIGINT (see notes).
@@ -175,6 +197,7 @@ def main(args: list[str] | None = None) -> int:
     finally:
         if node is not None:
             node.stopping.set()
+            node.backend.shutdown()  # table builds: their process groups are killed
         if executor is not None:
             executor.shutdown(timeout_sec=2.0)
         if node is not None:

@@ -8,10 +8,14 @@ with the reason). Integers are accepted where floats are expected (``timeout: 10
 
 from __future__ import annotations
 
+import array
+import difflib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from typing import Any
+
+import numpy as np
 
 METRICS = ("msv", "riemannian")
 DEFAULT_MODELS = (
@@ -50,12 +54,20 @@ class Spec:
         return self.name.replace(".", "_")
 
 
-def _between(low: float, high: float) -> Check:
-    return lambda v: None if low <= v <= high else f"must be in [{low}, {high}], got {v}"
+@dataclass(frozen=True)
+class Between:
+    """The check "in ``[low, high]``"; also declared to ROS as the descriptor's range."""
+
+    low: float
+    high: float
+
+    def __call__(self, v: float) -> str | None:
+        return (
+            None if self.low <= v <= self.high else f"must be in [{self.low}, {self.high}], got {v}"
+        )
 
 
-def _positive(v: float) -> str | None:
-    return None if v > 0 else f"must be > 0, got {v}"
+_between = Between
 
 
 def _one_of(choices: tuple[str, ...]) -> Check:
@@ -72,20 +84,35 @@ def _non_empty_list(v: tuple[str, ...]) -> str | None:
     return None
 
 
+#: m: largest magnitude of a workspace coordinate (the same bound as request positions)
+MAX_COORDINATE = 1e6
+MAX_NAME_LENGTH = 256  # characters of frame_id
+
+
+def _within(v: tuple[float, ...]) -> str | None:
+    if any(abs(x) > MAX_COORDINATE for x in v):
+        return f"entries must lie in [-{MAX_COORDINATE:g}, {MAX_COORDINATE:g}] m, got {list(v)}"
+    return None
+
+
 def _rectangle(v: tuple[float, ...]) -> str | None:
     if len(v) != 4 or not (v[0] < v[2] and v[1] < v[3]):
         return f"must be [x_min, y_min, x_max, y_max] with min < max, got {list(v)}"
-    return None
+    return _within(v)
 
 
 def _interval(v: tuple[float, ...]) -> str | None:
     if len(v) != 2 or not v[0] < v[1]:
         return f"must be [min, max] with min < max, got {list(v)}"
-    return None
+    return _within(v)
 
 
 def _frame(v: str) -> str | None:
-    return None if v and not any(c.isspace() for c in v) else f"must be a frame name, got {v!r}"
+    if len(v) > MAX_NAME_LENGTH:
+        return f"must be a frame name of at most {MAX_NAME_LENGTH} characters, got {len(v)}"
+    if not v or any(c.isspace() or not c.isprintable() for c in v):
+        return f"must be a frame name, got {v!r}"
+    return None
 
 
 SPECS: tuple[Spec, ...] = (
@@ -106,7 +133,13 @@ SPECS: tuple[Spec, ...] = (
         "Metric used when a request leaves `metric` empty: msv or riemannian.",
         _one_of(METRICS),
     ),
-    Spec("frame_id", "str", "map", "Frame of published trajectories, paths and markers.", _frame),
+    Spec(
+        "frame_id",
+        "str",
+        "map",
+        "Frame of published trajectories, paths and markers (at most 256 characters, no spaces).",
+        _frame,
+    ),
     Spec(
         "geodesic.steps",
         "int",
@@ -146,8 +179,8 @@ SPECS: tuple[Spec, ...] = (
         "planner.max_timeout",
         "float",
         300.0,
-        "Largest planning time limit (s) a goal may ask for, > 0.",
-        _positive,
+        "Largest planning time limit (s) a goal may ask for, in [0.001, 3600].",
+        _between(0.001, 3600.0),
     ),
     Spec(
         "planner.max_nodes_limit",
@@ -160,24 +193,24 @@ SPECS: tuple[Spec, ...] = (
         "planner.step_size.msv",
         "float",
         0.25,
-        "Largest RRT extension under msv (m^2 of swept area) for planar models, > 0; scene-less "
+        "Largest RRT extension under msv (m^2 of swept area) for planar models, in [1e-6, 100]; scene-less "
         "goals only (a scene brings its own).",
-        _positive,
+        _between(1e-6, 100.0),
     ),
     Spec(
         "planner.step_size.msv_spatial",
         "float",
         0.022,
         "Largest RRT extension under msv (m^3 of swept volume) for spatial models such as ur5, "
-        "> 0; scene-less goals only. The default moves a UR5 vertex about 0.3 m per step.",
-        _positive,
+        "in [1e-6, 100]; scene-less goals only. The default moves a UR5 vertex about 0.3 m per step.",
+        _between(1e-6, 100.0),
     ),
     Spec(
         "planner.step_size.riemannian",
         "float",
         0.5,
-        "Largest RRT extension under riemannian (m and rad), > 0; scene-less goals only.",
-        _positive,
+        "Largest RRT extension under riemannian (m and rad), in [1e-6, 100]; scene-less goals only.",
+        _between(1e-6, 100.0),
     ),
     Spec(
         "planner.goal_bias",
@@ -224,7 +257,7 @@ SPECS: tuple[Spec, ...] = (
         "planner.workspace",
         "float_list",
         [-5.0, -5.0, 5.0, 5.0],
-        "Workspace [x_min, y_min, x_max, y_max] (m) of scene-less goals.",
+        "Workspace [x_min, y_min, x_max, y_max] (m) of scene-less goals, within +-1e6 m.",
         _rectangle,
     ),
     Spec(
@@ -242,6 +275,22 @@ SPECS: tuple[Spec, ...] = (
         "Grid of the d' tables that rank tree nodes under msv: default (about a minute to build "
         "per model, cached) or coarse (seconds, less accurate).",
         _one_of(("default", "coarse")),
+    ),
+    Spec(
+        "planner.prepare_tables",
+        "bool",
+        True,
+        "Build the d' tables of the loaded models (estimator_grid) in the background at start-up, "
+        "one at a time, so that the first msv plan of each does not wait for its table.",
+        read_only=True,
+    ),
+    Spec(
+        "planner.max_obstacles",
+        "int",
+        10000,
+        "Most obstacles a goal may bring (scene obstacles included); larger goals are refused "
+        "with INVALID_OBSTACLE, in [0, 1000000].",
+        _between(0, 10**6),
     ),
     Spec(
         "planner.feedback_period",
@@ -269,8 +318,8 @@ SPECS: tuple[Spec, ...] = (
         "trajectory.time_step",
         "float",
         0.1,
-        "time_from_start between consecutive trajectory waypoints (s), > 0.",
-        _positive,
+        "time_from_start between consecutive trajectory waypoints (s), in [0.001, 3600].",
+        _between(0.001, 3600.0),
     ),
     Spec(
         "markers.snapshots",
@@ -318,6 +367,8 @@ class NodeParameters:
     planner_workspace: tuple[float, ...]
     planner_workspace_z: tuple[float, ...]
     planner_estimator_grid: str
+    planner_prepare_tables: bool
+    planner_max_obstacles: int
     planner_feedback_period: float
     planner_max_concurrent_goals: int
     scenes: tuple[str, ...]
@@ -396,6 +447,8 @@ def coerce(spec: Spec, value: Any) -> Any:
         if isinstance(value, list | tuple) and all(isinstance(s, str) for s in value):
             return tuple(value)
     elif kind == "float_list":
+        if isinstance(value, array.array | np.ndarray):  # how rclpy hands over DOUBLE_ARRAY
+            value = np.asarray(value).tolist()
         numbers = isinstance(value, list | tuple) and all(
             isinstance(x, int | float) and not isinstance(x, bool) for x in value
         )
@@ -405,28 +458,77 @@ def coerce(spec: Spec, value: Any) -> Any:
             return tuple(float(x) for x in value)
     else:  # pragma: no cover - a spec table error
         raise AssertionError(f"unknown spec type {kind}")
-    raise ValueError(f"expected {kind}, got {type(value).__name__} {value!r}")
+    shown = repr(value) if len(repr(value)) <= 80 else repr(value)[:77] + "..."
+    raise ValueError(f"expected {kind}, got {type(value).__name__} {shown}")
 
 
 assert {s.field for s in SPECS} == {f.name for f in fields(NodeParameters)}
 
 
 # --------------------------------------------------------------------------- rclpy side
+def descriptor(spec: Spec):
+    """The ``ParameterDescriptor`` of a spec: description, read-only flag, numeric range."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    result = ParameterDescriptor(
+        description=spec.description,
+        read_only=spec.read_only,
+        dynamic_typing=True,  # accept 10 for 10.0; our own check reports wrong types
+    )
+    if isinstance(spec.check, Between):
+        if spec.type == "int":
+            result.integer_range = [
+                IntegerRange(from_value=int(spec.check.low), to_value=int(spec.check.high), step=1)
+            ]
+        elif spec.type == "float":
+            result.floating_point_range = [
+                FloatingPointRange(
+                    from_value=float(spec.check.low), to_value=float(spec.check.high), step=0.0
+                )
+            ]
+    return result
+
+
+#: Parameters every rclpy node may get without declaring them (not reported as unknown).
+STANDARD_PARAMETERS = ("use_sim_time", "start_type_description_service")
+
+
 def declare_parameters(node) -> NodeParameters:
     """Declare every spec on ``node`` (overrides from ``--params-file``/``-p`` apply) and validate.
 
     Raises ParameterError with every reason when a start-up value is invalid.
     """
-    from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 
+    reasons = []
     for spec in SPECS:
-        descriptor = ParameterDescriptor(
-            description=spec.description,
-            read_only=spec.read_only,
-            dynamic_typing=True,  # accept 10 for 10.0; our own check reports wrong types
-        )
-        node.declare_parameter(spec.name, spec.default, descriptor)
+        try:
+            node.declare_parameter(spec.name, spec.default, descriptor(spec))
+        except (InvalidParameterValueException, InvalidParameterTypeException) as error:
+            value = node._parameter_overrides.get(spec.name)  # noqa: SLF001 - what was given
+            given = value.value if value is not None else spec.default
+            try:
+                reason = (spec.check(coerce(spec, given)) if spec.check else None) or str(error)
+            except ValueError as coerce_error:
+                reason = str(coerce_error)
+            reasons.append(f"{spec.name}: {reason}")
+    if reasons:
+        raise ParameterError("; ".join(reasons))
     return NodeParameters.from_values(current_values(node))
+
+
+def unknown_overrides(node) -> list[str]:
+    """One warning per parameter given to the node (params file, ``-p``) that it does not know,
+    with the nearest known name."""
+    given = getattr(node, "_parameter_overrides", {})
+    out = []
+    for name in sorted(given):
+        if name in SPEC_BY_NAME or name in STANDARD_PARAMETERS or name.startswith("qos_overrides."):
+            continue
+        near = difflib.get_close_matches(name, list(SPEC_BY_NAME), n=1, cutoff=0.6)
+        hint = f"; did you mean {near[0]!r}?" if near else ""
+        out.append(f"unknown parameter {name!r} (params file or -p) is ignored{hint}")
+    return out
 
 
 def current_values(node) -> dict[str, Any]:

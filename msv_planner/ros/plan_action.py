@@ -7,10 +7,12 @@ node limit without a path PLANNING_FAILED.
 
 from __future__ import annotations
 
+import math
 import time
 
 from msv_planner.planning import PlanReport, PlanStatus
 from msv_planner.ros import planning_job
+from msv_planner.ros.backend import one_line
 from msv_planner.ros.conversions import FREE_BODY_KINDS, path_to_nav_path, trajectories
 from msv_planner.ros.errors import RequestError
 from msv_planner.ros.markers import plan_markers
@@ -26,33 +28,56 @@ STATUS_CODES = {
 
 
 def execute(node, goal_handle) -> Plan.Result:
-    """Run one Plan goal on ``node`` (an MsvPlannerNode) and return its result."""
+    """Run one Plan goal on ``node`` (an MsvPlannerNode) and return its result.
+
+    The goal's time limit counts from here: set-up (obstacles, collision structure) and waiting
+    for a d' table included."""
     result = Plan.Result()
     started = time.perf_counter()
+
+    def should_stop() -> bool:
+        return goal_handle.is_cancel_requested or node.stopping.is_set()
+
+    def send(feedback: Plan.Feedback) -> None:
+        if not node.stopping.is_set():  # the context may be going away
+            goal_handle.publish_feedback(feedback)
+
     try:
-        job = planning_job.prepare(node.backend, goal_handle.request)
+        job = planning_job.prepare(node.backend, goal_handle.request, should_stop, started)
     except RequestError as error:
         result.error_code, result.message = error.code, str(error)
         node.get_logger().info(f"Plan goal refused: {error}")
         goal_handle.abort()
         return result
-
-    def should_stop() -> bool:
-        return goal_handle.is_cancel_requested or node.stopping.is_set()
+    except planning_job.SetupStopped as stopped:
+        elapsed = time.perf_counter() - started
+        return stopped_result(node, goal_handle, result, f"during set-up ({stopped})", elapsed)
 
     def progress(nodes: int, elapsed: float, best: float) -> None:
-        feedback = Plan.Feedback(
-            nodes=int(nodes), elapsed=time.perf_counter() - started, best_distance_to_goal=best
+        send(
+            Plan.Feedback(
+                nodes=int(nodes),
+                elapsed=time.perf_counter() - started,
+                best_distance_to_goal=best,
+                message="planning",
+            )
         )
-        if not node.stopping.is_set():  # the context may be going away
-            goal_handle.publish_feedback(feedback)
+
+    def preparing(text: str) -> None:
+        elapsed = time.perf_counter() - started
+        send(Plan.Feedback(nodes=0, elapsed=elapsed, best_distance_to_goal=math.nan, message=text))
 
     try:
-        report = planning_job.run(node.backend, job, should_stop, progress)
+        report = planning_job.run(node.backend, job, should_stop, progress, started, preparing)
+    except RequestError as error:
+        node.get_logger().error(f"Plan goal failed: {error}")
+        result.error_code, result.message = error.code, str(error)
+        goal_handle.abort()
+        return result
     except Exception as error:  # noqa: BLE001 - a goal must never take the node down
         node.get_logger().error(f"Plan goal failed: {type(error).__name__}: {error}")
         result.error_code = ErrorCodes.FAILURE
-        result.message = f"internal error: {type(error).__name__}: {error}"
+        result.message = f"internal error: {type(error).__name__}: {one_line(error)}"
         goal_handle.abort()
         return result
     fill_result(node, job, report, result)
@@ -64,6 +89,25 @@ def execute(node, goal_handle) -> Plan.Result:
     else:
         goal_handle.abort()
     node.get_logger().info(f"Plan {job.scene.name}/{job.model}/{job.metric}: {result.message}")
+    return result
+
+
+def stopped_result(node, goal_handle, result: Plan.Result, when: str, elapsed: float):
+    """The result of a goal cancelled, stopped or timed out before it planned."""
+    result.planning_time = elapsed
+    result.swept_volume = math.nan
+    if goal_handle.is_cancel_requested or node.stopping.is_set():
+        why = "node shutting down" if node.stopping.is_set() else "cancelled"
+        result.error_code, result.status = ErrorCodes.PREEMPTED, PlanStatus.CANCELLED.value
+        result.message = f"preempted ({why}) {when}, {elapsed:.2f} s"
+    else:
+        result.error_code, result.status = ErrorCodes.TIMED_OUT, PlanStatus.TIMEOUT.value
+        result.message = f"timed out {when}, {elapsed:.2f} s"
+    node.get_logger().info(f"Plan goal: {result.message}")
+    if goal_handle.is_cancel_requested and not node.stopping.is_set():
+        goal_handle.canceled()
+    else:
+        goal_handle.abort()
     return result
 
 
@@ -81,6 +125,8 @@ def fill_result(node, job: planning_job.PlanJob, report: PlanReport, result: Pla
         result.message = (
             f"preempted ({why}) after {report.nodes} nodes, {report.planning_time:.2f} s"
         )
+    if job.note and not report.solved:
+        result.message += f" {job.note}"
     if report.solved:
         system = job.scene.system
         result.joint_trajectory, result.multi_dof_joint_trajectory = trajectories(

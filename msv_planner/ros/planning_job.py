@@ -26,7 +26,9 @@ from msv_planner.planning import (
     PlanReport,
     PlanStatus,
     Scene,
+    make_estimator,
 )
+from msv_planner.planning.limits import box_problem
 from msv_planner.ros import tables
 from msv_planner.ros.backend import Backend
 from msv_planner.ros.conversions import pose_to_matrix
@@ -47,6 +49,14 @@ class PlanJob:
     time_limit: float
     max_nodes: int
     seed: int
+    note: str = ""  # what the goal waited for, when it ended before planning
+
+
+class SetupStopped(Exception):  # noqa: N818 - an outcome, not an error
+    """The goal was cancelled, or its time limit passed, while its problem was being set up."""
+
+
+CHUNK = 500  # obstacles converted between two checks of cancel / time limit
 
 
 def _box_dimensions(primitive: SolidPrimitive, what: str) -> np.ndarray:
@@ -73,11 +83,18 @@ def _pose_matrix(pose: Pose, what: str) -> np.ndarray:
         raise RequestError(ErrorCodes.INVALID_OBSTACLE, f"{what}: {error}") from error
 
 
+def _check_magnitude(center, size, what: str) -> None:
+    problem = box_problem(center, size)
+    if problem is not None:
+        raise RequestError(ErrorCodes.INVALID_OBSTACLE, f"{what}: {problem}")
+
+
 def box_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box:
     """A BOX primitive placed by ``pose`` (rotation about z only) as a planning-layer Box."""
     what = f"obstacle {index}"
     dims = _box_dimensions(primitive, what)
     matrix = _pose_matrix(pose, what)
+    _check_magnitude(matrix[:3, 3], dims, what)
     if not np.allclose(matrix[2, :3], [0.0, 0.0, 1.0], atol=1e-6):
         raise RequestError(
             ErrorCodes.INVALID_OBSTACLE, f"{what}: the pose may only rotate about z (the plane)"
@@ -88,11 +105,12 @@ def box_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box
 
 
 def box3d_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box3D:
-    """A BOX primitive at a full 3D ``pose`` (spatial arms) as a planning-layer Box3D."""
+    """A BOX primitive at a full 3D ``pose`` (spatial models) as a planning-layer Box3D."""
     what = f"obstacle {index}"
     dims = _box_dimensions(primitive, what)
     _pose_matrix(pose, what)  # finite, unit quaternion
     o, p = pose.orientation, pose.position
+    _check_magnitude((p.x, p.y, p.z), dims, what)
     quaternion = np.array([o.x, o.y, o.z, o.w]) / np.linalg.norm([o.x, o.y, o.z, o.w])
     return Box3D(
         (float(p.x), float(p.y), float(p.z)),
@@ -102,12 +120,16 @@ def box3d_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> B
 
 
 def obstacles_from_messages(
-    primitives: Sequence[SolidPrimitive], poses: Sequence[Pose], spatial: bool = False
+    primitives: Sequence[SolidPrimitive],
+    poses: Sequence[Pose],
+    spatial: bool = False,
+    stop: Callable[[], bool] | None = None,
 ) -> tuple[Box, ...] | tuple[Box3D, ...]:
     """The goal's obstacles; INVALID_OBSTACLE when malformed or the two lists differ in length.
 
-    Planar models get :class:`Box` (the pose may only rotate about z), spatial arms (``spatial``)
-    :class:`Box3D` at the full pose. Only BOX primitives are supported, in both cases.
+    Planar models get :class:`Box` (the pose may only rotate about z), spatial models
+    (``spatial``) :class:`Box3D` at the full pose. Only BOX primitives are supported, in both
+    cases. ``stop()`` is checked every :data:`CHUNK` obstacles (SetupStopped when True).
     """
     if len(primitives) != len(poses):
         raise RequestError(
@@ -115,7 +137,12 @@ def obstacles_from_messages(
             f"{len(primitives)} obstacles but {len(poses)} obstacle_poses: one pose per obstacle",
         )
     convert = box3d_from_primitive if spatial else box_from_primitive
-    return tuple(convert(p, q, i) for i, (p, q) in enumerate(zip(primitives, poses)))
+    out = []
+    for i, (primitive, pose) in enumerate(zip(primitives, poses)):
+        if stop is not None and i % CHUNK == 0 and stop():
+            raise SetupStopped(f"after {i} of {len(primitives)} obstacles")
+        out.append(convert(primitive, pose, i))
+    return tuple(out)
 
 
 def request_scene(backend: Backend, model: str, obstacles: tuple = ()) -> Scene:
@@ -140,11 +167,26 @@ def request_scene(backend: Backend, model: str, obstacles: tuple = ()) -> Scene:
     return Scene("request", system, bounds, tuple(obstacles), neutral, neutral, settings)
 
 
-def prepare(backend: Backend, goal) -> PlanJob:
-    """Check a Plan goal (message) and build its problem; RequestError with the code if bad."""
+def prepare(
+    backend: Backend,
+    goal,
+    should_stop: Callable[[], bool] | None = None,
+    started: float | None = None,
+) -> PlanJob:
+    """Check a Plan goal (message) and build its problem; RequestError with the code if bad.
+
+    The set-up counts in the goal's time limit (from ``started``, a ``time.perf_counter()``,
+    default now) and stops with SetupStopped when ``should_stop()`` or the limit passes.
+    """
+    started = time.perf_counter() if started is None else started
     metric = backend.metric_name(goal.metric)
     time_limit = backend.timeout(goal.timeout)
     max_nodes = backend.max_nodes(goal.max_nodes)
+
+    def stop() -> bool:
+        cancelled = should_stop is not None and should_stop()
+        return cancelled or time.perf_counter() - started >= time_limit
+
     if goal.scene:
         if goal.scene not in backend.scenes:
             raise RequestError(
@@ -168,14 +210,24 @@ def prepare(backend: Backend, goal) -> PlanJob:
         model, _ = backend.system(goal.model)
         scene = request_scene(backend, model)
     system = scene.system
-    obstacles = obstacles_from_messages(
-        goal.obstacles, goal.obstacle_poses, spatial=not system.planar
-    )
-    scene = dataclasses.replace(scene, obstacles=scene.obstacles + obstacles)
+    limit = backend.params.planner_max_obstacles
+    count = len(scene.obstacles) + len(goal.obstacles)
+    if count > limit:
+        raise RequestError(
+            ErrorCodes.INVALID_OBSTACLE,
+            f"the goal brings {count} obstacles (scene included), more than "
+            f"planner.max_obstacles = {limit}",
+        )
     start = scene.start if (goal.scene and len(goal.start) == 0) else goal.start
     target = scene.goal if (goal.scene and len(goal.goal) == 0) else goal.goal
     start = backend.configuration(system, start, "start")
     target = backend.configuration(system, target, "goal")
+    obstacles = obstacles_from_messages(
+        goal.obstacles, goal.obstacle_poses, spatial=not system.planar, stop=stop
+    )
+    scene = dataclasses.replace(scene, obstacles=scene.obstacles + obstacles)
+    if stop():
+        raise SetupStopped(f"before the collision structure of {count} obstacles")
     try:
         checker = scene.checker()
     except ValueError as error:
@@ -206,25 +258,40 @@ def check_endpoint(checker: CollisionChecker, q: np.ndarray, what: str) -> None:
     raise RequestError(code, f"{what} {q.tolist()} {reason}")
 
 
-def estimator(backend: Backend, job: PlanJob, metric, should_stop: Callable[[], bool]):
-    """The (cached) nearest-neighbour estimator of the job's model and metric.
+def estimator(
+    backend: Backend,
+    job: PlanJob,
+    metric,
+    should_stop: Callable[[], bool],
+    report: Callable[[str], None],
+):
+    """The nearest-neighbour estimator of the job's model and metric.
 
-    A missing MSV table is built in a child process; BuildCancelled if ``should_stop`` meanwhile.
+    A d' table comes from the node's background builds (:class:`~msv_planner.ros.tables.
+    TableBuilds`): a goal waits for it, calling ``report(text)`` with the build's progress, and
+    BuildCancelled when ``should_stop()`` meanwhile (the build goes on). Other estimators are
+    made once and cached.
     """
-    grid = backend.params.planner_estimator_grid
-    key = (job.model, job.metric, grid)
-    lock = backend.lock(backend.estimator_locks, key)
-    while not lock.acquire(timeout=0.05):
-        if should_stop():
-            raise tables.BuildCancelled("stopped while another goal builds the table")
-    try:
+    system = job.scene.system
+    if tables.needs_table(system, job.metric):
+        build = backend.tables.request(
+            job.model,
+            backend.model_entries[job.model],
+            system,
+            backend.params.planner_estimator_grid,
+            urgent=True,
+        )
+        if build.state == "ready" and build.estimator is not None:
+            return build.estimator
+        report(build.describe())
+        return backend.tables.wait(
+            build, should_stop, report, period=backend.params.planner_feedback_period
+        )
+    key = (job.model, job.metric)
+    with backend.lock(backend.estimator_locks, key):
         if key not in backend.estimators:
-            if tables.needs_build(job.scene.system, job.metric, grid):
-                tables.build_in_child(backend.model_entries[job.model], grid, should_stop)
-            backend.estimators[key] = tables.estimator(job.scene.system, metric, grid)
+            backend.estimators[key] = make_estimator(system, metric, progress=False)
         return backend.estimators[key]
-    finally:
-        lock.release()
 
 
 def run(
@@ -232,19 +299,33 @@ def run(
     job: PlanJob,
     should_stop: Callable[[], bool],
     progress: Callable[[int, float, float], None] | None = None,
+    started: float | None = None,
+    report: Callable[[str], None] | None = None,
 ) -> PlanReport:
-    """Solve the job (the time limit counts from this call, table building included)."""
-    started = time.perf_counter()
+    """Solve the job. The time limit counts from ``started`` (default now; the node passes the
+    time the goal began executing, so set-up and waiting for a d' table count). While a table is
+    being prepared, ``report(text)`` gets its progress and ``job.note`` says what the goal waited
+    for when it ends without planning."""
+    started = time.perf_counter() if started is None else started
     deadline = started + job.time_limit
     metric = METRICS[job.metric](job.scene.system, **PLANNING_METRIC_OPTIONS[job.metric])
     try:
         estimate = estimator(
-            backend, job, metric, lambda: should_stop() or time.perf_counter() > deadline
+            backend,
+            job,
+            metric,
+            lambda: should_stop() or time.perf_counter() > deadline,
+            report or (lambda _text: None),
         )
-    except tables.BuildCancelled:
+    except tables.BuildCancelled as waiting:
         status = PlanStatus.CANCELLED if should_stop() else PlanStatus.TIMEOUT
         elapsed = time.perf_counter() - started
+        job.note = (
+            f"while {waiting}; the table build goes on in the background, a later goal uses it"
+        )
         return PlanReport(status, 0, 0, elapsed, None, float("nan"), float("nan"))
+    except tables.BuildFailed as failed:
+        raise RequestError(ErrorCodes.FAILURE, str(failed)) from failed
     space = job.scene.space(
         metric, estimator=estimate, edge_deviation=backend.params.planner_edge_deviation
     )
@@ -255,8 +336,13 @@ def run(
         shortcut_attempts=backend.params.planner_shortcut_attempts,
         goal_memory=backend.params.planner_goal_memory,
     )
-    remaining = max(deadline - time.perf_counter(), 1e-3)
-    report = planner.solve(
+    remaining = deadline - time.perf_counter()
+    if remaining <= 0:
+        job.note = "during set-up"
+        return PlanReport(
+            PlanStatus.TIMEOUT, 0, 0, time.perf_counter() - started, None, np.nan, np.nan
+        )
+    outcome = planner.solve(
         job.start,
         job.goal,
         seed=job.seed,
@@ -266,6 +352,6 @@ def run(
         progress=progress,
         progress_period=backend.params.planner_feedback_period,
     )
-    # the goal's planning time is the job's, estimator set-up included (what its timeout bounds)
-    report.planning_time = time.perf_counter() - started
-    return report
+    # the goal's planning time is the job's, set-up included (what its timeout bounds)
+    outcome.planning_time = time.perf_counter() - started
+    return outcome

@@ -34,6 +34,8 @@ int32 COLLISION_CHECKING_UNAVAILABLE=-22
 int32 ROBOT_STATE_STALE=-23
 int32 SENSOR_INFO_STALE=-24
 int32 COMMUNICATION_FAILURE=-25
+# start / goal beyond the magnitude bounds every model accepts (positions +-1e6 m, angles
+# +-1e6 rad); malformed ones (shape, NaN, limits) are INVALID_ROBOT_STATE / INVALID_GOAL_CONSTRAINTS
 int32 START_STATE_INVALID=-26
 int32 GOAL_STATE_INVALID=-27
 int32 UNRECOGNIZED_GOAL_TYPE=-28
@@ -48,7 +50,8 @@ int32 NO_IK_SOLUTION=-31
 int32 INVALID_METRIC=-100
 # scene name not among the loaded scenes
 int32 INVALID_SCENE=-101
-# an obstacle primitive is malformed (type, dimensions, pose, or obstacles/poses length mismatch)
+# an obstacle primitive is malformed (type, dimensions, pose, magnitude, or obstacles/poses length
+# mismatch), or a goal brings more than parameter `planner.max_obstacles` obstacles
 int32 INVALID_OBSTACLE=-102
 # a limit (timeout, max_nodes, steps) is out of range
 int32 INVALID_PLANNER_LIMITS=-103

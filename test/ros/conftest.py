@@ -52,10 +52,16 @@ def ros_context():
     rclpy.try_shutdown()
 
 
-def start_node(overrides: dict | None = None, tmp_dir: Path | None = None) -> NodeProcess:
+#: Test nodes build d' tables on demand only (not all of them at start-up), unless a module says.
+TEST_DEFAULTS = {"planner.prepare_tables": False}
+
+
+def start_node(
+    overrides: dict | None = None, tmp_dir: Path | None = None, env: dict | None = None
+) -> NodeProcess:
     """Start a node process with parameter ``overrides`` on the session's domain."""
     log = Path(tmp_dir or tempfile.gettempdir()) / f"node_{os.getpid()}_{random.random():.6f}.log"
-    return NodeProcess(overrides=overrides, log_path=log).start()
+    return NodeProcess(overrides=TEST_DEFAULTS | (overrides or {}), env=env, log_path=log).start()
 
 
 @pytest.fixture(scope="module")

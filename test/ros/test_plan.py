@@ -154,13 +154,13 @@ def test_cancel_preempts_quickly(client):
 def test_timeout_is_honoured(client):
     started = time.perf_counter()
     status, result = plan(
-        client, scene="narrow_passage", metric="msv", seed=7, timeout=1.0, max_nodes=200000
+        client, scene="narrow_passage", metric="msv", seed=7, timeout=0.3, max_nodes=200000
     )
     elapsed = time.perf_counter() - started
     assert status == GoalStatus.STATUS_ABORTED
     assert result.error_code == ErrorCodes.TIMED_OUT and not result.success
     assert result.status == "timeout"
-    assert 1.0 <= result.planning_time < 1.5 and elapsed < 3.0
+    assert 0.3 <= result.planning_time < 0.8 and elapsed < 3.0
 
 
 def test_node_limit(client):
@@ -190,16 +190,6 @@ BAD_GOALS = [
     ({"scene": "atlantis"}, ErrorCodes.INVALID_SCENE, "unknown scene"),
     ({"model": "double_pendulum"}, ErrorCodes.INVALID_GROUP_NAME, "plans for model"),
     ({"scene": "", "model": "no_such"}, ErrorCodes.INVALID_GROUP_NAME, "unknown model"),
-    (
-        {
-            "scene": "",
-            "model": "rod3d",
-            "start": [0, 0, 0, 0, 0, 0, 1.0],
-            "goal": [1, 0, 0, 0, 0, 0, 1.0],
-        },
-        ErrorCodes.INVALID_GROUP_NAME,
-        "cannot be planned",
-    ),
     ({"metric": "manhattan"}, ErrorCodes.INVALID_METRIC, "unknown metric"),
     ({"start": [0.0, 0.0]}, ErrorCodes.INVALID_ROBOT_STATE, "start"),
     ({"start": [0.0, NAN, 0.0]}, ErrorCodes.INVALID_ROBOT_STATE, "NaN"),
