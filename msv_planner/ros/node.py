@@ -103,8 +103,11 @@ class MsvPlannerNode(Node):
                 )
 
     def _log(self, level: str, message: str) -> None:
-        logger = self.get_logger()
-        (logger.warning if level == "warning" else logger.info)(message)
+        # one call site per severity: rclpy refuses a call site whose severity changes
+        if level == "warning":
+            self.get_logger().warning(message)
+        else:
+            self.get_logger().info(message)
 
     @property
     def active_goals(self) -> int:
