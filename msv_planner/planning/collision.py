@@ -320,6 +320,10 @@ def box_corners(boxes: Sequence[Box]) -> np.ndarray:
     return np.stack([x, y], axis=-1)
 
 
+class SetupCancelled(Exception):  # noqa: N818 - an outcome, not an error
+    """A checker's construction was stopped by its ``stop()`` callable."""
+
+
 class CoalChecker(CollisionChecker):
     """Arms and SE(3) bodies against obstacle boxes with coal, through one broad-phase structure.
 
@@ -342,6 +346,7 @@ class CoalChecker(CollisionChecker):
         resolution=DEFAULT_RESOLUTION,
         margin=None,
         height=OBSTACLE_HEIGHT,
+        stop=None,
     ) -> None:
         if system.geometry_model is None and system.kind != "se3":
             raise ValueError(f"system {system.name!r} has no geometry_model (a URDF arm is needed)")
@@ -351,7 +356,9 @@ class CoalChecker(CollisionChecker):
         self._shapes, self._objects = [], []  # the obstacles (shapes kept alive with them)
         self._manager = coal.DynamicAABBTreeCollisionManager()
         lower, upper = [], []
-        for box in self._grown:
+        for i, box in enumerate(self._grown):
+            if stop is not None and i % 1000 == 0 and stop():
+                raise SetupCancelled(f"after {i} of {len(self._grown)} obstacles")
             if isinstance(box, Box3D):
                 rotation, center = box.rotation(), np.asarray(box.center, dtype=float)
                 shape = coal.Box(*map(float, box.size))
@@ -439,11 +446,15 @@ def make_checker(
     resolution: float = DEFAULT_RESOLUTION,
     backend: str | None = None,
     margin: float | None = None,
+    stop=None,
 ) -> CollisionChecker:
-    """The checker for a system: coal for arms with a geometry model, shapely otherwise.
+    """The checker for a system: coal for arms with a geometry model and SE(3) bodies, shapely
+    otherwise.
 
     ``backend`` forces "shapely" or "coal" (e.g. to cross-check one against the other);
-    ``margin`` defaults to ``MARGIN_FACTOR * resolution`` (see the module docstring).
+    ``margin`` defaults to ``MARGIN_FACTOR * resolution`` (see the module docstring); ``stop()``
+    is polled while a coal structure is built (SetupCancelled when True; shapely builds its
+    index in one vectorised call).
     """
     if backend is None:
         coal_ok = system.kind == "se3" or (
@@ -451,7 +462,7 @@ def make_checker(
         )
         backend = "coal" if coal_ok else "shapely"
     if backend == "coal":
-        return CoalChecker(system, obstacles, bounds, resolution, margin)
+        return CoalChecker(system, obstacles, bounds, resolution, margin, stop=stop)
     if backend == "shapely":
         return PolygonChecker(system, obstacles, bounds, resolution, margin)
     raise ValueError(f"unknown collision backend {backend!r}: expected 'shapely' or 'coal'")

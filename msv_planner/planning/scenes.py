@@ -81,12 +81,16 @@ class Scene:
         resolution: float | None = None,
         backend: str | None = None,
         margin: float | None = None,
+        stop=None,
     ) -> CollisionChecker:
         """A validity checker of this scene (``resolution`` in m, default the scene's; ``margin``
         in m, default just over half the resolution, see :mod:`~msv_planner.planning.collision`;
-        an independent re-check of a returned path uses ``margin=0``)."""
+        an independent re-check of a returned path uses ``margin=0``; ``stop`` as in
+        :func:`~msv_planner.planning.collision.make_checker`)."""
         resolution = self.settings.resolution if resolution is None else resolution
-        return make_checker(self.system, self.obstacles, self.bounds, resolution, backend, margin)
+        return make_checker(
+            self.system, self.obstacles, self.bounds, resolution, backend, margin, stop
+        )
 
     def sampling_box(self) -> tuple[np.ndarray, np.ndarray]:
         """Sampling bounds in user coordinates: the workspace for positions (SE(2), SE(3)), [-pi, pi] for

@@ -8,6 +8,7 @@ node limit without a path PLANNING_FAILED.
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 from msv_planner.planning import PlanReport, PlanStatus
@@ -82,7 +83,11 @@ def execute(node, goal_handle) -> Plan.Result:
         return result
     fill_result(node, job, report, result)
     if report.solved:
-        publish(node, job, report)
+        # the topics follow the result (markers of 10^4 obstacles take about a second to build
+        # and serialise): a background thread, so the client is answered first
+        threading.Thread(
+            target=publish_quietly, args=(node, job, report), name="publish plan", daemon=True
+        ).start()
         goal_handle.succeed()
     elif report.status is PlanStatus.CANCELLED and goal_handle.is_cancel_requested:
         goal_handle.canceled()
@@ -137,6 +142,15 @@ def fill_result(node, job: planning_job.PlanJob, report: PlanReport, result: Pla
             node.params.trajectory_time_step,
             node.header(),
         )
+
+
+def publish_quietly(node, job: planning_job.PlanJob, report: PlanReport) -> None:
+    """:func:`publish`, logging a failure (e.g. the node shutting down) instead of raising."""
+    try:
+        publish(node, job, report)
+    except Exception as error:  # noqa: BLE001 - a background thread must not die loudly
+        if not node.stopping.is_set():
+            node.get_logger().warning(f"plan not published: {type(error).__name__}: {error}")
 
 
 def publish(node, job: planning_job.PlanJob, report: PlanReport) -> None:

@@ -28,7 +28,8 @@ from msv_planner.planning import (
     Scene,
     make_estimator,
 )
-from msv_planner.planning.limits import box_problem
+from msv_planner.planning.collision import SetupCancelled
+from msv_planner.planning.limits import MAX_POSITION, box_problem
 from msv_planner.ros import tables
 from msv_planner.ros.backend import Backend
 from msv_planner.ros.conversions import pose_to_matrix
@@ -137,12 +138,56 @@ def obstacles_from_messages(
             f"{len(primitives)} obstacles but {len(poses)} obstacle_poses: one pose per obstacle",
         )
     convert = box3d_from_primitive if spatial else box_from_primitive
-    out = []
-    for i, (primitive, pose) in enumerate(zip(primitives, poses)):
-        if stop is not None and i % CHUNK == 0 and stop():
-            raise SetupStopped(f"after {i} of {len(primitives)} obstacles")
-        out.append(convert(primitive, pose, i))
+    out: list = []
+    for first in range(0, len(primitives), CHUNK):
+        if stop is not None and stop():
+            raise SetupStopped(f"after {first} of {len(primitives)} obstacles")
+        chunk = slice(first, first + CHUNK)
+        out += _convert_chunk(primitives[chunk], poses[chunk], first, spatial, convert)
     return tuple(out)
+
+
+def _convert_chunk(primitives, poses, first: int, spatial: bool, convert) -> list:
+    """Obstacles ``first, first + 1, ...`` checked at once with NumPy; the first bad one is
+    converted on its own, which raises the precise INVALID_OBSTACLE."""
+    count = len(primitives)
+    types = np.array([p.type for p in primitives], dtype=int)
+    sides = [p.dimensions for p in primitives]
+    ok = (types == SolidPrimitive.BOX) & np.array([len(d) == 3 for d in sides], dtype=bool)
+    dims = np.array([tuple(d) if len(d) == 3 else (np.nan,) * 3 for d in sides], dtype=float)
+    dims = dims.reshape(count, 3)
+    positions = np.array(
+        [(q.position.x, q.position.y, q.position.z) for q in poses], dtype=float
+    ).reshape(count, 3)
+    quaternions = np.array(
+        [(q.orientation.x, q.orientation.y, q.orientation.z, q.orientation.w) for q in poses],
+        dtype=float,
+    ).reshape(count, 4)
+    with np.errstate(invalid="ignore", over="ignore"):
+        ok &= np.all(np.isfinite(dims), axis=1) & np.all(dims > 0, axis=1)
+        ok &= np.all(np.isfinite(positions), axis=1) & np.all(np.isfinite(quaternions), axis=1)
+        norms = np.linalg.norm(quaternions, axis=1)
+        ok &= np.abs(norms - 1.0) <= 1e-3
+        ok &= np.all(np.abs(positions) <= MAX_POSITION, axis=1) & np.all(dims <= MAX_POSITION, 1)
+        x, y, z, w = (quaternions / norms[:, None]).T
+        if not spatial:  # the third row of the rotation must be [0, 0, 1]
+            row = np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], 1)
+            ok &= np.all(np.abs(row - [0.0, 0.0, 1.0]) <= 1e-6, axis=1)
+    if not ok.all():
+        k = int(np.argmin(ok))
+        convert(primitives[k], poses[k], first + k)  # raises the reason
+        raise RequestError(ErrorCodes.INVALID_OBSTACLE, f"obstacle {first + k} is malformed")
+    if spatial:
+        unit = np.stack([x, y, z, w], axis=1)
+        return [
+            Box3D(tuple(c), tuple(d), tuple(q))
+            for c, d, q in zip(positions.tolist(), dims.tolist(), unit.tolist())
+        ]
+    yaw = np.arctan2(2 * (x * y + z * w), 1 - 2 * (y * y + z * z))
+    return [
+        Box((c[0], c[1]), (d[0], d[1]), a)
+        for c, d, a in zip(positions.tolist(), dims.tolist(), yaw.tolist())
+    ]
 
 
 def request_scene(backend: Backend, model: str, obstacles: tuple = ()) -> Scene:
@@ -229,7 +274,9 @@ def prepare(
     if stop():
         raise SetupStopped(f"before the collision structure of {count} obstacles")
     try:
-        checker = scene.checker()
+        checker = scene.checker(stop=stop)
+    except SetupCancelled as cancelled:
+        raise SetupStopped(f"while the collision structure was built, {cancelled}") from None
     except ValueError as error:
         raise RequestError(
             ErrorCodes.INVALID_GROUP_NAME, f"model {model!r} cannot be planned for: {error}"
