@@ -188,16 +188,18 @@ class Backend:
         )
         try:
             q = as_vector(values, what)
-            q = system.validate_configuration(q, what)
         except ValueError as error:
             raise RequestError(code, f"invalid {what}: {error}") from error
-        problem = configuration_problem(system, q)
-        if problem is not None:
-            code = (
+        problem = configuration_problem(system, q) if q.shape == (system.nq,) else None
+        if problem is not None:  # before the limits: one rule (and code) for every model
+            huge = (
                 ErrorCodes.START_STATE_INVALID if what == "start" else ErrorCodes.GOAL_STATE_INVALID
             )
-            raise RequestError(code, f"invalid {what}: {problem}")
-        return q
+            raise RequestError(huge, f"invalid {what}: {problem}")
+        try:
+            return system.validate_configuration(q, what)
+        except ValueError as error:
+            raise RequestError(code, f"invalid {what}: {error}") from error
 
     def steps(self, steps: int) -> int:
         """A request's geodesic steps; 0 means ``geodesic.steps``."""
