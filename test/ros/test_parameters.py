@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import array
 import time
+from pathlib import Path
 
 import pytest
 from rcl_interfaces.srv import SetParameters
@@ -25,7 +27,13 @@ def test_integers_are_accepted_for_floats():
 @pytest.mark.parametrize(
     ("name", "value", "words"),
     [
-        ("planner.max_timeout", -1.0, "> 0"),
+        ("planner.max_timeout", -1.0, "must be in [0.001, 3600.0]"),
+        ("trajectory.time_step", 1e-300, "must be in [0.001, 3600.0]"),
+        ("planner.step_size.msv", 1e308, "must be in [1e-06, 100.0]"),
+        ("planner.max_obstacles", -1, "must be in [0, 1000000]"),
+        ("frame_id", "f" * 100_000, "at most 256 characters"),
+        ("planner.workspace", [-1e308, -5.0, 5.0, 5.0], "[-1e+06, 1e+06] m"),
+        ("planner.workspace_z", [-5.0, 1e7], "[-1e+06, 1e+06] m"),
         ("planner.max_timeout", float("inf"), "finite"),
         ("planner.goal_bias", 1.5, "[0.0, 1.0]"),
         ("default_metric", "euclid", "must be one of"),
@@ -129,3 +137,144 @@ def test_scene_less_goals_take_the_step_size_in_the_models_own_units():
     assert planar.settings.step_size == {"msv": 0.3, "riemannian": 0.5}  # m^2, chart units
     assert spatial.settings.step_size == {"msv": 0.01, "riemannian": 0.5}  # m^3, rad
     assert spatial.bounds.shape == (2, 3) and planar.bounds.shape == (2, 2)
+
+
+# ----------------------------------------------------------------------------- issue 14, point 6
+def test_float_lists_arrive_as_arrays_from_rclpy():
+    values = {"planner.workspace": array.array("d", [-2.0, -3.0, 4.0, 5.0])}
+    assert NodeParameters.from_values(values).planner_workspace == (-2.0, -3.0, 4.0, 5.0)
+
+
+def test_workspace_can_be_set_at_run_time_and_is_used(client):
+    from msv_planner_msgs.action import Plan
+    from msv_planner_msgs.msg import ErrorCodes
+
+    goal = Plan.Goal(
+        model="rod",
+        metric="riemannian",
+        start=[0.0, 0.0, 0.0],
+        goal=[7.0, 0.0, 0.0],
+        timeout=30.0,
+        max_nodes=20000,
+    )
+    _, result = client.plan(goal, timeout=60.0)
+    assert result.error_code == ErrorCodes.GOAL_VIOLATES_PATH_CONSTRAINTS, result.message
+    (done,) = set_parameters(client, Parameter("planner.workspace", value=[-8.0, -2.0, 8.0, 2.0]))
+    assert done.successful, done.reason
+    (done,) = set_parameters(client, Parameter("planner.workspace_z", value=[-1.0, 1.0]))
+    assert done.successful, done.reason
+    try:
+        time.sleep(0.1)
+        _, result = client.plan(goal, timeout=60.0)
+        assert result.success, result.message
+    finally:
+        (done,) = set_parameters(
+            client, Parameter("planner.workspace", value=[-5.0, -5.0, 5.0, 5.0])
+        )
+        assert done.successful, done.reason
+
+
+@pytest.mark.parametrize(
+    ("name", "value"),
+    [
+        ("trajectory.time_step", 1e-300),
+        ("planner.step_size.msv", 1e308),
+        ("frame_id", "f" * 100_000),
+        ("planner.workspace", [-1e308, -5.0, 5.0, 5.0]),
+        ("planner.max_obstacles", 10**9),
+    ],
+)
+def test_absurd_values_are_refused_at_run_time(client, name, value):
+    (result,) = set_parameters(client, Parameter(name, value=value))
+    assert not result.successful
+    assert name in result.reason
+
+
+def test_numeric_parameters_declare_their_ranges(client):
+    from rcl_interfaces.srv import DescribeParameters
+
+    service = client.node.create_client(DescribeParameters, "/msv_planner/describe_parameters")
+    assert service.wait_for_service(timeout_sec=30)
+    names = ["trajectory.time_step", "planner.max_obstacles", "planner.workspace"]
+    request = DescribeParameters.Request(names=names)
+    response = client.spin_until(service.call_async(request), 30.0)
+    client.node.destroy_client(service)
+    step, obstacles, workspace = response.descriptors
+    assert step.floating_point_range[0].from_value == 0.001
+    assert step.floating_point_range[0].to_value == 3600.0
+    assert obstacles.integer_range[0].to_value == 1_000_000
+    assert not workspace.floating_point_range and "1e6" in workspace.description
+
+
+def run_node_until_exit(tmp_path, overrides=None, params_file=None, wait=60.0):
+    process = NodeProcess(
+        params_file=params_file, overrides=overrides, log_path=tmp_path / "node.log"
+    ).start()
+    try:
+        process.process.wait(timeout=wait)
+    finally:
+        process.stop()
+    return process.process.returncode, process.output()
+
+
+ZERO_DOF_URDF = """<?xml version="1.0"?>
+<robot name="statue"><link name="base"><visual><geometry><box size="1 1 1"/></geometry></visual>
+<collision><geometry><box size="1 1 1"/></geometry></collision></link></robot>
+"""
+
+
+@pytest.mark.parametrize(
+    ("case", "words"),
+    [
+        ("package", "package 'no_such_pkg' is not installed"),
+        ("zero_dof", "no degrees of freedom"),
+        ("time_step", "trajectory.time_step"),
+        ("missing_params_file", "cannot start"),
+    ],
+)
+def test_every_start_up_failure_is_one_fatal_line(ros_context, tmp_path, case, words):
+    overrides, params_file = {}, None
+    if case == "package":
+        overrides = {"models": ["rod", "package://no_such_pkg/urdf/robot.urdf"]}
+    elif case == "zero_dof":
+        urdf = tmp_path / "statue.urdf"
+        urdf.write_text(ZERO_DOF_URDF)
+        overrides = {"models": ["rod", str(urdf)]}
+    elif case == "time_step":
+        overrides = {"trajectory.time_step": 1e-300}
+    else:
+        params_file = tmp_path / "no_such_file.yaml"
+    code, output = run_node_until_exit(tmp_path, overrides, params_file)
+    assert code != 0, output
+    assert words in output, output
+    assert "Traceback" not in output, output
+    fatal = [line for line in output.splitlines() if "FATAL" in line]
+    assert len(fatal) == 1, output
+    assert "ready" not in output
+
+
+def test_unknown_keys_in_the_params_file_are_reported(ros_context, tmp_path):
+    from msv_planner.ros.process import default_params_file
+
+    text = default_params_file().read_text()
+    text = text.replace("    planner:\n", "    planer:\n      max_timeout: 5.0\n    planner:\n", 1)
+    text = text.replace("    threads: 8", "    threads: 8\n    frame: odom")
+    params = tmp_path / "misspelt.yaml"
+    params.write_text(text)
+    process = NodeProcess(
+        params_file=params,
+        overrides={"models": ["rod"], "scenes": ["narrow_passage"]},
+        log_path=tmp_path / "node.log",
+    ).start()
+    try:
+        deadline = time.monotonic() + 60
+        while "ready" not in process.output() and time.monotonic() < deadline:
+            time.sleep(0.2)
+    finally:
+        code = process.stop()
+    output = process.output()
+    assert code == 0, output
+    assert "unknown parameter 'planer.max_timeout'" in output, output
+    assert "did you mean 'planner.max_timeout'" in output
+    assert "unknown parameter 'frame'" in output
+    assert Path(params).exists()
