@@ -300,8 +300,9 @@ def test_rrt_connect_solves_a_near_miss_connection_and_its_path_is_collision_fre
     metric = planning_metric(scene.system, "msv")
     estimator = make_estimator(scene.system, metric, TableGrid.coarse(), cache, progress=False)
     space = SolveLog(scene.space(metric, estimator=estimator, edge_deviation=0.1))
+    # seed 1: a run with near-miss connections (seed 0 now connects in 21 nodes without any)
     report = RRT(space, scene.checker(), step_size=0.3, connect=True).solve(
-        scene.start, scene.goal, seed=0, max_nodes=600, time_limit=60
+        scene.start, scene.goal, seed=1, max_nodes=600, time_limit=60
     )
     assert report.solved, report.message
     nodes = np.vstack([tree.nodes for tree in report.trees])

@@ -123,3 +123,33 @@ class SimplexOperator:
         m = self.m
         mean = self._smooth(*(f[c * m : (c + 1) * m] for c in range(self.corners)), eps)
         return ca.dot(ca.DM(self.weights), mean)
+
+    def symbolic_derivatives(self, twist: Any, smoothing: Any) -> tuple[Any, Any, Any]:
+        """``(value, gradient (dof, 1), Hessian (dof, dof))`` of :meth:`symbolic`, simplex by simplex.
+
+        Each simplex's kernel depends on the twist only through its corner values ``f = A^T xi``
+        (``A`` constant, ``dof x corners``), so its derivatives are taken in those few variables and
+        mapped back, ``A h A^T``: the same values as differentiating the whole sum, in a fraction of
+        the operations (the Newton geodesic solver evaluates this at every step and iteration).
+        """
+        xi = as_symbolic_twist(twist, self.dof)
+        eps = check_smoothing(smoothing)
+        corners = ca.SX.sym("f", self.corners)
+        scale = ca.SX.sym("e")
+        kernel_value = self._smooth(*(corners[c] for c in range(self.corners)), scale)
+        kernel_hessian, kernel_gradient = ca.hessian(kernel_value, corners)
+        kernel = ca.Function(
+            "kernel", [corners, scale], [kernel_value, kernel_gradient, kernel_hessian]
+        )
+        f = ca.mtimes(ca.DM(self.matrix.T), xi)
+        value, gradient, hessian = 0, ca.SX.zeros(self.dof), ca.SX.zeros(self.dof, self.dof)
+        m = self.m
+        for s in range(m):
+            columns = [c * m + s for c in range(self.corners)]
+            a = ca.DM(self.matrix[:, columns])
+            v, g, h = kernel(f[columns], eps * self.measure[s])
+            weight = self.weights[s]
+            value += weight * v
+            gradient += weight * (a @ g)
+            hessian += weight * (a @ h @ a.T)
+        return value, gradient, hessian

@@ -154,6 +154,12 @@ class Polygon:
         """
         return self._operator.symbolic(twist, smoothing)
 
+    def swept_volume_rate_derivatives_symbolic(
+        self, twist: Any, smoothing: Any
+    ) -> tuple[Any, Any, Any]:
+        """(value, gradient, Hessian) in the twist of :meth:`swept_volume_rate_symbolic` (CasADi)."""
+        return self._operator.symbolic_derivatives(twist, smoothing)
+
 
 def _edge_operator(vertices: np.ndarray) -> SimplexOperator:
     """Corner matrix of the edges: ``f = <u, N> + ω (x × N)`` with ``N`` the length-scaled normal."""

@@ -180,6 +180,12 @@ class Polyhedron:
         """
         return self._operator.symbolic(twist, smoothing)
 
+    def swept_volume_rate_derivatives_symbolic(
+        self, twist: Any, smoothing: Any
+    ) -> tuple[Any, Any, Any]:
+        """(value, gradient, Hessian) in the twist of :meth:`swept_volume_rate_symbolic` (CasADi)."""
+        return self._operator.symbolic_derivatives(twist, smoothing)
+
     def appendix_swept_volume_rate(
         self, twist: Any, parallel_tol: float = 0.0, cross_denominator: bool = False
     ) -> np.ndarray:

@@ -84,36 +84,35 @@ def step_derivatives(system: KinematicSystem) -> tuple[ca.SX, ca.SX, ca.SX, ca.S
     scale = 1.0 if system.planar else _volume_scale(system)
     terms, w = _link_twist_terms(system, z)
     length, gradient, hessian = 0, ca.SX.zeros(2 * n), ca.SX.zeros(2 * n, 2 * n)
-    curvature_weights, twists = [], []
+    slopes, twists = [], []
     operators = {}
     for weight, shape, twist in terms:
         key = id(shape)
         if key not in operators:
             xi = ca.SX.sym("xi", twist.numel())
-            g_value = shape.swept_volume_rate_symbolic(xi, eps)
-            g_hess, g_grad = ca.hessian(g_value, xi)
+            g_value, g_grad, g_hess = shape.swept_volume_rate_derivatives_symbolic(xi, eps)
             operators[key] = ca.Function("G", [xi, eps], [g_value, g_grad, g_hess])
         value, g_grad, g_hess = operators[key](twist, eps)
         jac = ca.jacobian(twist, z)
         length += weight * value
         gradient += weight * (jac.T @ g_grad)
         hessian += weight * (jac.T @ g_hess @ jac)
-        curvature_weights.append(weight * g_grad)
+        slopes.append(weight * g_grad)
         twists.append(twist)
+    length, gradient, hessian = length / scale, gradient / scale, hessian / scale
+    phi = steps * (length**2 + reg * ca.sumsqr(w))
+    jw = ca.jacobian(w, z)
+    grad_phi = steps * (2 * length * gradient + 2 * reg * (jw.T @ w))
+    hess_phi = steps * (2 * (gradient @ gradient.T + length * hessian) + 2 * reg * (jw.T @ jw))
+    # second derivatives of the kinematics (twists as functions of the nodes), weighted by the
+    # objective's slope in each twist; for free bodies the regulariser's w is the twist itself
+    weights = [steps * 2 * length / scale * slope for slope in slopes]
+    if system.is_rigid_body:
+        weights[0] = weights[0] + steps * 2 * reg * w
     stacked = ca.vertcat(*twists)
     lam = ca.SX.sym("lam", stacked.numel())
     curvature = ca.Function("curvature", [z, lam], [ca.hessian(ca.dot(lam, stacked), z)[0]])
-    hessian += curvature(z, ca.vertcat(*curvature_weights))
-    length, gradient, hessian = length / scale, gradient / scale, hessian / scale
-    jw = ca.jacobian(w, z)
-    reg_curvature = ca.Function(
-        "reg_curvature", [z, lam[: w.numel()]], [ca.hessian(ca.dot(lam[: w.numel()], w), z)[0]]
-    )
-    phi = steps * (length**2 + reg * ca.sumsqr(w))
-    grad_phi = steps * (2 * length * gradient + 2 * reg * (jw.T @ w))
-    hess_phi = steps * (
-        2 * (gradient @ gradient.T + length * hessian) + 2 * reg * (jw.T @ jw + reg_curvature(z, w))
-    )
+    hess_phi += curvature(z, ca.vertcat(*weights))  # arms: w = q_{k+1} - q_k has none
     return z, p, phi, grad_phi, hess_phi
 
 

@@ -8,8 +8,10 @@
  * the Hessian is block tridiagonal ((M-1) blocks of n x n) and a Newton step is a block Cholesky
  * sweep, O(M n^3). Levenberg-Marquardt damping (lambda times the mean diagonal; raised until the
  * block Cholesky succeeds, lowered after full steps) keeps every step a descent step, and a
- * backtracking (Armijo) line search on the value alone accepts it. A stage ends when the Newton
- * decrement falls below ftol * J, or when the damped direction no longer decreases J. Stages of a
+ * backtracking (Armijo) line search on the value alone accepts it. A stage has converged when the
+ * Newton decrement falls below ftol * J, or when J moved by less than 1e-6 J in ten iterations (a
+ * kink of the nearly non-smooth last stages); it also ends when the damped direction no longer
+ * decreases J. Stages of a
  * continuation (eps, reg) run in sequence from the previous stage's solution. Nodes are projected
  * onto [lower, upper] (joint limits; +-inf where none).
  */
@@ -223,8 +225,16 @@ int msv_solve(int B, int M, int n, double* paths, const double* scale, int nstag
       ok = 0;
       J = msv_eval(&k, x, M, n, p, g, D, C);
       if (!isfinite(J)) break;
+      double stalled = J; /* J ten iterations ago: a stage whose J no longer moves has converged */
       for (it = 0; it < maxit[s]; ++it) {
         double mean = 0.0, pred, Jt;
+        if (it > 0 && it % 10 == 0) {
+          if (stalled - J <= 1e-6 * fabs(J)) {
+            ok = 1;
+            break;
+          }
+          stalled = J;
+        }
         for (i = 0; i < m; ++i) {
           int r;
           for (r = 0; r < n; ++r) mean += fabs(D[i * nn + r * n + r]);

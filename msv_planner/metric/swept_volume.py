@@ -58,10 +58,10 @@ SOLVERS = ("newton", "ipopt")
 # Newton continuation stages: (eps / s_ref, reg, max iterations, tolerance on the Newton decrement / J)
 NEWTON_SCREEN = ((1e-1, 1e-2, 30, 1e-6), (1e-2, 1e-4, 30, 1e-6))
 NEWTON_REFINE = (
-    (1e-2, 1e-4, 40, 1e-6),
-    (1e-3, 0.0, 40, 1e-7),
-    (1e-4, 0.0, 40, 1e-8),
-    (1e-6, 0.0, 60, 1e-10),
+    (1e-2, 1e-4, 60, 1e-6),
+    (1e-3, 0.0, 150, 1e-7),  # long valleys of the nearly non-smooth problem (rod3d: ~120)
+    (1e-4, 0.0, 60, 1e-8),
+    (1e-6, 0.0, 80, 1e-10),
 )
 NEWTON_WARM = NEWTON_REFINE[1:]  # from a supplied guess (or a coarser M of steps="auto")
 NEWTON_SCREENING_STEPS = 8
@@ -254,8 +254,7 @@ class SweptVolumeMetric:
             lifts.extend((i, li, lifted) for li, lifted in enumerate(self._lifts(start, goal)))
         lines = np.array([self._chart_line(pairs[i][2], lifted, coarse) for i, _, lifted in lifts])
         speeds = self._reference_speeds(self._chart_actions(lines), coarse)
-        if len(lifts) > len(pairs) * MAX_SCREENED_LIFTS:
-            lifts, speeds = self._fewest_lifts(lifts, speeds)
+        lifts, speeds = self._fewest_lifts(lifts, speeds)
         screen, owners = [], []  # owners: (pair, lift index, guess name, lifted goal, s_ref)
         rng_state = np.random.default_rng(self.seed).bit_generator.state
         previous = -1
@@ -277,26 +276,30 @@ class SweptVolumeMetric:
         fine, converged, more, _ = self._newton.solve(fine, scales[chosen], NEWTON_REFINE)
         fine_actions = self._chart_actions(fine)
         elapsed = (time.perf_counter() - started) / len(pairs)
+        screened_by_pair: list[list[int]] = [[] for _ in pairs]
+        for k, owner in enumerate(owners):
+            screened_by_pair[owner[0]].append(k)
+        refined_by_pair: list[list[int]] = [[] for _ in pairs]
+        for k, c in enumerate(chosen):
+            refined_by_pair[owners[c][0]].append(k)
         results = []
         for i, (a, b, _) in enumerate(pairs):
-            mine = [k for k, c in enumerate(chosen) if owners[c][0] == i]
+            mine = refined_by_pair[i]
             # the least action of any refined candidate: every path is valid and its length
             # exact, so a better unconverged path beats a worse stationary one
-            ok = [k for k in mine if converged[k]]
             best = min(mine, key=lambda k: fine_actions[k])
-            candidates = [(o[2], float(actions[k])) for k, o in enumerate(owners) if o[0] == i]
-            iterations = sum(int(iters[k]) for k, o in enumerate(owners) if o[0] == i)
+            screened = screened_by_pair[i]
             results.append(
                 self._newton_result(
                     a,
                     b,
                     fine[best],
-                    bool(ok),
+                    any(converged[k] for k in mine),
                     owners[chosen[best]][2],
                     steps,
-                    iterations + sum(int(more[k]) for k in mine),
+                    int(iters[screened].sum() + more[mine].sum()),
                     elapsed,
-                    candidates,
+                    [(owners[k][2], float(actions[k])) for k in screened],
                 )
             )
         return results
@@ -370,12 +373,15 @@ class SweptVolumeMetric:
 
     def _fewest_lifts(self, lifts: list, speeds: np.ndarray) -> tuple[list, np.ndarray]:
         """Each pair's ``MAX_SCREENED_LIFTS`` lifts whose straight line sweeps least (many
-        continuous joints: 2^k lifts)."""
-        keep = []
-        for pair in sorted({i for i, _, _ in lifts}):
-            mine = [k for k, lift in enumerate(lifts) if lift[0] == pair]
-            keep.extend(sorted(mine, key=lambda k: speeds[k])[:MAX_SCREENED_LIFTS])
-        keep.sort()
+        continuous joints: 2^k lifts); all of them when there are no more."""
+        by_pair: dict[int, list[int]] = {}
+        for k, lift in enumerate(lifts):
+            by_pair.setdefault(lift[0], []).append(k)
+        keep = sorted(
+            k
+            for members in by_pair.values()
+            for k in sorted(members, key=lambda k: speeds[k])[:MAX_SCREENED_LIFTS]
+        )
         return [lifts[k] for k in keep], speeds[keep]
 
     # ------------------------------------------------------------------ charts and guesses
