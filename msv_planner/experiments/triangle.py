@@ -10,6 +10,14 @@ over-estimated one distance (missed the global geodesic). Triplet ``i`` of a sys
 Writes ``triplets.csv`` (one row per triplet, appended as results come), ``rates.csv`` and
 ``rates.png`` (rates beside the paper's).
 
+``--family translations`` draws a structured family instead (free planar bodies only): chains of
+two pure translations with no change of heading, ``b = a + D1 e``, ``c = b + D2 e'`` along body axes
+``e, e'`` (x or y, either sign), ``D1, D2`` in [0.1, 0.8] m, where the straight slide is a local
+minimum and the true geodesic turns the body (the family that broke the triangle inequality by up
+to 34 % before the structured guesses).
+
+    python -m msv_planner.experiments.triangle --family translations --systems rod arrowhead bracket
+
 ``--pool N`` instead draws N configurations once, solves the N(N-1)/2 geodesics between them
 (``pairs.csv``) and checks every triplet ``i < j < k`` of the pool, all three of its inequalities:
 C(N, 3) triplets for N(N-1)/2 solves instead of 3 per triplet. The triplets share configurations, so
@@ -55,10 +63,21 @@ def sampling_box(system) -> tuple[np.ndarray, np.ndarray]:
     return lower, upper
 
 
-def triplet(system, seed: int, index: int) -> list[np.ndarray]:
-    """The ``index``-th random triplet of configurations of a system."""
+def triplet(system, seed: int, index: int, family: str = "random") -> list[np.ndarray]:
+    """The ``index``-th triplet of configurations of a system (``family``: see the module)."""
     rng = np.random.default_rng([seed, index])
-    return [system.random_configuration(rng, *sampling_box(system)) for _ in range(3)]
+    if family == "random":
+        return [system.random_configuration(rng, *sampling_box(system)) for _ in range(3)]
+    if family != "translations" or system.kind != "se2":
+        raise ValueError(f"family {family!r} needs a free planar body, not {system.name!r}")
+    a = system.random_configuration(rng, [-1.0, -1.0, -np.pi], [1.0, 1.0, np.pi])
+    rotation = np.array([[np.cos(a[2]), -np.sin(a[2])], [np.sin(a[2]), np.cos(a[2])]])
+    points = [a]
+    for _ in range(2):
+        axis = np.zeros(2)
+        axis[rng.integers(2)] = rng.choice([-1.0, 1.0]) * rng.uniform(0.1, 0.8)
+        points.append(np.r_[points[-1][:2] + rotation @ axis, a[2]])
+    return points
 
 
 def pool_configuration(system, seed: int, index: int) -> np.ndarray:
@@ -148,7 +167,9 @@ def summarise_pool(out, systems: list[str], size: int) -> list[dict]:
     return table
 
 
-def check_triplets(name: str, seed: int, indices: list[int], steps: int) -> list[dict]:
+def check_triplets(
+    name: str, seed: int, indices: list[int], steps: int, family: str = "random"
+) -> list[dict]:
     """Worker task: solve the three geodesics of each triplet and report whether d' is triangular."""
     import time
 
@@ -160,8 +181,8 @@ def check_triplets(name: str, seed: int, indices: list[int], steps: int) -> list
     rows = []
     for index in indices:
         started = time.perf_counter()
-        a, b, c = triplet(system, seed, index)
-        results = [metric.geodesic(p, q) for p, q in ((a, b), (b, c), (a, c))]
+        a, b, c = triplet(system, seed, index, family)
+        results = metric.geodesics(np.array([a, b, a]), np.array([b, c, c]))
         d_ab, d_bc, d_ac = (r.length for r in results)
         rows.append(
             {
@@ -231,6 +252,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--pool", type=int, default=0, help="check all triplets of a pool of this many (0: off)"
     )
+    parser.add_argument("--family", choices=("random", "translations"), default="random")
     args = parser.parse_args(argv)
     if args.pool:
         run_pool(args)
@@ -238,7 +260,13 @@ def main(argv: list[str] | None = None) -> None:
     tasks = [
         (
             (name, str(i)),
-            (name, args.seed, list(range(i, min(i + args.chunk, args.triplets))), args.steps),
+            (
+                name,
+                args.seed,
+                list(range(i, min(i + args.chunk, args.triplets))),
+                args.steps,
+                args.family,
+            ),
         )
         for name in args.systems
         for i in range(0, args.triplets, args.chunk)

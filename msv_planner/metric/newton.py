@@ -16,13 +16,15 @@ symbolically (from the same kinematic description as the IPOPT backend) and gene
 ``newton_driver.c`` holds the Newton iteration (block Cholesky, Levenberg-Marquardt damping, the
 continuation) and runs every problem of a batch (pairs x lifts x guesses) in one call, so Python
 touches each batch twice, not each iteration. The library is compiled once per system with the
-machine's C compiler and cached (content-addressed) under the package cache folder.
+machine's C compiler and cached under the package cache folder (``$MSV_PLANNER_CACHE/newton``, else
+``~/.cache/msv_planner/newton``), named by :func:`system_fingerprint`.
 """
 
 from __future__ import annotations
 
 import ctypes
 import hashlib
+import logging
 import os
 import subprocess
 import tempfile
@@ -41,6 +43,7 @@ CACHE_ENV = "MSV_PLANNER_CACHE"
 COMPILER_ENV = "CC"
 _DRIVER = Path(__file__).with_name("newton_driver.c")
 _LOCK = threading.Lock()
+_LOG = logging.getLogger(__name__)
 _DOUBLE_P = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 _INT_P = np.ctypeslib.ndpointer(dtype=np.int32, flags="C_CONTIGUOUS")
 
@@ -133,14 +136,51 @@ def _cache_folder() -> Path:
     return Path(root) / "newton"
 
 
-def _compile(source: str) -> Path:
-    """The shared library of ``source``, compiled once (content-addressed); RuntimeError on failure."""
-    digest = hashlib.sha256(source.encode()).hexdigest()[:20]
+def system_fingerprint(system: KinematicSystem) -> str:
+    """A digest of everything the generated code depends on: the kinematic model (joint types,
+    placements, parents, limits), the bodies (vertices, faces, joints), the planar flag, and the
+    code that generates it (this module, the driver, the geometry kernels, CasADi's version).
+
+    Lets a process find the compiled library without generating the code first (seconds for a
+    6-joint arm)."""
+    from msv_planner.geometry import _kernels, _operator
+    from msv_planner.metric import shooting, shooting_se3
+    from msv_planner.systems import symbolic
+
+    digest = hashlib.sha256()
+    model = system.model
+    digest.update(f"{system.kind}|{system.planar}|{model.nq}|{model.nv}|{ca.__version__}".encode())
+    for j in range(1, model.njoints):
+        digest.update(model.joints[j].shortname().encode())
+        digest.update(np.asarray(model.jointPlacements[j].homogeneous).tobytes())
+        digest.update(str(model.parents[j]).encode())
+    for array in (model.lowerPositionLimit, model.upperPositionLimit):
+        digest.update(np.asarray(array, dtype=float).tobytes())
+    for body in system.bodies:
+        digest.update(str(body.joint_id).encode())
+        digest.update(np.asarray(body.shape.vertices, dtype=float).tobytes())
+        digest.update(repr(getattr(body.shape, "faces", None)).encode())
+    for module in (_kernels, _operator, shooting, shooting_se3, symbolic):
+        digest.update(Path(module.__file__).read_bytes())
+    digest.update(Path(__file__).read_bytes())
+    digest.update(_DRIVER.read_bytes())
+    return digest.hexdigest()[:24]
+
+
+def _library(system: KinematicSystem) -> Path:
+    """The compiled solver of a system: found by its fingerprint, else generated and compiled
+    (atomically, so concurrent builders never see half a file); RuntimeError on failure."""
+    name = f"geodesic_{system_fingerprint(system)}.so"
     folders = [_cache_folder(), Path(tempfile.gettempdir()) / f"msv_planner_newton_{os.getuid()}"]
     for folder in folders:
-        library = folder / f"geodesic_{digest}.so"
-        if library.exists():
-            return library
+        if (folder / name).exists():
+            return folder / name
+    _LOG.warning(
+        "compiling the Newton geodesic solver of %s (once per system and version; seconds for "
+        "planar systems, about 2 min for a 6-joint arm)",
+        system.name,
+    )
+    source = _generated_source(system)
     compiler = os.environ.get(COMPILER_ENV, "cc")
     errors = []
     for folder in folders:
@@ -150,13 +190,13 @@ def _compile(source: str) -> Path:
                 c_file = Path(work) / "geodesic.c"
                 c_file.write_text(source)
                 out = Path(work) / "geodesic.so"
-                cmd = [compiler, "-O2", "-shared", "-fPIC", "-o", str(out), str(c_file), "-lm"]
-                done = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+                # -O1: as fast as -O2 here and compiles 2.7x faster (UR5: 6 MB of C, 126 s)
+                cmd = [compiler, "-O1", "-shared", "-fPIC", "-o", str(out), str(c_file), "-lm"]
+                done = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
                 if done.returncode != 0:
                     raise RuntimeError(done.stderr.strip()[-2000:])
-                library = folder / f"geodesic_{digest}.so"
-                os.replace(out, library)  # atomic: concurrent builders never see half a file
-                return library
+                os.replace(out, folder / name)
+                return folder / name
         except (OSError, RuntimeError, subprocess.TimeoutExpired) as exc:
             errors.append(f"{folder}: {exc}")
     raise RuntimeError("cannot compile the Newton geodesic solver: " + "; ".join(errors))
@@ -177,7 +217,7 @@ class NewtonSolver:
         self.lower = np.ascontiguousarray(system.lower if bounded else np.full(n, -np.inf))
         self.upper = np.ascontiguousarray(system.upper if bounded else np.full(n, np.inf))
         with _LOCK:
-            library = ctypes.CDLL(str(_compile(_generated_source(system))))
+            library = ctypes.CDLL(str(_library(system)))
         self.volume_scale = 1.0 if system.planar else _volume_scale(system)
         self._actions = library.msv_actions
         self._actions.restype = ctypes.c_int
