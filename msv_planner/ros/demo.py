@@ -121,6 +121,9 @@ def send_goal(client, args: argparse.Namespace) -> bool:
     def feedback(message) -> None:
         if message.elapsed - last[0] >= 2.0:
             last[0] = message.elapsed
+            if message.message and message.message != "planning":  # e.g. a d' table
+                print(f"[demo]   {message.elapsed:5.1f} s: {message.message}")
+                return
             print(
                 f"[demo]   {message.elapsed:5.1f} s: {message.nodes} nodes, best "
                 f"distance to goal {message.best_distance_to_goal:.3f}"

@@ -179,9 +179,28 @@ class TableBuilds:
                 self._queue.append(build)
             if urgent and build.state == "queued" and build in self._queue:
                 self._queue.remove(build)
+                if self._load_cached(build):  # a valid cached table: no waiting behind others
+                    return build
                 self._queue.insert(0, build)
             self._lock.notify_all()
             return build
+
+    def _load_cached(self, build: Build) -> bool:
+        """Make ``build`` ready from a valid cached table (a fraction of a second); False if none."""
+        metric = planning_metric(build.system, "msv")
+        table_grid = grid(build.grid_name)
+        cached = table_path(build.system, metric, table_grid, self.directory)
+        if not cached.is_file():
+            return False
+        try:
+            table = load_table(cached, build.system, metric, table_grid)
+        except InvalidTable:
+            return False  # the worker logs it and rebuilds
+        build.estimator = TableEstimator(build.system, table)
+        build.state = "ready"
+        build.finished.set()
+        self.log("info", f"d' table for {build.model} loaded from {cached}")
+        return True
 
     def wait(
         self,
