@@ -325,3 +325,50 @@ def test_obstacles_and_bounds_must_fit_the_system(ur5, arm):
         make_checker(arm, [Box3D((0.5, 0.5, 0.0), (0.2, 0.2, 0.2))], BOUNDS)
     with pytest.raises(ValueError, match="z_min"):
         make_checker(ur5, [], BOUNDS)
+
+
+# ----------------------------------------------------------------------------- issue 14
+def test_rod3d_is_checked_against_3d_boxes_with_coal():
+    from msv_planner.planning import CoalChecker
+
+    rod3d = load_system("rod3d")  # 1 x 0.1 x 0.1 m along x
+    bounds = np.array([[-3.0, -3.0, -3.0], [3.0, 3.0, 3.0]])
+    inside = Box3D((0.3, 0.0, 0.0), (0.02, 0.02, 0.02))  # within the rod's volume: contained
+    beside = Box3D((0.0, 0.2, 0.0), (0.1, 0.1, 0.1))  # 0.1 m away from its side
+    checker = make_checker(rod3d, [beside, inside], bounds, margin=0.0)
+    assert isinstance(checker, CoalChecker)
+    identity = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+    assert checker.colliding_obstacles(identity) == [1]
+    turned = identity.copy()
+    turned[3:] = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]  # along y: through both boxes
+    assert checker.colliding_obstacles(turned) == [0]
+    moved = identity + [0.0, 0.0, 1.0, 0, 0, 0, 0]
+    assert checker.is_valid(moved) and not checker.is_valid(identity)
+    assert "obstacle 1" in checker.explain(identity)
+
+
+def test_many_boxes_are_indexed_once_and_agree_with_brute_force(arrowhead, arm):
+    from msv_planner.planning.collision import box_corners
+    from msv_planner.planning.motion import world_vertices
+
+    rng = np.random.default_rng(0)
+    boxes = [
+        Box((float(x), float(y)), (0.05, 0.05), float(a))
+        for x, y, a in zip(*rng.uniform(-4.9, 4.9, (2, 20000)), rng.uniform(-1, 1, 20000))
+    ]
+    bounds = np.array([[-5.0, -5.0], [5.0, 5.0]])
+    checker = make_checker(arrowhead, boxes, bounds, margin=0.0)
+    grown = shapely.polygons(box_corners(boxes))
+    for _ in range(20):
+        q = np.r_[rng.uniform(-3, 3, 2), rng.uniform(-np.pi, np.pi)]
+        body = shapely.Polygon(world_vertices(arrowhead, q)[0])
+        brute = np.flatnonzero(shapely.intersects(grown, body)).tolist()
+        assert checker.colliding_obstacles(q) == brute
+        assert checker.is_valid(q) == (not brute)
+    arm_checker = make_checker(arm, boxes, bounds)
+    for _ in range(20):
+        q = rng.uniform(-np.pi, np.pi, arm.nq)
+        hits = arm_checker.colliding_obstacles(q)
+        assert arm_checker.is_valid(q) == (not hits)
+        for i in hits[:3]:  # each named box collides on its own
+            assert not make_checker(arm, [boxes[i]], bounds).is_valid(q)

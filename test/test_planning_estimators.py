@@ -281,3 +281,52 @@ def test_line_estimate_bounds_the_solved_d_prime_from_above_and_nearly_meets_it(
         )
         assert solved.success
         assert -0.01 < excess < 0.10
+
+
+# ----------------------------------------------------------------------------- issue 14
+def test_cached_tables_record_what_they_were_built_for_and_are_checked(
+    arrowhead, msv, cache, table_estimator, tmp_path
+):
+    from msv_planner.planning.estimators import InvalidTable, load_table, table_path
+
+    grid = TableGrid.coarse()
+    path = table_path(arrowhead, msv, grid, cache)
+    table = load_table(path, arrowhead, msv, grid)
+    assert table.info["built_for"]["system"] == "arrowhead"
+    assert table.info["built_for"]["metric"][0] == "msv"
+    rod = load_system("rod")
+    with pytest.raises(InvalidTable, match="built for another system"):
+        load_table(path, rod, planning_metric(rod, "msv"), grid)  # arrowhead's under rod's name
+    with pytest.raises(InvalidTable, match="built for another grid"):
+        load_table(path, arrowhead, msv, TableGrid(radii=(0.0, 1.0), angles=8))
+    truncated = tmp_path / "truncated.npz"
+    truncated.write_bytes(path.read_bytes()[:1000])
+    with pytest.raises(InvalidTable, match="unreadable"):
+        load_table(truncated, arrowhead, msv, grid)
+    # make_estimator rebuilds a bad cached table, says why once, and overwrites it
+    copy = tmp_path / "cache"
+    bad = table_path(arrowhead, msv, grid, copy)
+    bad.parent.mkdir(parents=True)
+    bad.write_bytes(b"garbage")
+    reasons = []
+    make_estimator(arrowhead, msv, grid, copy, progress=False, on_invalid=reasons.append)
+    assert len(reasons) == 1 and "unreadable" in reasons[0]
+    load_table(bad, arrowhead, msv, grid)
+
+
+def test_se3_bodies_get_line_estimates_that_are_the_swept_volume_of_the_line_edge():
+    rod3d = load_system("rod3d")
+    space = MotionSpace(rod3d, planning_metric(rod3d, "msv"))
+    assert isinstance(space.estimator, estimators_module.SE3LineSweepEstimator)
+    assert space.steering == "line" and 0 < space.estimator.relative_error < 0.05
+    rng = np.random.default_rng(5)
+    nodes = np.array([rod3d.random_configuration(rng, [-1] * 7, [1] * 7) for _ in range(5)])
+    q = rod3d.random_configuration(rng, [-1] * 7, [1] * 7)
+    estimates = space.estimate(nodes, q)
+    for node, estimate in zip(nodes, estimates):
+        edge = space.edge(node, q)
+        assert edge.length == pytest.approx(path_swept_volume(rod3d, edge.path), rel=1e-9)
+        assert estimate == pytest.approx(edge.length, rel=0.02)
+    riemannian = MotionSpace(rod3d, planning_metric(rod3d, "riemannian"))
+    exact = [planning_metric(rod3d, "riemannian").dist(n, q) for n in nodes]
+    np.testing.assert_allclose(riemannian.estimate(nodes, q), exact, rtol=1e-9)

@@ -402,7 +402,8 @@ def load_table(path: Path, system: KinematicSystem, metric, grid: TableGrid) -> 
     if found != expected:
         if not isinstance(found, dict):
             raise InvalidTable(f"{path} records no metadata (an older or foreign table)")
-        differ = sorted(k for k in expected if found.get(k) != expected[k])
+        differ = sorted(k for k in expected if k != "key" and found.get(k) != expected[k])
+        differ = differ or ["key"]  # the key follows from the rest: name it only when alone
         raise InvalidTable(
             f"{path} was built for another {', '.join(differ)} "
             f"({', '.join(f'{k}={found.get(k)!r}' for k in differ)})"
