@@ -439,3 +439,19 @@ def test_every_shipped_scene_is_solved(name, metric):
     assert report.solved, report.message
     assert_ends(scene, report.path)
     assert_collision_free(scene, report.path)
+
+
+def test_solved_edges_replace_tabulated_ones_by_the_polished_geodesic(cache):
+    scene = load_scene("narrow_passage")
+    metric = planning_metric(scene.system, "msv")
+    estimator = make_estimator(scene.system, metric, TableGrid.coarse(), cache, progress=False)
+    a, b = np.array([-0.9, 0.165, 0.3367]), np.array([0.9, 0.165, 0.3367])
+    blend = scene.space(metric, estimator=estimator).edge(a, b)
+    space = scene.space(metric, estimator=estimator, solved_edges=True)
+    solved = space.edge(a, b)
+    assert blend.tabulated and not solved.tabulated
+    assert space.stats["solved from table"] == 1 and space.stats["tabulated"] == 0
+    assert np.allclose(solved.path[0], a) and np.allclose(solved.path[-1], b)
+    # the polished geodesic is the metric's own, and no longer than the blend it started from
+    assert solved.length <= blend.length * (1 + 1e-9)
+    assert solved.length == pytest.approx(path_swept_volume(scene.system, solved.path), rel=1e-9)

@@ -213,12 +213,13 @@ def test_solve_edge_replaces_a_tabulated_edge_by_the_solved_geodesic(
         load_scene("random_boxes").space(msv, estimator=table_estimator, edge_deviation=-1.0)
 
 
-def test_unknown_systems_fall_back_to_refined_preselection():
+def test_planar_arms_without_a_table_get_the_line_estimator():
+    # a three-joint arm has no 3-D table: it ranks and steers by straight joint segments, as the
+    # UR5 does (solving a geodesic per tree node to rank neighbours found no path in 300 s)
     arm = load_system("triple_pendulum")
-    estimator = make_estimator(arm, planning_metric(arm, "msv"))
-    assert np.isinf(estimator.relative_error)
-    space = MotionSpace(arm, planning_metric(arm, "msv"), estimator=estimator)
-    assert space.refine == 5
+    space = MotionSpace(arm, planning_metric(arm, "msv"))
+    assert isinstance(space.estimator, estimators_module.LineSweepEstimator)
+    assert space.steering == "line"
 
 
 # ----------------------------------------------------------------------------- spatial arms

@@ -147,7 +147,8 @@ def compare_solvers(name: str, pairs: int, steps: int, paper_style: bool) -> dic
 
 
 def batched_throughput(name: str, count: int) -> tuple[float, float]:
-    """(pairs per second, peak MiB) of one ``distances`` call on ``count`` random pairs."""
+    """(pairs per second, peak MiB of Python allocations) of one ``distances`` call on ``count``
+    random pairs: timed first, then run again under tracemalloc (which slows Python down)."""
     import tracemalloc
 
     from msv_planner.metric import distances
@@ -157,10 +158,11 @@ def batched_throughput(name: str, count: int) -> tuple[float, float]:
     pairs = [_random_pair(system, rng) for _ in range(count)]
     starts, goals = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
     distances(system, starts[:2], goals[:2])  # compile before timing
-    tracemalloc.start()
     started = time.perf_counter()
     values = distances(system, starts, goals)
     elapsed = time.perf_counter() - started
+    tracemalloc.start()
+    distances(system, starts, goals)
     peak = tracemalloc.get_traced_memory()[1] / 2**20
     tracemalloc.stop()
     if np.isnan(values).any():

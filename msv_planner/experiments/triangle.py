@@ -18,6 +18,12 @@ to 34 % before the structured guesses).
 
     python -m msv_planner.experiments.triangle --family translations --systems rod arrowhead bracket
 
+``--consistent`` solves the two legs with M/2 steps: at a fixed M the exact action of a discrete
+geodesic is above d' by a discretisation error (O(h^1.5) for arms), and the two legs together have
+2M steps, so a fixed-M check can fail by that error without any missed optimum; with M/2-step legs
+their concatenation is an M-step path from ``a`` to ``c``, and a violation means the solver missed
+the optimum of the M-step problem.
+
 ``--pool N`` instead draws N configurations once, solves the N(N-1)/2 geodesics between them
 (``pairs.csv``) and checks every triplet ``i < j < k`` of the pool, all three of its inequalities:
 C(N, 3) triplets for N(N-1)/2 solves instead of 3 per triplet. The triplets share configurations, so
@@ -168,7 +174,12 @@ def summarise_pool(out, systems: list[str], size: int) -> list[dict]:
 
 
 def check_triplets(
-    name: str, seed: int, indices: list[int], steps: int, family: str = "random"
+    name: str,
+    seed: int,
+    indices: list[int],
+    steps: int,
+    family: str = "random",
+    consistent: bool = False,
 ) -> list[dict]:
     """Worker task: solve the three geodesics of each triplet and report whether d' is triangular."""
     import time
@@ -182,7 +193,11 @@ def check_triplets(
     for index in indices:
         started = time.perf_counter()
         a, b, c = triplet(system, seed, index, family)
-        results = metric.geodesics(np.array([a, b, a]), np.array([b, c, c]))
+        if consistent:  # legs of M/2 steps: together an M-step path from a to c
+            results = metric.geodesics(np.array([a, b]), np.array([b, c]), steps=steps // 2)
+            results += metric.geodesics(a[None], c[None], steps=steps)
+        else:
+            results = metric.geodesics(np.array([a, b, a]), np.array([b, c, c]))
         d_ab, d_bc, d_ac = (r.length for r in results)
         rows.append(
             {
@@ -253,6 +268,12 @@ def main(argv: list[str] | None = None) -> None:
         "--pool", type=int, default=0, help="check all triplets of a pool of this many (0: off)"
     )
     parser.add_argument("--family", choices=("random", "translations"), default="random")
+    parser.add_argument(
+        "--consistent",
+        action="store_true",
+        help="solve d'(a, b) and d'(b, c) with M/2 steps: their concatenation is an M-step path "
+        "from a to c, so d'(a, c) at M can only exceed their sum by missing its optimum",
+    )
     args = parser.parse_args(argv)
     if args.pool:
         run_pool(args)
@@ -266,6 +287,7 @@ def main(argv: list[str] | None = None) -> None:
                 list(range(i, min(i + args.chunk, args.triplets))),
                 args.steps,
                 args.family,
+                args.consistent,
             ),
         )
         for name in args.systems

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import itertools
 from collections.abc import Iterator
+from functools import lru_cache
 
 import numpy as np
 
@@ -33,6 +34,7 @@ MAX_FOLDS = 2  # folded turnpikes per lift (sign patterns of the outer joints)
 MAX_BUMPED_JOINTS = 1  # joints bumped one at a time, from the base
 
 
+@lru_cache(maxsize=32)
 def principal_axes(system: KinematicSystem) -> list[np.ndarray]:
     """Unit principal axes of a free body's vertices (body frame), longest first."""
     vertices = np.vstack([body.shape.vertices for body in system.bodies])

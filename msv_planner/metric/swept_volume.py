@@ -65,6 +65,7 @@ NEWTON_REFINE = (
 )
 NEWTON_WARM = NEWTON_REFINE[1:]  # from a supplied guess (or a coarser M of steps="auto")
 NEWTON_SCREENING_STEPS = 8
+LIFT_MARGIN = 1.5  # a lift is refined when its best screened action is within this of the best
 AUTO_STEPS = (10, 20, 40, 80, 160)  # M tried in turn by steps="auto"
 AUTO_TOLERANCE = 1e-3  # steps="auto" stops when d' changes by less than this (relative)
 
@@ -515,9 +516,14 @@ def _resample(path: np.ndarray, steps: int) -> np.ndarray:
     return np.column_stack([np.interp(new, old, column) for column in path.T])
 
 
-def _refined_candidates(owners: list, actions: np.ndarray, refine: int) -> list[int]:
-    """Indices of the screened candidates to refine: each (pair, lift)'s best, and each pair's
-    ``refine`` best overall."""
+def _refined_candidates(
+    owners: list, actions: np.ndarray, refine: int, margin: float | None = None
+) -> list[int]:
+    """Indices of the screened candidates to refine: each pair's ``refine`` best overall, and the
+    best of each (pair, lift) whose screened action is within ``margin`` (default
+    :data:`LIFT_MARGIN`) of the pair's best: a lift that sweeps that much more on the coarse problem
+    cannot win at M (refining changes an action by a few per cent), a close one can."""
+    margin = LIFT_MARGIN if margin is None else margin
     chosen: dict[int, None] = {}
     by_lift: dict[tuple[int, int], int] = {}
     by_pair: dict[int, list[int]] = {}
@@ -525,11 +531,15 @@ def _refined_candidates(owners: list, actions: np.ndarray, refine: int) -> list[
         if (pair, lift) not in by_lift or actions[k] < actions[by_lift[pair, lift]]:
             by_lift[pair, lift] = k
         by_pair.setdefault(pair, []).append(k)
-    for members in by_pair.values():
-        for k in sorted(members, key=lambda k: actions[k])[:refine]:
+    best = {}
+    for pair, members in by_pair.items():
+        ranked = sorted(members, key=lambda k: actions[k])
+        best[pair] = actions[ranked[0]]
+        for k in ranked[:refine]:
             chosen[k] = None
-    for k in by_lift.values():
-        chosen[k] = None
+    for (pair, _), k in by_lift.items():
+        if actions[k] <= margin * best[pair]:
+            chosen[k] = None
     return sorted(chosen)
 
 

@@ -334,14 +334,14 @@ def make_estimator(
 
     Riemannian metrics get :class:`ChartDistance` (:class:`SE3ChartDistance` on SE(3)); MSV on
     SE(2) bodies and planar two-joint arms a :class:`TableEstimator` (loaded from the cache or
-    built, which takes about a minute per system on 2 cores with the default grid); MSV on spatial
-    arms a :class:`LineSweepEstimator`, on SE(3) bodies an :class:`SE3LineSweepEstimator`; others
+    built, which takes about a minute per system on 2 cores with the default grid); MSV on other
+    arms (spatial, or planar with three or more joints) a :class:`LineSweepEstimator`, on SE(3) bodies an :class:`SE3LineSweepEstimator`; others
     a :class:`PreselectEstimator`. A cached table that fails :func:`load_table` is rebuilt (and
     overwritten); ``on_invalid(reason)`` is told why, once.
     """
     if getattr(metric, "name", "") != "msv":
         return SE3ChartDistance(system) if system.kind == "se3" else ChartDistance(system)
-    if system.kind == "arm" and not system.planar:
+    if system.kind == "arm" and not supports_table(system):  # spatial arms, planar 3+ joints
         return LineSweepEstimator(system)
     if system.kind == "se3":
         return SE3LineSweepEstimator(system)

@@ -97,6 +97,9 @@ class MotionSpace:
         How far (m) a vertex of a tabulated edge may stray from the solved geodesic (see
         :data:`EDGE_DEVIATION`); planners solve a colliding tabulated edge only when it collides
         by less than this.
+    solved_edges : bool
+        Replace every tabulated edge by the metric's geodesic warm-started from it (the table
+        gives the lift and the basin, the solver the exact geodesic; a few milliseconds each).
 
     Attributes
     ----------
@@ -118,10 +121,12 @@ class MotionSpace:
         edge_tolerance: float = 0.03,
         steering: str | None = None,
         edge_deviation: float = EDGE_DEVIATION,
+        solved_edges: bool = False,
     ) -> None:
         if not edge_deviation >= 0:
             raise ValueError(f"edge_deviation must be >= 0 (m), got {edge_deviation}")
         self.edge_deviation = float(edge_deviation)
+        self.solved_edges = bool(solved_edges)
         self.system = system
         self.metric = metric
         self.lower = system.lower if lower is None else np.asarray(lower, dtype=float)
@@ -177,6 +182,9 @@ class MotionSpace:
             if edge is None:
                 edge = self._geodesic_edge(self.metric.geodesic(a, b))
                 self.stats["solved"] += 1
+            elif self.solved_edges:
+                edge = self._geodesic_edge(self.metric.geodesic(a, b, guess=edge.path))
+                self.stats["solved from table"] += 1
             else:
                 self.stats["tabulated"] += 1
         self._remember(key, edge)
