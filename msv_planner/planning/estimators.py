@@ -472,7 +472,14 @@ def build_table(
         if on_progress is not None:
             on_progress(done[0], total)
 
-    solved = evaluate_points(solve, table.grid_points()[roots], workers=workers, progress=advance)
+    solved = evaluate_points(
+        solve,
+        table.grid_points()[roots],
+        workers=workers,
+        progress=advance,
+        chunk=16,
+        batched=hasattr(metric, "geodesics"),
+    )
     bar.close()
     values = np.zeros(table.values.size)
     paths = np.zeros((table.values.size, (solved.shape[1] - 1) // system.nq, system.nq))
@@ -498,15 +505,23 @@ def build_table(
 
 
 class _Solver:
-    """``grid point -> [d', geodesic path (chart) flattened]`` (inherited by forked workers)."""
+    """Grid points -> rows ``[d', geodesic path (chart) flattened]`` (inherited by forked workers):
+    one point, or a chunk ``(k, dim)`` solved as one batch by metrics that have ``geodesics``."""
 
     def __init__(self, system: KinematicSystem, metric) -> None:
         self.system, self.metric = system, metric
 
-    def __call__(self, point: np.ndarray) -> np.ndarray:
-        a, b = table_pair(self.system, point)
-        result = self.metric.geodesic(a, b)
-        return np.r_[result.length, result.path.ravel()]
+    def __call__(self, points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, dtype=float)
+        if points.ndim == 1:
+            return self(points[None])[0]
+        pairs = [table_pair(self.system, point) for point in points]
+        starts, goals = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+        if hasattr(self.metric, "geodesics"):
+            results = self.metric.geodesics(starts, goals)
+        else:
+            results = [self.metric.geodesic(a, b) for a, b in zip(starts, goals)]
+        return np.array([np.r_[r.length, r.path.ravel()] for r in results])
 
 
 def measure_error(

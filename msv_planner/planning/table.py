@@ -161,6 +161,7 @@ def cache_key(*parts: object) -> str:
 
 # ---------------------------------------------------------------------- parallel evaluation
 _WORKER_FN: Callable[[np.ndarray], float | np.ndarray] | None = None
+_WORKER_BATCHED = False
 
 
 def die_with_parent() -> None:
@@ -175,15 +176,15 @@ def die_with_parent() -> None:
         pass
 
 
-def _init_worker(fn: Callable[[np.ndarray], float | np.ndarray]) -> None:
-    global _WORKER_FN
+def _init_worker(fn: Callable[[np.ndarray], float | np.ndarray], batched: bool) -> None:
+    global _WORKER_FN, _WORKER_BATCHED
     die_with_parent()
-    _WORKER_FN = fn
+    _WORKER_FN, _WORKER_BATCHED = fn, batched
 
 
 def _run_chunk(points: np.ndarray) -> list:
     assert _WORKER_FN is not None
-    return [_WORKER_FN(p) for p in points]
+    return list(_WORKER_FN(points)) if _WORKER_BATCHED else [_WORKER_FN(p) for p in points]
 
 
 def evaluate_points(
@@ -192,22 +193,27 @@ def evaluate_points(
     workers: int = 2,
     progress: Callable[[int], None] | None = None,
     chunk: int = 8,
+    batched: bool = False,
 ) -> np.ndarray:
     """``np.array([fn(p) for p in points])`` over ``workers`` forked processes (``fn`` inherited).
 
-    ``progress(k)`` is called with the number of points finished in each completed chunk.
+    ``batched``: ``fn`` takes a chunk of points ``(k, dim)`` and returns its ``k`` rows (one call
+    per chunk, e.g. one batched geodesic solve). ``progress(k)`` is called with the number of
+    points finished in each completed chunk.
     """
     points = np.asarray(points, dtype=float)
     chunks = [points[i : i + chunk] for i in range(0, len(points), chunk)]
     results: list = []
     if workers <= 1 or len(chunks) <= 1:
         for part in chunks:
-            results.extend(fn(p) for p in part)
+            results.extend(fn(part) if batched else [fn(p) for p in part])
             if progress:
                 progress(len(part))
         return np.array(results)
     context = multiprocessing.get_context("fork")
-    with ProcessPoolExecutor(workers, context, initializer=_init_worker, initargs=(fn,)) as pool:
+    with ProcessPoolExecutor(
+        workers, context, initializer=_init_worker, initargs=(fn, batched)
+    ) as pool:
         for part, values in zip(chunks, pool.map(_run_chunk, chunks)):
             results.extend(values)
             if progress:
