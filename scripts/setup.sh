@@ -129,6 +129,23 @@ ln -sfn "$ROOT/package.xml" "$share/package.xml"
 ln -sfn "$ROOT/config" "$share/config"
 ln -sfn "$ROOT/msv_planner/systems/data" "$share/urdf"
 
+# 6. the compiled geodesic solvers of the built-in systems (cached by a fingerprint of the system
+#    and of the generating code in ~/.cache/msv_planner/newton, or $MSV_PLANNER_SOLVER_CACHE):
+#    seconds when they are there, a few minutes from nothing (the UR5's is 6 MB of C).
+solver_hash="$(hash_of msv_planner/metric/newton.py msv_planner/metric/newton_driver.c \
+  msv_planner/geometry/_kernels.py msv_planner/geometry/_operator.py msv_planner/systems/symbolic.py)"
+if stamp_ok solvers "$solver_hash"; then
+  log "geodesic solvers up to date"
+else
+  log "compiling the geodesic solvers of the built-in systems (once; a few minutes from nothing)"
+  if ! "$PY" -m msv_planner.metric.newton >build/solvers.log 2>&1; then
+    tail -n 20 build/solvers.log >&2
+    log "compiling the geodesic solvers failed (full log: build/solvers.log)"
+    exit 1
+  fi
+  stamp_set solvers "$solver_hash"
+fi
+
 log "done in $((SECONDS - t0)) s"
 cat <<ENV
 # msv_planner environment (source scripts/env.sh to get it):

@@ -16,8 +16,9 @@ symbolically (from the same kinematic description as the IPOPT backend) and gene
 ``newton_driver.c`` holds the Newton iteration (block Cholesky, Levenberg-Marquardt damping, the
 continuation) and runs every problem of a batch (pairs x lifts x guesses) in one call, so Python
 touches each batch twice, not each iteration. The library is compiled once per system with the
-machine's C compiler and cached under the package cache folder (``$MSV_PLANNER_CACHE/newton``, else
-``~/.cache/msv_planner/newton``), named by :func:`system_fingerprint`.
+machine's C compiler and cached in :func:`solver_folder`, named by :func:`system_fingerprint`;
+``python -m msv_planner.metric.newton`` compiles the built-in systems' solvers ahead of use (the
+set-up script does).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ from msv_planner.metric.shooting import se2_log
 from msv_planner.metric.shooting_se3 import _volume_scale, se3_log
 from msv_planner.systems import KinematicSystem
 
-CACHE_ENV = "MSV_PLANNER_CACHE"
+SOLVER_CACHE_ENV = "MSV_PLANNER_SOLVER_CACHE"
 COMPILER_ENV = "CC"
 _DRIVER = Path(__file__).with_name("newton_driver.c")
 _LOCK = threading.Lock()
@@ -131,9 +132,12 @@ def _generated_source(system: KinematicSystem) -> str:
     return generator.dump() + "\n" + _DRIVER.read_text()
 
 
-def _cache_folder() -> Path:
-    root = os.environ.get(CACHE_ENV) or str(Path.home() / ".cache" / "msv_planner")
-    return Path(root) / "newton"
+def solver_folder() -> Path:
+    """Where compiled solvers live: ``$MSV_PLANNER_SOLVER_CACHE``, else
+    ``~/.cache/msv_planner/newton``. Build artefacts, not data: independent of the d' table cache
+    (``$MSV_PLANNER_CACHE``), so a fresh table cache does not recompile every solver."""
+    root = os.environ.get(SOLVER_CACHE_ENV)
+    return Path(root) if root else Path.home() / ".cache" / "msv_planner" / "newton"
 
 
 def system_fingerprint(system: KinematicSystem) -> str:
@@ -171,7 +175,7 @@ def _library(system: KinematicSystem) -> Path:
     """The compiled solver of a system: found by its fingerprint, else generated and compiled
     (atomically, so concurrent builders never see half a file); RuntimeError on failure."""
     name = f"geodesic_{system_fingerprint(system)}.so"
-    folders = [_cache_folder(), Path(tempfile.gettempdir()) / f"msv_planner_newton_{os.getuid()}"]
+    folders = [solver_folder(), Path(tempfile.gettempdir()) / f"msv_planner_newton_{os.getuid()}"]
     for folder in folders:
         if (folder / name).exists():
             return folder / name
@@ -301,3 +305,24 @@ class NewtonSolver:
         if code != 0:
             raise ValueError(f"the Newton solver refused the problem shape {paths.shape}")
         return paths, converged.astype(bool), iterations, energy
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Compile (or find) the solvers of the built-in systems, or of the systems named."""
+    import argparse
+    import time
+
+    from msv_planner.systems import BUILTIN_SYSTEMS, load_system
+
+    parser = argparse.ArgumentParser(description=main.__doc__)
+    parser.add_argument("systems", nargs="*", default=list(BUILTIN_SYSTEMS))
+    args = parser.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING, format="%(message)s")
+    for name in args.systems:
+        started = time.perf_counter()
+        library = _library(load_system(name))
+        print(f"{name:16s} {time.perf_counter() - started:7.1f} s  {library}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
