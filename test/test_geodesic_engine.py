@@ -12,6 +12,19 @@ from msv_planner.metric.swept_volume import NEWTON_REFINE, NEWTON_SCREEN
 from msv_planner.systems import load_system
 
 RIGID = ["rod", "arrowhead", "bracket"]
+
+
+def _random_pair(system, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """Two random configurations, angles within [-pi, pi] (the UR5's +-2 pi joints too)."""
+    rng = np.random.default_rng(seed)
+    lower = np.maximum(np.where(np.isfinite(system.lower), system.lower, -np.pi), -np.pi)
+    upper = np.minimum(np.where(np.isfinite(system.upper), system.upper, np.pi), np.pi)
+    return (
+        system.random_configuration(rng, lower, upper),
+        system.random_configuration(rng, lower, upper),
+    )
+
+
 TRANSLATIONS = [0.2, 0.6, 1.0, 1.5]
 
 
@@ -108,13 +121,7 @@ def test_d_prime_is_symmetric(name):
 def test_arm_lengths_are_the_exact_action_of_their_paths(name):
     system = load_system(name)
     metric = SweptVolumeMetric(system, steps=10)
-    rng = np.random.default_rng(2)
-    lower = np.maximum(np.where(np.isfinite(system.lower), system.lower, -np.pi), -np.pi)
-    upper = np.minimum(np.where(np.isfinite(system.upper), system.upper, np.pi), np.pi)
-    a, b = (
-        system.random_configuration(rng, lower, upper),
-        system.random_configuration(rng, lower, upper),
-    )
+    a, b = _random_pair(system, seed=2)
     result = metric.geodesic(a, b)
     fine = 0.0
     for q0, q1 in zip(result.path, result.path[1:]):
@@ -170,13 +177,7 @@ def test_auto_steps_stop_when_d_prime_settles():
 def test_every_system_has_a_lower_bound_below_its_length(name):
     system = load_system(name)
     metric = SweptVolumeMetric(system, steps=8)
-    rng = np.random.default_rng(4)
-    lower = np.maximum(np.where(np.isfinite(system.lower), system.lower, -np.pi), -np.pi)
-    upper = np.minimum(np.where(np.isfinite(system.upper), system.upper, np.pi), np.pi)
-    a, b = (
-        system.random_configuration(rng, lower, upper),
-        system.random_configuration(rng, lower, upper),
-    )
+    a, b = _random_pair(system, seed=4)
     result = metric.geodesic(a, b)
     assert result.lower_bound is not None and result.upper_bound is not None
     assert 0.0 < result.lower_bound <= result.length <= result.upper_bound * (1 + 1e-9)
