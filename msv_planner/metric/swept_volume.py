@@ -257,12 +257,10 @@ class SweptVolumeMetric:
         speeds = self._reference_speeds(self._chart_actions(lines), coarse)
         lifts, speeds = self._fewest_lifts(lifts, speeds)
         screen, owners = [], []  # owners: (pair, lift index, guess name, lifted goal, s_ref)
-        rng_state = np.random.default_rng(self.seed).bit_generator.state
         previous = -1
         for (i, li, lifted), scale in zip(lifts, speeds):
             if i != previous:  # the same random perturbations for every pair (batch-invariant)
-                rng = np.random.default_rng()
-                rng.bit_generator.state = rng_state
+                rng = np.random.default_rng(self.seed)
                 previous = i
             for name, path in initial_guesses(
                 self.system, pairs[i][2], lifted, coarse, self.perturbations, rng
