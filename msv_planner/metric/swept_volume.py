@@ -10,23 +10,26 @@ Two solvers (``solver=``):
   (block-tridiagonal Hessian, compiled C), with the structured guesses of
   :mod:`msv_planner.metric.guesses` (heading bumps, turnpikes, folded arms) besides the straight line
   and random perturbations. Every (lift, guess) candidate of every pair of a batch is screened in
-  one call on a coarse problem (``SCREENING_STEPS``) with the first two continuation stages; then
+  one call on a coarse problem (``NEWTON_SCREENING_STEPS``, arms ``NEWTON_ARM_SCREENING_STEPS``)
+  with the first two continuation stages; then
   the best candidate *of each lift* and the ``refine`` best overall are resampled to M and solved
   through the continuation down to ``eps = 1e-6 s_ref`` (no smoothing floor), in a second call.
 - ``"ipopt"``: the reference backend (``shooting.py``, ``shooting_se3.py``), described below.
 
 Defaults and why:
-- ``steps = 20``: the midpoint action converges at second order; M = 20 is within ~0.3 % of M = 64
-  on the built-in systems while keeping a solve in the tens of milliseconds.
-- continuation ``eps = (1e-1, 1e-2, 1e-3) x s_ref`` with ``reg = (1e-2, 1e-4, 0)``: G is piecewise
-  linear on large cones of twists, so the smoothed problem is solved first with a strong smoothing
-  and a small Riemannian regulariser and then sharpened; ``s_ref`` is the mean normal speed of the
-  boundary along the straight line, so the smoothing is relative to the problem's own scale.
+- ``steps = 20``: a few milliseconds per rigid geodesic; rigid d' settles by M = 20, arm path
+  actions converge like O(h^1.5) (the triple pendulum's are 1-4 % above d' at M = 20), so
+  ``steps="auto"`` doubles M until d' moves by less than 0.1 %.
+- continuation (IPOPT: ``eps = (1e-1, 1e-2, 1e-3) x s_ref``, ``reg = (1e-2, 1e-4, 0)``; Newton:
+  down to ``1e-6 s_ref``, :data:`NEWTON_REFINE`): G is piecewise linear on large cones of twists,
+  so the smoothed problem is solved first with a strong smoothing and a small Riemannian
+  regulariser and then sharpened; ``s_ref`` is the mean normal speed of the boundary along the
+  straight line, so the smoothing is relative to the problem's own scale.
 - lifts: for each circular coordinate (SE(2) theta, continuous joints) the short way and the long
   way round, 2^k lifts for k circular coordinates; bounded revolute joints (UR5: +-2 pi) are
-  intervals with a single lift, since q + 2 pi is another joint state. Every (lift, guess) pair
-  is screened by the first continuation stage on a coarse problem (``SCREENING_STEPS``); only the
-  ``refine`` best are resampled to M and solved in full. With more than ``MAX_SCREENED_LIFTS``
+  intervals with a single lift, since q + 2 pi is another joint state. IPOPT: every (lift, guess)
+  pair is screened by the first continuation stage on a coarse problem (``SCREENING_STEPS``); only
+  the ``refine`` best are resampled to M and solved in full. With more than ``MAX_SCREENED_LIFTS``
   lifts (an arm of 4+ continuous joints) only those whose straight line sweeps least are
   screened: a heuristic, unlike the exhaustive search of the planar systems here.
 - rigid bodies use left invariance: the problem solved is always ``e -> a^-1 b``. SE(3) bodies use
@@ -64,7 +67,9 @@ NEWTON_REFINE = (
     (1e-6, 0.0, 80, 1e-10),
 )
 NEWTON_WARM = NEWTON_REFINE[1:]  # from a supplied guess (or a coarser M of steps="auto")
-NEWTON_SCREENING_STEPS = 8
+NEWTON_SCREENING_STEPS = 8  # free bodies
+NEWTON_ARM_SCREENING_STEPS = 12  # arms: at M = 8 a triple-pendulum straight line fell into another
+# basin than at M = 20 (+0.49 % over IPOPT on one of 20 bench pairs); from M = 12 on it did not
 LIFT_MARGIN = 1.5  # a lift is refined when its best screened action is within this of the best
 AUTO_STEPS = (10, 20, 40, 80, 160)  # M tried in turn by steps="auto"
 AUTO_TOLERANCE = 1e-3  # steps="auto" stops when d' changes by less than this (relative)
@@ -247,7 +252,10 @@ class SweptVolumeMetric:
     ) -> list[GeodesicResult]:
         """Screen every (pair, lift, guess) at once, refine each lift's best at M, at once."""
         started = time.perf_counter()
-        coarse = min(NEWTON_SCREENING_STEPS, steps)
+        coarse = min(
+            NEWTON_ARM_SCREENING_STEPS if self.system.kind == "arm" else NEWTON_SCREENING_STEPS,
+            steps,
+        )
         pairs, lifts = [], []
         for i, (a, b) in enumerate(zip(starts, goals)):
             start, goal = self._chart_endpoints(a, b)
