@@ -10,7 +10,8 @@ Two solvers (``solver=``):
   (block-tridiagonal Hessian, compiled C), with the structured guesses of
   :mod:`msv_planner.metric.guesses` (heading bumps, turnpikes, folded arms) besides the straight line
   and random perturbations. Every (lift, guess) candidate of every pair of a batch is screened in
-  one call on a coarse problem (``NEWTON_SCREENING_STEPS``, arms ``NEWTON_ARM_SCREENING_STEPS``)
+  one call on a coarse problem (``NEWTON_SCREENING_STEPS``, planar arms
+  ``NEWTON_ARM_SCREENING_STEPS``)
   with the first two continuation stages; then
   the best candidate *of each lift* and the ``refine`` best overall are resampled to M and solved
   through the continuation down to ``eps = 1e-6 s_ref`` (no smoothing floor), in a second call.
@@ -68,8 +69,9 @@ NEWTON_REFINE = (
 )
 NEWTON_WARM = NEWTON_REFINE[1:]  # from a supplied guess (or a coarser M of steps="auto")
 NEWTON_SCREENING_STEPS = 8  # free bodies
-NEWTON_ARM_SCREENING_STEPS = 12  # arms: at M = 8 a triple-pendulum straight line fell into another
-# basin than at M = 20 (+0.49 % over IPOPT on one of 20 bench pairs); from M = 12 on it did not
+NEWTON_ARM_SCREENING_STEPS = 12  # planar arms: at M = 8 a triple-pendulum straight line fell into
+# another basin than at M = 20 (+0.49 % over IPOPT on one of 20 bench pairs), from M = 12 on it did
+# not; on the UR5 M = 12 was worse (max +2.9 % against +0.88 % on the same 20 pairs), so 3D arms keep 8
 LIFT_MARGIN = 1.5  # a lift is refined when its best screened action is within this of the best
 AUTO_STEPS = (10, 20, 40, 80, 160)  # M tried in turn by steps="auto"
 AUTO_TOLERANCE = 1e-3  # steps="auto" stops when d' changes by less than this (relative)
@@ -253,7 +255,9 @@ class SweptVolumeMetric:
         """Screen every (pair, lift, guess) at once, refine each lift's best at M, at once."""
         started = time.perf_counter()
         coarse = min(
-            NEWTON_ARM_SCREENING_STEPS if self.system.kind == "arm" else NEWTON_SCREENING_STEPS,
+            NEWTON_ARM_SCREENING_STEPS
+            if self.system.kind == "arm" and self.system.planar
+            else NEWTON_SCREENING_STEPS,
             steps,
         )
         pairs, lifts = [], []
