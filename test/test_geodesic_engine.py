@@ -186,3 +186,16 @@ def test_every_system_has_a_lower_bound_below_its_length(name):
 def test_unknown_solver_is_refused():
     with pytest.raises(ValueError, match="unknown solver"):
         SweptVolumeMetric(load_system("rod"), solver="lbfgs")
+
+
+def test_a_solver_that_cannot_be_compiled_falls_back_to_ipopt(monkeypatch, tmp_path, caplog):
+    from msv_planner.metric import newton
+
+    monkeypatch.setenv(newton.SOLVER_CACHE_ENV, str(tmp_path / "solvers"))
+    monkeypatch.setenv(newton.COMPILER_ENV, str(tmp_path / "no-such-compiler"))
+    monkeypatch.setattr(newton.tempfile, "gettempdir", lambda: str(tmp_path / "tmp"))
+    metric = SweptVolumeMetric(load_system("rod"))
+    with caplog.at_level("WARNING"):
+        result = metric.geodesic([0.0, 0.0, 0.0], [1.0, 0.0, 0.5])
+    assert result.success and metric.solver == "ipopt"
+    assert "using the IPOPT solver instead" in caplog.text

@@ -41,6 +41,7 @@ Defaults and why:
 from __future__ import annotations
 
 import itertools
+import logging
 import time
 from functools import cached_property, lru_cache
 
@@ -155,7 +156,7 @@ class SweptVolumeMetric:
             np.broadcast_to(starts, (rows, starts.shape[1]))
         )
         goals = self.system.validate_configurations(np.broadcast_to(goals, (rows, goals.shape[1])))
-        if self.solver == "ipopt":
+        if not self._newton_usable():
             return [self.geodesic(a, b, steps=steps) for a, b in zip(starts, goals)]
         if steps == "auto":
             return [self.geodesic(a, b, steps="auto") for a, b in zip(starts, goals)]
@@ -180,7 +181,7 @@ class SweptVolumeMetric:
         ``steps="auto"`` (Newton): M = 10, 20, 40, ... (:data:`AUTO_STEPS`), each warm-started
         from the previous path, until d' changes by less than :data:`AUTO_TOLERANCE` (relative).
         """
-        if self.solver == "newton":
+        if self._newton_usable():
             a = self.system.validate_configuration(a, "start")
             b = self.system.validate_configuration(b, "goal")
             if steps == "auto":
@@ -243,6 +244,20 @@ class SweptVolumeMetric:
         return compute
 
     # ------------------------------------------------------------------ the Newton solver
+    def _newton_usable(self) -> bool:
+        """True when the Newton solver is selected and compiled; if it cannot be compiled (no C
+        compiler, an unwritable cache and temporary folder), the metric falls back to the IPOPT
+        backend with one warning instead of failing every geodesic."""
+        if self.solver != "newton":
+            return False
+        try:
+            self._newton  # noqa: B018 - compiles or loads it once
+        except RuntimeError as error:
+            logging.getLogger(__name__).warning("%s; using the IPOPT solver instead", error)
+            self.solver = "ipopt"
+            return False
+        return True
+
     @cached_property
     def _newton(self):
         from msv_planner.metric.newton import NewtonSolver
