@@ -61,9 +61,7 @@ SCREENING_STEPS = 6  # M of the coarse problem on which every (lift, guess) pair
 WARM_START_STAGES = 2  # continuation stages run from a supplied guess (the sharper ones)
 SOLVERS = ("newton", "ipopt")
 # Newton continuation stages: (eps / s_ref, reg, max iterations, tolerance on the Newton decrement / J)
-# screening only ranks the candidates: 15 iterations and a loose tolerance per stage cost 20 % fewer
-# iterations than (30, 1e-6) and moved d' by at most 2e-5 on the bench pairs and translation family
-NEWTON_SCREEN = ((1e-1, 1e-2, 15, 1e-4), (1e-2, 1e-4, 15, 1e-4))
+NEWTON_SCREEN = ((1e-1, 1e-2, 30, 1e-6), (1e-2, 1e-4, 30, 1e-6))
 NEWTON_REFINE = (
     (1e-2, 1e-4, 60, 1e-6),
     (1e-3, 0.0, 150, 1e-7),  # long valleys of the nearly non-smooth problem (rod3d: ~120)
