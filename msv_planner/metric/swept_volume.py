@@ -73,7 +73,9 @@ NEWTON_SCREENING_STEPS = 8  # free bodies
 NEWTON_ARM_SCREENING_STEPS = 12  # planar arms: at M = 8 a triple-pendulum straight line fell into
 # another basin than at M = 20 (+0.49 % over IPOPT on one of 20 bench pairs), from M = 12 on it did
 # not; on the UR5 M = 12 was worse (max +2.9 % against +0.88 % on the same 20 pairs), so 3D arms keep 8
-LIFT_MARGIN = 1.5  # a lift is refined when its best screened action is within this of the best
+# refine a lift when its best screened action is within this factor of the best: every lift (1.5
+# saved time but left 16 and 27 of 500 rod / arrowhead translation triplets flagged not converged)
+LIFT_MARGIN = np.inf
 AUTO_STEPS = (10, 20, 40, 80, 160)  # M tried in turn by steps="auto"
 AUTO_TOLERANCE = 1e-3  # steps="auto" stops when d' changes by less than this (relative)
 
