@@ -182,12 +182,7 @@ class LineSweepEstimator:
             raise ValueError(f"steps must be >= 1, got {steps}")
         self.system = system
         self.steps = int(steps)
-        rng = np.random.default_rng(12345)
-        errors = []
-        for _ in range(validation_pairs):
-            a, b = random_pair(system, rng)
-            fine = self.segment_sweep(a[None], b, 64)[0]
-            errors.append(abs(self(a[None], b)[0] / fine - 1.0) if fine > 0 else 0.0)
+        errors = _segment_errors(self, validation_pairs)
         self.relative_error = float(np.quantile(errors, 0.9)) if errors else float("inf")
         self.info = {"median_relative_error": float(np.median(errors)) if errors else np.nan}
 
@@ -275,12 +270,7 @@ class SE3LineSweepEstimator:
             raise ValueError(f"steps must be >= 1, got {steps}")
         self.system = system
         self.steps = int(steps)
-        rng = np.random.default_rng(12345)
-        errors = []
-        for _ in range(validation_pairs):
-            a, b = random_pair(system, rng)
-            fine = self.segment_sweep(a[None], b, 64)[0]
-            errors.append(abs(self(a[None], b)[0] / fine - 1.0) if fine > 0 else 0.0)
+        errors = _segment_errors(self, validation_pairs)
         self.relative_error = float(np.quantile(errors, 0.9)) if errors else float("inf")
 
     def __call__(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -308,6 +298,18 @@ class SE3LineSweepEstimator:
             twists = np.concatenate([linear, body_rotation], axis=1)
             total += shape.swept_volume_rate(twists) / steps
         return total
+
+
+def _segment_errors(estimator, pairs: int) -> list[float]:
+    """``|estimate / fine - 1|`` of a line-sweep estimator against 64 steps on ``pairs`` random
+    pairs (seeded): the quadrature error of its segment sweeps."""
+    rng = np.random.default_rng(12345)
+    errors = []
+    for _ in range(pairs):
+        a, b = random_pair(estimator.system, rng)
+        fine = estimator.segment_sweep(a[None], b, 64)[0]
+        errors.append(abs(estimator(a[None], b)[0] / fine - 1.0) if fine > 0 else 0.0)
+    return errors
 
 
 def supports_table(system: KinematicSystem) -> bool:
