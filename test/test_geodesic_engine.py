@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 import msv_planner as msv
-from msv_planner.metric import SweptVolumeMetric, path_swept_volume
+from msv_planner.metric import SweptVolumeMetric, path_swept_volume, swept_volume
+from msv_planner.metric.bounds import turning_rates
 from msv_planner.metric.newton import NewtonSolver
 from msv_planner.metric.swept_volume import NEWTON_REFINE, NEWTON_SCREEN
 from msv_planner.systems import load_system
@@ -199,3 +200,38 @@ def test_a_solver_that_cannot_be_compiled_falls_back_to_ipopt(monkeypatch, tmp_p
         result = metric.geodesic([0.0, 0.0, 0.0], [1.0, 0.0, 0.5])
     assert result.success and metric.solver == "ipopt"
     assert "using the IPOPT solver instead" in caplog.text
+
+
+def test_turning_rate_of_the_rod_is_its_closed_form():
+    # a 1 x 0.1 rectangle turning about its centre: half the boundary flux, 2 (1/4 + 1/400) / 2
+    rates = turning_rates(load_system("rod"))
+    assert rates.rate[0] == pytest.approx(0.2525, rel=2e-3)
+    assert rates.rate[0] <= 0.2525
+    assert turning_rates(load_system("rod3d")) is None
+
+
+@pytest.mark.parametrize("name", ["arrowhead", "double_pendulum"])
+def test_turning_rate_is_below_every_turning_twist(name):
+    system = load_system(name)
+    rates = turning_rates(system)
+    rng = np.random.default_rng(3)
+    for rate, body in zip(rates.rate, system.bodies):
+        centres = rng.uniform(-2, 2, size=(200, 2))
+        twists = np.column_stack([centres, np.ones(200)])
+        assert rate <= body.shape.swept_volume_rate(twists).min()
+
+
+@pytest.mark.parametrize("name", ["rod", "arrowhead", "double_pendulum", "triple_pendulum"])
+def test_lift_pruning_keeps_d_prime_and_bounds_the_winning_lift(name, monkeypatch):
+    system = load_system(name)
+    pairs = [_random_pair(system, seed) for seed in range(8)]
+    starts, goals = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+    pruned = SweptVolumeMetric(system).geodesics(starts, goals)
+    rates = turning_rates(system)
+    for result in pruned:  # the path's own net turning (its lift), in user coordinates
+        floor = rates.lower_bounds(result.path[0], result.path[-1])[0]
+        assert 0 < floor <= result.length * (1 + 1e-9)
+    monkeypatch.setattr(swept_volume, "LIFT_SLACK", np.inf)  # every lift screened and refined
+    exhaustive = SweptVolumeMetric(system).geodesics(starts, goals)
+    for kept, every in zip(pruned, exhaustive):
+        assert kept.length == pytest.approx(every.length, rel=1e-9)

@@ -5,6 +5,10 @@ Lower: any path from ``a`` to ``b`` sweeps at least the union of the two placeme
 3D bodies: the same bound ``V(B_a ∪ B_b) - V(B) = V(B_b minus B_a)`` estimated by Monte Carlo
 (:func:`union_lower_bound_3d`), with its standard error and a conservative (3 sigma) bound.
 Upper: the swept volume of any path, in particular the Riemannian straight line.
+
+Per lift (planar systems): a link whose orientation turns by ``Phi_i`` sweeps at least
+``c_i |Phi_i|`` (:func:`turning_rates`), which bounds d' within each winding class of the goal and
+lets the solver skip lifts that cannot beat a path it already has.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 import shapely
+from scipy.optimize import minimize
 from shapely import affinity
 
 from msv_planner.systems import KinematicSystem
@@ -34,6 +39,58 @@ def union_lower_bound(system: KinematicSystem, a: np.ndarray, b: np.ndarray) -> 
         )
     area = system.bodies[0].shape.area
     return max(placed_polygon(system, a).union(placed_polygon(system, b)).area - area, 0.0)
+
+
+class TurningRates(NamedTuple):
+    """``G_i(xi) >= rate[i] |omega_i|`` for every twist of link ``i``, and ``omega_i = turn[i] . v``.
+
+    ``rate`` (n_links,) in m^2 per rad; ``turn`` (n_links, nv), constant (planar chains of revolute
+    joints about z, and SE(2) bodies).
+    """
+
+    rate: np.ndarray
+    turn: np.ndarray
+
+    def lower_bounds(self, start: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """``sum_i rate_i |turn_i (goal - start)|`` (m^2) for chart goals ``(K, nv)``: any path from
+        ``start`` to a lifted goal turns link ``i`` by ``turn_i (goal - start)`` in all, so it sweeps
+        at least this much (``int |omega_i| dt >= |Phi_i|``)."""
+        goals = np.atleast_2d(goals)
+        return np.abs((goals - start) @ self.turn.T) @ self.rate
+
+
+def turning_rates(system: KinematicSystem) -> TurningRates | None:
+    """:class:`TurningRates` of a planar system; None in 3D or when a link's angular velocity
+    depends on the configuration.
+
+    ``G`` is convex and positively homogeneous in the twist ``(v, omega)`` and even, so
+    ``G(v, omega) = |omega| G(v / omega, 1) >= |omega| min_u G(u, 1)``; the minimum over the centre
+    of rotation ``u`` (a convex 2D problem) is found by Nelder-Mead and taken 0.1 % lower as a margin.
+    """
+    if not system.planar:
+        return None
+    if system.is_rigid_body:
+        turn = np.array([[0.0, 0.0, 1.0]])
+    else:
+        rng = np.random.default_rng(0)
+        samples = [system.neutral(), system.random_configuration(rng)]
+        turns = [
+            np.array([system.link_twists(q, e)[:, 5] for e in np.eye(system.nv)]).T for q in samples
+        ]
+        if not np.allclose(turns[0], turns[1], atol=1e-9):
+            return None
+        turn = np.round(turns[0], 12)
+    rates = []
+    for body in system.bodies:
+        shape = body.shape
+        result = minimize(
+            lambda u, shape=shape: float(shape.swept_volume_rate(np.array([[u[0], u[1], 1.0]]))[0]),
+            np.mean(shape.vertices, axis=0),
+            method="Nelder-Mead",
+            options={"xatol": 1e-10, "fatol": 1e-14, "maxiter": 4000},
+        )
+        rates.append(0.999 * result.fun)
+    return TurningRates(np.array(rates), turn)
 
 
 class UnionBound3D(NamedTuple):

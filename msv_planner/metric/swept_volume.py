@@ -28,7 +28,11 @@ Defaults and why:
   straight line, so the smoothing is relative to the problem's own scale.
 - lifts: for each circular coordinate (SE(2) theta, continuous joints) the short way and the long
   way round, 2^k lifts for k circular coordinates; bounded revolute joints (UR5: +-2 pi) are
-  intervals with a single lift, since q + 2 pi is another joint state. IPOPT: every (lift, guess)
+  intervals with a single lift, since q + 2 pi is another joint state. Newton, planar systems:
+  a lift whose turning lower bound (:func:`bounds.turning_rates`) exceeds the pair's best
+  straight-line action is not screened, and one that exceeds its best screened action is not
+  refined (exact: such a lift cannot hold the geodesic; 35-50 % of random pairs' lifts go, d'
+  unchanged). IPOPT: every (lift, guess)
   pair is screened by the first continuation stage on a coarse problem (``SCREENING_STEPS``); only
   the ``refine`` best are resampled to M and solved in full. With more than ``MAX_SCREENED_LIFTS``
   lifts (an arm of 4+ continuous joints) only those whose straight line sweeps least are
@@ -49,7 +53,7 @@ import numpy as np
 
 from msv_planner.metric import shooting_se3
 from msv_planner.metric.action import GeodesicResult, path_swept_volume
-from msv_planner.metric.bounds import lower_bound
+from msv_planner.metric.bounds import lower_bound, turning_rates
 from msv_planner.metric.guesses import initial_guesses
 from msv_planner.metric.riemannian import _check_steps, coordinate_difference, straight_line
 from msv_planner.metric.shooting import CONVERGED, ShootingProblem
@@ -76,6 +80,9 @@ NEWTON_ARM_SCREENING_STEPS = 12  # planar arms: at M = 8 a triple-pendulum strai
 # refine a lift when its best screened action is within this factor of the best: every lift (1.5
 # saved time but left 16 and 27 of 500 rod / arrowhead translation triplets flagged not converged)
 LIFT_MARGIN = np.inf
+# a lift whose turning lower bound exceeds an action already found, times this, is skipped (the
+# slack covers the Gauss-Legendre error of arm actions, well under 0.1 %)
+LIFT_SLACK = 1.02
 AUTO_STEPS = (10, 20, 40, 80, 160)  # M tried in turn by steps="auto"
 AUTO_TOLERANCE = 1e-3  # steps="auto" stops when d' changes by less than this (relative)
 
@@ -283,7 +290,10 @@ class SweptVolumeMetric:
             pairs.append((a, b, start))
             lifts.extend((i, li, lifted) for li, lifted in enumerate(self._lifts(start, goal)))
         lines = np.array([self._chart_line(pairs[i][2], lifted, coarse) for i, _, lifted in lifts])
-        speeds = self._reference_speeds(self._chart_actions(lines), coarse)
+        line_actions = self._chart_actions(lines)
+        floors = self._lift_floors(lifts, pairs)
+        lifts, line_actions = self._hopeful_lifts(lifts, line_actions, floors)
+        speeds = self._reference_speeds(line_actions, coarse)
         lifts, speeds = self._fewest_lifts(lifts, speeds)
         screen, owners = [], []  # owners: (pair, lift index, guess name, lifted goal, s_ref)
         previous = -1
@@ -299,7 +309,8 @@ class SweptVolumeMetric:
         scales = np.array([o[4] for o in owners])
         paths, _, iters, _ = self._newton.solve(np.array(screen), scales, NEWTON_SCREEN)
         actions = self._chart_actions(paths)
-        chosen = _refined_candidates(owners, actions, self.refine)
+        lift_floors = np.array([floors[o[0], o[1]] for o in owners])
+        chosen = _refined_candidates(owners, actions, self.refine, floors=lift_floors)
         fine = np.array([_resample(paths[c], steps) for c in chosen])
         fine, converged, more, _ = self._newton.solve(fine, scales[chosen], NEWTON_REFINE)
         fine_actions = self._chart_actions(fine)
@@ -398,6 +409,30 @@ class SweptVolumeMetric:
     def _reference_speeds(self, line_actions: np.ndarray, steps: int) -> np.ndarray:
         """:meth:`_reference_speed` of straight lines of ``steps`` steps from their actions."""
         return np.maximum(2.0 * line_actions / (steps * self._boundary), 1e-9)
+
+    @cached_property
+    def _turning(self):
+        return turning_rates(self.system)
+
+    def _lift_floors(self, lifts: list, pairs: list) -> dict[tuple[int, int], float]:
+        """A lower bound on d' within each (pair, lift): :func:`bounds.turning_rates` (planar), else 0."""
+        if self._turning is None:
+            return {(i, li): 0.0 for i, li, _ in lifts}
+        return {
+            (i, li): float(self._turning.lower_bounds(pairs[i][2], lifted)[0])
+            for i, li, lifted in lifts
+        }
+
+    def _hopeful_lifts(
+        self, lifts: list, line_actions: np.ndarray, floors: dict
+    ) -> tuple[list, np.ndarray]:
+        """The lifts whose lower bound does not exceed (up to :data:`LIFT_SLACK`) the action of the
+        pair's best straight line: the others cannot hold the geodesic (exact pruning)."""
+        best: dict[int, float] = {}
+        for (i, _, _), action in zip(lifts, line_actions):
+            best[i] = min(best.get(i, np.inf), action)
+        keep = [k for k, (i, li, _) in enumerate(lifts) if floors[i, li] <= LIFT_SLACK * best[i]]
+        return [lifts[k] for k in keep], line_actions[keep]
 
     def _fewest_lifts(self, lifts: list, speeds: np.ndarray) -> tuple[list, np.ndarray]:
         """Each pair's ``MAX_SCREENED_LIFTS`` lifts whose straight line sweeps least (many
@@ -544,12 +579,18 @@ def _resample(path: np.ndarray, steps: int) -> np.ndarray:
 
 
 def _refined_candidates(
-    owners: list, actions: np.ndarray, refine: int, margin: float | None = None
+    owners: list,
+    actions: np.ndarray,
+    refine: int,
+    margin: float | None = None,
+    floors: np.ndarray | None = None,
 ) -> list[int]:
     """Indices of the screened candidates to refine: each pair's ``refine`` best overall, and the
     best of each (pair, lift) whose screened action is within ``margin`` (default
     :data:`LIFT_MARGIN`) of the pair's best: a lift that sweeps that much more on the coarse problem
-    cannot win at M (refining changes an action by a few per cent), a close one can."""
+    cannot win at M (refining changes an action by a few per cent), a close one can. A lift whose
+    lower bound (``floors``, per candidate) exceeds the pair's best screened action (up to
+    :data:`LIFT_SLACK`) is not refined: a path it cannot beat is already in hand."""
     margin = LIFT_MARGIN if margin is None else margin
     chosen: dict[int, None] = {}
     by_lift: dict[tuple[int, int], int] = {}
@@ -565,6 +606,8 @@ def _refined_candidates(
         for k in ranked[:refine]:
             chosen[k] = None
     for (pair, _), k in by_lift.items():
+        if floors is not None and floors[k] > LIFT_SLACK * best[pair]:
+            continue
         if actions[k] <= margin * best[pair]:
             chosen[k] = None
     return sorted(chosen)
