@@ -104,8 +104,8 @@ def test_rod3d_bounds_hold(rod3d, rod3d_pairs):
         bound = union_lower_bound_3d(rod3d, a, b, samples=5000)
         assert bound.bound <= bound.estimate
         assert bound.bound <= forward.length
-        assert forward.length <= riemannian.geodesic(a, b).length * (1 + 1e-9)
-        assert forward.upper_bound == pytest.approx(riemannian.geodesic(a, b).length)
+        assert forward.length <= riemannian.geodesic(a, b).swept_volume * (1 + 1e-9)
+        assert forward.upper_bound == pytest.approx(riemannian.geodesic(a, b).swept_volume)
 
 
 def test_translation_along_the_rod3d_axis_sweeps_its_section_and_meets_the_union_bound(rod3d):

@@ -69,7 +69,7 @@ def test_msv_is_no_longer_than_the_riemannian_path(pairs):
     system, results = pairs
     riemannian = RiemannianMetric(system)
     for a, b, forward, _ in results:
-        assert forward.length <= riemannian.geodesic(a, b).length * (1 + 1e-9)
+        assert forward.length <= riemannian.geodesic(a, b).swept_volume * (1 + 1e-9)
 
 
 @pytest.mark.parametrize("name", ["rod", "arrowhead", "bracket"])
@@ -82,7 +82,7 @@ def test_rigid_body_bounds(name):
         b = system.random_configuration(rng)
         length = msv.geodesic(a, b).length
         assert union_lower_bound(system, a, b) <= length * (1 + 1e-9)
-        assert length <= riemannian.geodesic(a, b).length * (1 + 1e-9)
+        assert length <= riemannian.geodesic(a, b).swept_volume * (1 + 1e-9)
 
 
 def test_distance_to_itself_is_zero():

@@ -176,7 +176,7 @@ def plot_figure(solved, path: Path) -> None:
             ax = axes[row, column]
             result = results[metric]
             draw_path(ax, system, result.path)
-            title = f"{METRIC_LABELS[metric]}: V = {result.length:.3f} {unit}"
+            title = f"{METRIC_LABELS[metric]}: V = {result.swept_volume:.3f} {unit}"
             if row == 0:
                 title = f"{pair.system} ({pair.label})\n{title}"
             if not result.success:
@@ -212,7 +212,7 @@ def rows_of(solved) -> list[dict]:
             "system": pair.system,
             "pair": pair.label,
             "metric": metric,
-            "swept_volume": results[metric].length,
+            "swept_volume": results[metric].swept_volume,
             "solve_time_s": seconds[metric],
         }
         for pair, _, results, seconds in solved
@@ -225,7 +225,7 @@ def format_table(solved) -> str:
     header = f"{'system':<16} {'pair':<17} {'MSV':>8} {'Riem.':>8} {'ratio':>6} {'t_MSV':>7} {'t_Riem':>7}"
     lines = [header, "-" * len(header)]
     for pair, _, results, seconds in solved:
-        msv, riem = results["msv"].length, results["riemannian"].length
+        msv, riem = results["msv"].swept_volume, results["riemannian"].swept_volume
         flag = "" if results["msv"].success else "  (not converged)"
         lines.append(
             f"{pair.system:<16} {pair.label:<17} {msv:8.4f} {riem:8.4f} {msv / riem:6.3f} "

@@ -7,11 +7,13 @@ from msv_planner.metric.action import (
     step_twists,
 )
 from msv_planner.metric.api import distance, distances, geodesic, geodesics, make_metric
+from msv_planner.metric.base import Metric, metric_names
 from msv_planner.metric.riemannian import RiemannianMetric
 from msv_planner.metric.swept_volume import SweptVolumeMetric
 
 __all__ = [
     "GeodesicResult",
+    "Metric",
     "RiemannianMetric",
     "SweptVolumeMetric",
     "distance",
@@ -19,6 +21,7 @@ __all__ = [
     "geodesic",
     "geodesics",
     "make_metric",
+    "metric_names",
     "path_swept_volume",
     "step_swept_volumes",
     "step_twists",

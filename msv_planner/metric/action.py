@@ -73,7 +73,8 @@ class GeodesicResult:
         Configurations in user coordinates, continuous, inside the joint limits; ``path[0]`` is the start; ``path[-1]`` is the
         goal, with each circular coordinate shifted by ``2 pi * lift`` (the same configuration).
     length : float
-        The exact discrete action of ``path`` (``path_swept_volume``): d' for the MSV metric.
+        The length of ``path`` in its metric's units: the exact discrete action
+        (``path_swept_volume``, d') for the MSV metric, the chart length for the Riemannian one.
     success : bool
         False when the solver did not converge for any initial guess.
     status : str
@@ -85,6 +86,8 @@ class GeodesicResult:
     initial_guess : str
         Name of the candidate (lift and guess) the path came from; ``candidates`` lists every
         candidate's name and action.
+    swept_volume : float
+        ``path_swept_volume(path)`` (m^2 or m^3) whatever the metric (equal to ``length`` under MSV).
     lower_bound, upper_bound : float or None
         Certified bounds on d' (computed on first access): the swept volume of each body's
         union of its two placements (:func:`msv_planner.metric.bounds.lower_bound`; Monte Carlo
@@ -104,9 +107,14 @@ class GeodesicResult:
     bounds: Callable[[], tuple[float | None, float | None]] | None = field(
         default=None, repr=False, compare=False
     )
+    swept_volume: float | None = None  # None: the same as length (the MSV metric)
     _bounds: tuple[float | None, float | None] | None = field(
         default=None, init=False, repr=False, compare=False
     )
+
+    def __post_init__(self) -> None:
+        if self.swept_volume is None:
+            self.swept_volume = self.length
 
     def _bound_values(self) -> tuple[float | None, float | None]:
         if self._bounds is None:

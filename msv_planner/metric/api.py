@@ -7,19 +7,26 @@ from functools import lru_cache
 import numpy as np
 
 from msv_planner.metric.action import GeodesicResult
+from msv_planner.metric.base import Metric, check_metric, metric_names, metric_types
 from msv_planner.metric.riemannian import RiemannianMetric
 from msv_planner.metric.swept_volume import SweptVolumeMetric
 from msv_planner.systems import BUILTIN_SYSTEMS, KinematicSystem, load_system
 
+# TODO(issue 16): the ROS layer's planning_job still reads this; it goes once it uses metric_types()
 METRICS = {"msv": SweptVolumeMetric, "riemannian": RiemannianMetric}
 
 
-def make_metric(system: KinematicSystem | str, metric: str = "msv", **options):
-    """The metric object named ``metric`` ("msv" or "riemannian") of a system or system name."""
-    if metric not in METRICS:
-        raise ValueError(f"unknown metric {metric!r}: expected one of {', '.join(METRICS)}")
+def make_metric(system: KinematicSystem | str, metric: str | Metric = "msv", **options) -> Metric:
+    """The metric named ``metric`` ("msv" or "riemannian") of a system or system name, built once
+    per (system, name, options); a metric object of that system is returned as it is."""
     if isinstance(system, str):
         system = _builtin_system(system) if system in BUILTIN_SYSTEMS else load_system(system)
+    if not isinstance(metric, str):
+        if options:
+            raise ValueError(f"options {sorted(options)} apply to a metric name, not an object")
+        return check_metric(system, metric)
+    if metric not in metric_names():
+        raise ValueError(f"unknown metric {metric!r}: expected one of {', '.join(metric_names())}")
     return _cached_metric(system, metric, tuple(sorted(options.items())))
 
 
@@ -31,7 +38,7 @@ def _builtin_system(name: str) -> KinematicSystem:
 
 @lru_cache(maxsize=32)
 def _cached_metric(system: KinematicSystem, metric: str, options: tuple):
-    return METRICS[metric](system, **dict(options))
+    return metric_types()[metric](system, **dict(options))
 
 
 def geodesic(
@@ -39,7 +46,7 @@ def geodesic(
     start: np.ndarray,
     goal: np.ndarray,
     steps: int = 20,
-    metric: str = "msv",
+    metric: str | Metric = "msv",
     **options,
 ) -> GeodesicResult:
     """The geodesic of ``metric`` from ``start`` to ``goal`` with ``steps`` shooting steps."""
@@ -50,7 +57,7 @@ def distance(
     system: KinematicSystem | str,
     start: np.ndarray,
     goal: np.ndarray,
-    metric: str = "msv",
+    metric: str | Metric = "msv",
     **options,
 ) -> float:
     """``d'(start, goal)`` (MSV) or the Riemannian distance; RuntimeError if the solver fails."""
@@ -62,14 +69,11 @@ def geodesics(
     starts: np.ndarray,
     goals: np.ndarray,
     steps: int = 20,
-    metric: str = "msv",
+    metric: str | Metric = "msv",
     **options,
 ) -> list[GeodesicResult]:
     """The geodesics of the pairs ``(starts[i], goals[i])`` ``(N, nq)``, solved as one batch."""
-    chosen = make_metric(system, metric, **options)
-    if hasattr(chosen, "geodesics"):
-        return chosen.geodesics(starts, goals, steps=steps)
-    return [chosen.geodesic(a, b, steps=steps) for a, b in zip(starts, goals)]
+    return make_metric(system, metric, **options).geodesics(starts, goals, steps=steps)
 
 
 def distances(
@@ -77,13 +81,9 @@ def distances(
     starts: np.ndarray,
     goals: np.ndarray,
     steps: int = 20,
-    metric: str = "msv",
+    metric: str | Metric = "msv",
     **options,
 ) -> np.ndarray:
     """``d'`` of each pair ``(starts[i], goals[i])`` ``(N, nq)`` as an array ``(N,)``, NaN where the
     solver did not converge (one batched solve; a single row broadcasts)."""
-    chosen = make_metric(system, metric, **options)
-    if hasattr(chosen, "dist_many"):
-        return chosen.dist_many(starts, goals, steps=steps)
-    starts, goals = np.broadcast_arrays(np.atleast_2d(starts), np.atleast_2d(goals))
-    return np.array([chosen.dist(a, b) for a, b in zip(starts, goals)])
+    return make_metric(system, metric, **options).dist_many(starts, goals, steps=steps)

@@ -80,8 +80,21 @@ class RiemannianMetric:
         b = self.system.validate_configuration(b, "goal")
         return float(np.linalg.norm(coordinate_difference(self.system, a, b)))
 
-    def geodesic(self, a: np.ndarray, b: np.ndarray, steps: int | None = None) -> GeodesicResult:
-        """Straight-line geodesic and its exact swept volume."""
+    def dist_many(self, starts: np.ndarray, goals: np.ndarray, steps=None) -> np.ndarray:
+        """:meth:`dist` of each pair ``(starts[i], goals[i])`` ``(N, nq)``, ``(N,)`` (``steps``
+        does not matter: the distance is exact)."""
+        starts, goals = _pairs(self.system, starts, goals)
+        return np.array([self.dist(a, b) for a, b in zip(starts, goals)])
+
+    def geodesic(
+        self,
+        a: np.ndarray,
+        b: np.ndarray,
+        steps: int | None = None,
+        guess: np.ndarray | None = None,
+    ) -> GeodesicResult:
+        """The straight line, its chart length (``length``) and its exact swept volume
+        (``swept_volume``); ``guess`` is not needed (the geodesic is known) and is ignored."""
         a = self.system.validate_configuration(a, "start")
         b = self.system.validate_configuration(b, "goal")
         steps = self.steps if steps is None else _check_steps(steps)
@@ -91,8 +104,45 @@ class RiemannianMetric:
         if self.system.kind != "se3":
             lift = np.rint((path[-1] - b)[self.system.circular] / (2 * np.pi)).astype(int)
         return GeodesicResult(
-            path, path_swept_volume(self.system, path), True, "straight line", lift
+            path,
+            float(np.linalg.norm(delta)),
+            True,
+            "straight line",
+            lift,
+            swept_volume=path_swept_volume(self.system, path),
         )
+
+    def geodesics(self, starts: np.ndarray, goals: np.ndarray, steps=None) -> list[GeodesicResult]:
+        """:meth:`geodesic` of each pair ``(starts[i], goals[i])``."""
+        starts, goals = _pairs(self.system, starts, goals)
+        return [self.geodesic(a, b, steps=steps) for a, b in zip(starts, goals)]
+
+    def step_lengths(self, path: np.ndarray) -> np.ndarray:
+        """The chart distance of each step of ``path`` ``(K, nq)``, ``(K-1,)`` (angles the short
+        way; SE(3): :meth:`dist` of consecutive rows)."""
+        path = np.asarray(path, dtype=float)
+        if self.system.kind == "se3":
+            return np.array([self.dist(p, q) for p, q in zip(path[:-1], path[1:])])
+        delta = np.diff(path, axis=0)
+        circular = self.system.circular
+        delta[:, circular] = wrap_angle(delta[:, circular])
+        return np.linalg.norm(delta, axis=1)
+
+    def length(self, path: np.ndarray) -> float:
+        """The chart length of a discrete path (sum of :meth:`step_lengths`)."""
+        return float(self.step_lengths(path).sum())
+
+
+def _pairs(system: KinematicSystem, starts, goals) -> tuple[np.ndarray, np.ndarray]:
+    """Validated ``(N, nq)`` starts and goals (a single row broadcasts); ValueError otherwise."""
+    starts = np.atleast_2d(np.asarray(starts, dtype=float))
+    goals = np.atleast_2d(np.asarray(goals, dtype=float))
+    rows = max(len(starts), len(goals))
+    if len(starts) not in (1, rows) or len(goals) not in (1, rows):
+        raise ValueError(f"starts {starts.shape} and goals {goals.shape} do not pair up")
+    starts = system.validate_configurations(np.broadcast_to(starts, (rows, starts.shape[1])))
+    goals = system.validate_configurations(np.broadcast_to(goals, (rows, goals.shape[1])))
+    return starts, goals
 
 
 def _check_steps(steps: int) -> int:

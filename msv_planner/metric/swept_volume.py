@@ -52,10 +52,15 @@ from functools import cached_property, lru_cache
 import numpy as np
 
 from msv_planner.metric import shooting_se3
-from msv_planner.metric.action import GeodesicResult, path_swept_volume
+from msv_planner.metric.action import GeodesicResult, path_swept_volume, step_swept_volumes
 from msv_planner.metric.bounds import lower_bound, turning_rates
 from msv_planner.metric.guesses import initial_guesses
-from msv_planner.metric.riemannian import _check_steps, coordinate_difference, straight_line
+from msv_planner.metric.riemannian import (
+    _check_steps,
+    _pairs,
+    coordinate_difference,
+    straight_line,
+)
 from msv_planner.metric.shooting import CONVERGED, ShootingProblem
 from msv_planner.systems import KinematicSystem, wrap_angle
 
@@ -141,6 +146,14 @@ class SweptVolumeMetric:
         """``F(q, v)``, the local swept-volume rate."""
         return self.system.swept_volume_rate(q, v)
 
+    def step_lengths(self, path: np.ndarray) -> np.ndarray:
+        """The swept volume of each step of a path ``(K, nq)`` (:func:`action.step_swept_volumes`)."""
+        return step_swept_volumes(self.system, path)
+
+    def length(self, path: np.ndarray) -> float:
+        """The swept volume of a discrete path: its action (:func:`action.path_swept_volume`)."""
+        return path_swept_volume(self.system, path)
+
     def dist(self, a: np.ndarray, b: np.ndarray) -> float:
         """``d'(a, b)``; raises RuntimeError when the solver converged for no initial guess."""
         result = self.geodesic(a, b)
@@ -156,15 +169,7 @@ class SweptVolumeMetric:
 
     def geodesics(self, starts: np.ndarray, goals: np.ndarray, steps=None) -> list[GeodesicResult]:
         """:meth:`geodesic` of each pair ``(starts[i], goals[i])`` ``(N, nq)``, solved as one batch."""
-        starts = np.atleast_2d(np.asarray(starts, dtype=float))
-        goals = np.atleast_2d(np.asarray(goals, dtype=float))
-        rows = max(len(starts), len(goals))
-        if len(starts) not in (1, rows) or len(goals) not in (1, rows):
-            raise ValueError(f"starts {starts.shape} and goals {goals.shape} do not pair up")
-        starts = self.system.validate_configurations(
-            np.broadcast_to(starts, (rows, starts.shape[1]))
-        )
-        goals = self.system.validate_configurations(np.broadcast_to(goals, (rows, goals.shape[1])))
+        starts, goals = _pairs(self.system, starts, goals)
         if not self._newton_usable():
             return [self.geodesic(a, b, steps=steps) for a, b in zip(starts, goals)]
         if steps == "auto":

@@ -341,7 +341,7 @@ def make_estimator(
     a :class:`PreselectEstimator`. A cached table that fails :func:`load_table` is rebuilt (and
     overwritten); ``on_invalid(reason)`` is told why, once.
     """
-    if getattr(metric, "name", "") != "msv":
+    if metric.name != "msv":
         return SE3ChartDistance(system) if system.kind == "se3" else ChartDistance(system)
     if system.kind == "arm" and not supports_table(system):  # spatial arms, planar 3+ joints
         return LineSweepEstimator(system)

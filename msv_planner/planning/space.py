@@ -23,16 +23,31 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from msv_planner.metric import step_swept_volumes
+from msv_planner.metric import Metric, make_metric
 from msv_planner.metric.riemannian import coordinate_difference, straight_line
 from msv_planner.planning.estimators import make_estimator
 from msv_planner.planning.motion import interpolate_many
-from msv_planner.systems import KinematicSystem, wrap_angle
+from msv_planner.systems import KinematicSystem
 
 MEMO_SIZE = 16  # geodesics kept for reuse between the nearest-neighbour refine and the steer
 LINE_STEP = 0.1  # rad (m for prismatic joints): largest coordinate change per step of a line edge
 STEERINGS = ("geodesic", "line")
 EDGE_DEVIATION = 0.03  # m, typical vertex stray of a tabulated step (75th percentile: 3.0 cm)
+
+
+#: Metric options used for planning. One initial guess per lift and one refined candidate: on the
+#: arrowhead and the two-link arm this gave the same d' as 3 guesses and 2 refined (the IPOPT
+#: defaults) on every sampled pair, at a third of the cost; Newton's defaults are the same.
+PLANNING_METRIC_OPTIONS = {"msv": {"steps": 12, "perturbations": 0, "refine": 1}, "riemannian": {}}
+
+
+def planning_metric(system: KinematicSystem, name: str) -> Metric:
+    """The metric ``name`` ("msv" or "riemannian") of ``system`` with the planning options."""
+    if name not in PLANNING_METRIC_OPTIONS:
+        raise ValueError(
+            f"unknown metric {name!r}: expected one of {sorted(PLANNING_METRIC_OPTIONS)}"
+        )
+    return make_metric(system, name, **PLANNING_METRIC_OPTIONS[name])
 
 
 @dataclass
@@ -128,7 +143,8 @@ class MotionSpace:
         self.edge_deviation = float(edge_deviation)
         self.solved_edges = bool(solved_edges)
         self.system = system
-        self.metric = metric
+        self.metric = planning_metric(system, metric) if isinstance(metric, str) else metric
+        self.metric = make_metric(system, self.metric)  # a metric of this system, or an error
         self.lower = system.lower if lower is None else np.asarray(lower, dtype=float)
         self.upper = system.upper if upper is None else np.asarray(upper, dtype=float)
         self.estimator = estimator if estimator is not None else make_estimator(system, metric)
@@ -137,7 +153,6 @@ class MotionSpace:
             refine = 5 if np.isinf(error) else 0
         self.refine = 0 if error == 0.0 else int(refine)
         self._memo: OrderedDict[bytes, Edge] = OrderedDict()
-        self._swept = getattr(metric, "name", "") == "msv"
         self.tabulated_edges = bool(tabulated_edges) and hasattr(self.estimator, "edge_path")
         self.edge_tolerance = float(edge_tolerance)
         self.steering = steering or getattr(self.estimator, "steering", "geodesic")
@@ -150,7 +165,7 @@ class MotionSpace:
     @property
     def metric_name(self) -> str:
         """Name of the metric (for reports only; the planner does not use it)."""
-        return str(getattr(self.metric, "name", type(self.metric).__name__))
+        return self.metric.name
 
     # ------------------------------------------------------------------ sampling and distances
     def sample(self, rng: np.random.Generator) -> np.ndarray:
@@ -158,9 +173,8 @@ class MotionSpace:
         return self.system.random_configuration(rng, self.lower, self.upper)
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> float:
-        """The metric's distance (MSV: the length of :meth:`edge`, tabulated or solved)."""
-        if not self._swept:
-            return float(self.metric.dist(a, b))
+        """The length of :meth:`edge` (tabulated, solved or a segment): what the planner steers
+        along, so ranking and steering agree (equal to ``metric.dist`` for exact edges)."""
         return self.edge(a, b).length
 
     def estimate(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -284,16 +298,7 @@ class MotionSpace:
         """
         if len(path) < 2:
             return np.zeros(len(path))
-        if self._swept:
-            steps = step_swept_volumes(self.system, path)
-        elif self.system.kind != "se3":  # the chart distance, angles the short way
-            delta = np.diff(path, axis=0)
-            circular = self.system.circular
-            delta[:, circular] = wrap_angle(delta[:, circular])
-            steps = np.linalg.norm(delta, axis=1)
-        else:
-            steps = [self.metric.dist(p, q) for p, q in zip(path[:-1], path[1:])]
-        return np.concatenate(([0.0], np.cumsum(steps)))
+        return np.concatenate(([0.0], np.cumsum(self.metric.step_lengths(path))))
 
     def nearest_neighbors(self, capacity: int = 1024) -> NearestNeighbors:
         """An empty nearest-neighbour index over this space."""
