@@ -35,12 +35,28 @@ msv_planner:
       estimator_grid: default
       feedback_period: 0.1       # s between feedback messages
       max_concurrent_goals: 2    # further goals are rejected
+      default_planner_id: rrt    # goals with an empty planner_id: rrt | rrt_connect
+
+    # SRDF per spatial arm ("model=path"; disable_collisions pairs are not checked). Default: the
+    # UR5's shipped msv_planner/systems/data/ur5.srdf.
+    # self_collision:
+    #   srdf: ["ur5=package://my_robot/config/ur5.srdf"]
 
     # Names of config/scenes/<name>.yaml, or YAML paths.
     scenes: [narrow_passage, crossroad, random_boxes, arm_tight, arm_cluttered, ur5_boxes]
 
+    # Returned and published trajectories: time-optimal (toppra) along the unchanged path, at rest
+    # at each of its waypoints. Arms: URDF velocity limits; free bodies: the limits below.
     trajectory:
-      time_step: 0.1             # s between waypoints in published trajectories
+      time_step: 0.05            # s, largest time between consecutive trajectory points
+      max_acceleration: [3.0]    # rad/s^2, one value for all joints or one per joint
+      default_max_velocity: 1.0  # rad/s, joints without a URDF velocity limit (planar arms)
+      max_linear_velocity: 1.0   # m/s, free bodies (speed of the body origin)
+      max_angular_velocity: 1.0  # rad/s, free bodies
+      max_linear_acceleration: 2.0    # m/s^2
+      max_angular_acceleration: 2.0   # rad/s^2
+      default_velocity_scaling_factor: 1.0      # goals with max_velocity_scaling_factor = 0
+      default_acceleration_scaling_factor: 1.0  # goals with max_acceleration_scaling_factor = 0
     markers:
       snapshots: 8               # body outlines drawn along a plan
       tree: true                 # draw the RRT tree

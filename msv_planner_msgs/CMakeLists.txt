@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ErrorCodes.msg"
   "srv/ComputeDistance.srv"
   "srv/ComputeGeodesic.srv"
+  "srv/EditScene.srv"
   "action/Plan.action"
   DEPENDENCIES action_msgs geometry_msgs shape_msgs trajectory_msgs
 )

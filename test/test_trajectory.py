@@ -9,44 +9,37 @@ import pytest
 from msv_planner.planning.trajectory import (
     MotionLimits,
     TrajectoryError,
-    limited_quantities,
     motion_limits,
     time_parameterize,
+    trajectory_problems,
 )
 from msv_planner.systems import load_system
 
 
 def check_trajectory(system, path, trajectory, limits) -> None:
-    """Every property the ROS layer promises of a trajectory (shared with the ROS tests)."""
-    times = trajectory.times
-    assert times[0] == 0 and np.all(np.diff(times) > 0)
-    assert trajectory.velocities.shape == (len(times), system.nv)
-    assert trajectory.accelerations.shape == (len(times), system.nv)
-    slack = 1 + 1e-6
-    assert np.all(limited_quantities(system, trajectory.velocities) <= limits.velocity * slack)
-    assert np.all(
-        limited_quantities(system, trajectory.accelerations) <= limits.acceleration * slack
+    """Every property the ROS layer promises of a trajectory."""
+    t = trajectory
+    assert (
+        trajectory_problems(system, t.times, t.positions, t.velocities, t.accelerations, limits)
+        == []
     )
-    for end in (0, -1):
-        np.testing.assert_array_equal(trajectory.velocities[end], 0.0)
-        np.testing.assert_array_equal(trajectory.accelerations[end], 0.0)
-    np.testing.assert_array_equal(trajectory.positions[trajectory.waypoints], path)
-    np.testing.assert_array_equal(trajectory.velocities[trajectory.waypoints], 0.0)
-    # finite differences: the mean velocity over a step is the mean of its end velocities, within
-    # half the largest acceleration times the step
-    steps = np.diff(times)
-    mean = (
-        np.array(
-            [
-                system.difference(a, b)
-                for a, b in zip(trajectory.positions[:-1], trajectory.positions[1:])
-            ]
-        )
-        / steps[:, None]
+    np.testing.assert_array_equal(t.positions[t.waypoints], path)
+    np.testing.assert_array_equal(t.velocities[t.waypoints], 0.0)
+
+
+def test_problems_are_found():
+    rod = load_system("rod")
+    limits = motion_limits(rod, [1.0])
+    t = time_parameterize(rod, [[0, 0, 0], [1, 0, 0]], limits)
+    fast = trajectory_problems(rod, t.times / 2, t.positions, t.velocities, t.accelerations, limits)
+    assert any("disagree" in p for p in fast)
+    over = trajectory_problems(rod, t.times, t.positions, 2 * t.velocities, t.accelerations, limits)
+    assert any("velocity reaches" in p for p in over)
+    moving = t.velocities.copy()
+    moving[-1, 0] = 0.1
+    assert "not at rest at the end" in trajectory_problems(
+        rod, t.times, t.positions, moving, t.accelerations, limits
     )
-    ends = 0.5 * (trajectory.velocities[1:] + trajectory.velocities[:-1])
-    bound = 0.5 * float(limits.acceleration.max()) * steps[:, None] * slack + 1e-9
-    assert np.all(limited_quantities(system, mean - ends) <= bound)
 
 
 UR5_PATH = np.array(

@@ -14,8 +14,11 @@ Both build their obstacle structure once, in time linear in the number of obstac
 A configuration is valid when it respects the system's coordinate limits and its bodies keep a
 clearance ``margin`` from every obstacle and from the border of the workspace ``bounds`` (a
 rectangle ``(2, 2)`` for planar systems, an axis-aligned box ``(2, 3)`` for spatial arms): the
-obstacle boxes are grown, and the workspace shrunk, by ``margin`` on every side. Self-collision is
-not checked (links of an arm may pass through each other).
+obstacles are grown, and the workspace shrunk, by ``margin`` on every side. Obstacles: boxes and
+discs (:mod:`~msv_planner.planning.obstacles`) in the plane; boxes, spheres and cylinders in
+space. Links of a spatial arm on non-adjacent joints keep ``2 margin`` from each other (both
+move), except the pairs its SRDF disables (MoveIt's convention); planar arms are not checked for
+self-collision.
 
 A motion (a discrete path, see :mod:`msv_planner.planning.motion`) is valid when the configurations
 along it are, checked so that no vertex moves more than ``resolution`` metres between two checks.
@@ -37,7 +40,9 @@ import pinocchio as pin
 import shapely
 
 from msv_planner.planning.motion import subdivide, world_vertices
+from msv_planner.planning.obstacles import Cylinder3D, Disc, Sphere3D
 from msv_planner.systems import KinematicSystem
+from msv_planner.systems.urdf import link_name, self_collision_pairs, shipped_srdf
 
 DEFAULT_RESOLUTION = 0.01  # m of vertex motion between two checks
 MARGIN_FACTOR = 1.01 / 2  # default clearance margin = MARGIN_FACTOR * resolution (see above)
@@ -63,6 +68,11 @@ class Box:
         """The box with every side pushed out by ``margin`` (m): it holds every point within
         ``margin`` of this box."""
         return Box(self.center, tuple(float(x) + 2 * margin for x in self.size), self.yaw)
+
+    @property
+    def thickness(self) -> float:
+        """Smallest side (m)."""
+        return float(min(self.size))
 
 
 @dataclass(frozen=True)
@@ -100,6 +110,11 @@ class Box3D:
         ``margin`` of this box."""
         return Box3D(self.center, tuple(x + 2 * margin for x in self.size), self.quaternion)
 
+    @property
+    def thickness(self) -> float:
+        """Smallest side (m)."""
+        return float(min(self.size))
+
     def rotation(self) -> np.ndarray:
         """Rotation matrix ``(3, 3)`` of the box axes in the world frame."""
         x, y, z, w = self.quaternion
@@ -118,6 +133,12 @@ class Box3D:
 
 def _floats(values) -> tuple[float, ...]:
     return tuple(float(v) for v in values)
+
+
+#: obstacle types of planar systems and of spatial ones
+PLANAR_OBSTACLES = (Box, Disc)
+SPATIAL_OBSTACLES = (Box3D, Sphere3D, Cylinder3D)
+Obstacle = Box | Disc | Box3D | Sphere3D | Cylinder3D
 
 
 class CollisionChecker:
@@ -159,13 +180,15 @@ class CollisionChecker:
             if dim == 3:
                 expected = "[[x_min, y_min, z_min], [x_max, y_max, z_max]]"
             raise ValueError(f"bounds of {system.name!r} must be {expected}, got {bounds!r}")
-        kind = Box if dim == 2 else Box3D
+        kinds = PLANAR_OBSTACLES if dim == 2 else SPATIAL_OBSTACLES
         for i, obstacle in enumerate(self.obstacles):
-            if not isinstance(obstacle, kind):
+            if not isinstance(obstacle, kinds):
+                takes = "is planar and takes 2D Box, Disc" if dim == 2 else "moves in space and takes"
+                if dim == 3:
+                    takes += " Box3D, Sphere3D, Cylinder3D"
                 raise ValueError(
                     f"obstacle {i} is a {type(obstacle).__name__}: system {system.name!r} "
-                    f"{'is planar and takes 2D Box' if dim == 2 else 'moves in space and takes Box3D'}"
-                    " obstacles"
+                    f"{takes} obstacles"
                 )
         self.resolution = float(resolution)
         self.margin = margin
@@ -211,11 +234,22 @@ class CollisionChecker:
                 f"is in collision with obstacle {hits[0]} ({self.obstacles[hits[0]]}), or within "
                 f"the {self.margin:g} m clearance margin of it"
             )
+        links = self.self_collisions(q)
+        if links:
+            a, b = links[0]
+            return (
+                f"is in self-collision: links {a!r} and {b!r} touch, or come within the "
+                f"{2 * self.margin:g} m self-clearance of each other"
+            )
         return None
 
     def colliding_obstacles(self, q: np.ndarray) -> list[int]:
         """Indices of the obstacles that the bodies at ``q`` touch or come within ``margin`` of."""
         raise NotImplementedError
+
+    def self_collisions(self, q: np.ndarray) -> list[tuple[str, str]]:
+        """Link pairs in self-collision at ``q`` (spatial arms; none for other systems)."""
+        return []
 
     # ------------------------------------------------------------------ motions
     def motion_valid(self, path: np.ndarray) -> bool:
@@ -237,7 +271,7 @@ class CollisionChecker:
             raise ValueError(f"tolerance must be >= 0 (m), got {tolerance}")
         key = float(tolerance)
         if key not in self._relaxed:
-            obstacles = [box.grown(-key) for box in self.obstacles if min(box.size) > 2 * key]
+            obstacles = [box.grown(-key) for box in self.obstacles if box.thickness > 2 * key]
             bounds = self.bounds + np.array([[-key], [key]])
             self._relaxed[key] = type(self)(
                 self.system, obstacles, bounds, self.resolution, self.margin, **self._options
@@ -278,7 +312,7 @@ class PolygonChecker(CollisionChecker):
             )
         super().__init__(system, obstacles, bounds, resolution, margin)
         self._sizes = [len(b.shape.vertices) for b in system.bodies]
-        self._boxes = shapely.polygons(box_corners(self._grown))
+        self._boxes = obstacle_polygons(self._grown)
         self._tree = shapely.STRtree(self._boxes)
 
     def _polygons(self, configurations: np.ndarray) -> list[np.ndarray]:
@@ -320,6 +354,19 @@ def box_corners(boxes: Sequence[Box]) -> np.ndarray:
     return np.stack([x, y], axis=-1)
 
 
+def obstacle_polygons(obstacles: Sequence[Box | Disc]) -> np.ndarray:
+    """Shapely polygons of planar obstacles, in order: boxes exactly (all at once), discs as
+    circumscribing polygons (:meth:`Disc.outline`)."""
+    out = np.empty(len(obstacles), dtype=object)
+    boxes = [i for i, item in enumerate(obstacles) if isinstance(item, Box)]
+    if boxes:
+        out[boxes] = shapely.polygons(box_corners([obstacles[i] for i in boxes]))
+    for i, item in enumerate(obstacles):
+        if isinstance(item, Disc):
+            out[i] = shapely.Polygon(item.outline())
+    return out
+
+
 class SetupCancelled(Exception):  # noqa: N818 - an outcome, not an error
     """A checker's construction was stopped by its ``stop()`` callable."""
 
@@ -334,8 +381,10 @@ class CoalChecker(CollisionChecker):
     :class:`Box3D`'s pose. The moving links are the geometry objects of an arm's Pinocchio
     ``GeometryModel`` (the fixed base link included), or, for an SE(3) body, the convex hull of
     its polyhedron (exact for convex bodies such as ``rod3d``, conservative otherwise), placed by
-    Pinocchio's forward kinematics. Links are not checked against each other. One checker owns its
-    placement data: use one checker per thread.
+    Pinocchio's forward kinematics. Spheres and cylinders are ``coal.Sphere`` / ``coal.Cylinder``
+    (a planar disc: an upright cylinder). Spatial arms: the pairs of
+    :func:`~msv_planner.systems.urdf.self_collision_pairs` are checked against each other too.
+    One checker owns its placement data: use one checker per thread.
     """
 
     def __init__(
@@ -347,6 +396,7 @@ class CoalChecker(CollisionChecker):
         margin=None,
         height=OBSTACLE_HEIGHT,
         stop=None,
+        srdf=None,
     ) -> None:
         if system.geometry_model is None and system.kind != "se3":
             raise ValueError(f"system {system.name!r} has no geometry_model (a URDF arm is needed)")
@@ -359,12 +409,7 @@ class CoalChecker(CollisionChecker):
         for i, box in enumerate(self._grown):
             if stop is not None and i % 1000 == 0 and stop():
                 raise SetupCancelled(f"after {i} of {len(self._grown)} obstacles")
-            if isinstance(box, Box3D):
-                rotation, center = box.rotation(), np.asarray(box.center, dtype=float)
-                shape = coal.Box(*map(float, box.size))
-            else:
-                rotation, center = pin.utils.rotate("z", box.yaw), np.r_[box.center, 0.0]
-                shape = coal.Box(float(box.size[0]), float(box.size[1]), float(height))
+            shape, rotation, center = coal_shape(box, height)
             item = coal.CollisionObject(shape, coal.Transform3s(rotation, center))
             item.computeAABB()
             aabb = item.getAABB()
@@ -378,6 +423,13 @@ class CoalChecker(CollisionChecker):
         self._upper = np.array(upper).reshape(-1, 3)
         self._data = system.model.createData()
         self._request = coal.CollisionRequest()
+        self.srdf = shipped_srdf(system) if srdf is None else (srdf or None)
+        self._options["srdf"] = self.srdf or ""
+        self._pairs = self_collision_pairs(system, self.srdf)  # geometry-object index pairs
+        # two moving links: each point stays within `margin` of a checked place, so together
+        # they keep twice the margin (see the module docstring)
+        self._self_request = coal.CollisionRequest()
+        self._self_request.security_margin = 2 * self.margin
 
     def _place(self, q: np.ndarray) -> None:
         pin.forwardKinematics(self.system.model, self._data, self.system.to_pinocchio(q))
@@ -387,15 +439,29 @@ class CoalChecker(CollisionChecker):
             link.computeAABB()
 
     def _collide_one(self, q: np.ndarray) -> bool:
-        if not self._objects:
+        if not self._objects and not self._pairs:
             return False
         self._place(q)
-        for _, _, link in self._links:
+        for _, _, link in self._links if self._objects else ():
             callback = coal.CollisionCallBackDefault()
             self._manager.collide(link, callback)
             if callback.data.result.isCollision():
                 return True
-        return False
+        return any(self._pair_collides(i, j) for i, j in self._pairs)
+
+    def _pair_collides(self, i: int, j: int) -> bool:
+        result = coal.CollisionResult()
+        return bool(coal.collide(self._links[i][2], self._links[j][2], self._self_request, result))
+
+    def self_collisions(self, q: np.ndarray) -> list[tuple[str, str]]:
+        if not self._pairs:
+            return []
+        self._place(np.asarray(q, dtype=float))
+        return [
+            (link_name(self.system, i), link_name(self.system, j))
+            for i, j in self._pairs
+            if self._pair_collides(i, j)
+        ]
 
     def _collides(self, configurations: np.ndarray) -> np.ndarray:
         return np.array([self._collide_one(q) for q in configurations], dtype=bool)
@@ -434,6 +500,28 @@ def _link_objects(system: KinematicSystem) -> list[tuple[int, pin.SE3, coal.Coll
     return out
 
 
+def coal_shape(obstacle: Obstacle, height: float = OBSTACLE_HEIGHT):
+    """``(coal shape, rotation (3, 3), centre (3,))`` of an obstacle; planar ones are extruded
+    ``height`` m along z, centred at z = 0 (for planar arms)."""
+    if isinstance(obstacle, Box3D):
+        return (
+            coal.Box(*map(float, obstacle.size)),
+            obstacle.rotation(),
+            np.asarray(obstacle.center),
+        )
+    if isinstance(obstacle, Sphere3D):
+        return coal.Sphere(float(obstacle.radius)), np.eye(3), np.asarray(obstacle.center)
+    if isinstance(obstacle, Cylinder3D):
+        shape = coal.Cylinder(float(obstacle.radius), float(obstacle.height))
+        return shape, obstacle.rotation(), np.asarray(obstacle.center, dtype=float)
+    center = np.r_[np.asarray(obstacle.center, dtype=float), 0.0]
+    if isinstance(obstacle, Disc):
+        return coal.Cylinder(float(obstacle.radius), float(height)), np.eye(3), center
+    size = obstacle.size
+    shape = coal.Box(float(size[0]), float(size[1]), float(height))
+    return shape, pin.utils.rotate("z", obstacle.yaw), center
+
+
 def workspace_dimension(system: KinematicSystem) -> int:
     """2 for systems moving in the plane, 3 for spatial ones (bounds, obstacles, vertices)."""
     return 2 if system.planar else 3
@@ -447,6 +535,7 @@ def make_checker(
     backend: str | None = None,
     margin: float | None = None,
     stop=None,
+    srdf=None,
 ) -> CollisionChecker:
     """The checker for a system: coal for arms with a geometry model and SE(3) bodies, shapely
     otherwise.
@@ -454,7 +543,9 @@ def make_checker(
     ``backend`` forces "shapely" or "coal" (e.g. to cross-check one against the other);
     ``margin`` defaults to ``MARGIN_FACTOR * resolution`` (see the module docstring); ``stop()``
     is polled while a coal structure is built (SetupCancelled when True; shapely builds its
-    index in one vectorised call).
+    index in one vectorised call). Spatial arms are also checked for self-collision: links on
+    non-adjacent joints, less the ``disable_collisions`` pairs of ``srdf`` (a path; None: the
+    SRDF shipped with a built-in model of the same name; "": none).
     """
     if backend is None:
         coal_ok = system.kind == "se3" or (
@@ -462,7 +553,7 @@ def make_checker(
         )
         backend = "coal" if coal_ok else "shapely"
     if backend == "coal":
-        return CoalChecker(system, obstacles, bounds, resolution, margin, stop=stop)
+        return CoalChecker(system, obstacles, bounds, resolution, margin, stop=stop, srdf=srdf)
     if backend == "shapely":
         return PolygonChecker(system, obstacles, bounds, resolution, margin)
     raise ValueError(f"unknown collision backend {backend!r}: expected 'shapely' or 'coal'")

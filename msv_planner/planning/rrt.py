@@ -1,10 +1,10 @@
 """RRT and RRT-Connect over a :class:`~msv_planner.planning.space.MotionSpace`.
 
-The planner only calls the space (``sample``, ``steer``, ``edge``, ``split``, ``solve_edge``,
-nearest neighbours) and the validity checker (``explain(q)``, ``motion_valid(path)``,
-``motion_valid_within(path, tolerance)``), so the same code plans with the MSV metric or with the
-Riemannian one. An edge the space only tabulated (an approximate geodesic) that collides, but by
-less than the space's ``edge_deviation``, is solved once and checked again before it is refused.
+The planner only calls the space (``sample``, ``steer``, ``edge``, ``split``, nearest
+neighbours), the validity checker for states (``explain(q)``) and a
+:class:`~msv_planner.planning.validator.MotionValidator` for edges, so the same code plans with the
+MSV metric or with the Riemannian one. The validator owns edge checking, near-miss repair of
+tabulated edges included.
 As OMPL's ``solve(ptc)``, :meth:`RRT.solve` returns a report whose status says how it ended; only
 misuse (a bad start or goal) raises ``ValueError``.
 """
@@ -21,7 +21,8 @@ import numpy as np
 
 from msv_planner.metric import path_swept_volume
 from msv_planner.planning.simplify import shortcut
-from msv_planner.planning.space import Edge, MotionSpace
+from msv_planner.planning.space import MotionSpace
+from msv_planner.planning.validator import MotionValidator
 
 ProgressFn = Callable[[int, float, float], None]  # (nodes, elapsed s, best distance to goal)
 
@@ -188,6 +189,7 @@ class RRT:
             raise ValueError(f"shortcut_attempts must be an integer >= 0, got {shortcut_attempts}")
         self.space = space
         self.checker = checker
+        self.validator = MotionValidator(space, checker)
         self.step_size = float(step_size)
         self.goal_bias = float(goal_bias)
         self.connect = bool(connect)
@@ -261,8 +263,8 @@ class RRT:
             status = self._clock.check(self._size(trees), self._best)
             if status is not None:
                 return None, status
-            if not self.checker.motion_valid(piece.path):
-                edge = None if solved else self._solved(other.node(i), target, piece)
+            if not self.validator.valid(piece):
+                edge = None if solved else self.validator.repaired(other.node(i), target, piece)
                 if edge is None:
                     return None, None
                 pieces, solved = self.space.split(edge, self.step_size), True
@@ -287,27 +289,13 @@ class RRT:
         step = self.space.steer(tree.node(i), target, self.step_size)
         if len(step.path) < 2:
             return None, step.reached
-        if not self.checker.motion_valid(step.path):
-            solved = self._solved(tree.node(i), target, step)
-            if solved is None:
-                return None, step.reached
-            step = self.space.truncate(solved, self.step_size)
-            if not self.checker.motion_valid(step.path):
-                return None, step.reached
+        valid = self.validator.valid_step(tree.node(i), target, step, self.step_size)
+        if valid is None:
+            return None, step.reached
+        step = valid
         new = tree.add(step.path[-1], i, step.path)
         self._track(tree, new)
         return new, step.reached
-
-    def _solved(self, a: np.ndarray, b: np.ndarray, failed: Edge) -> Edge | None:
-        """The solved geodesic ``a -> b`` in place of the tabulated step ``failed`` that collided,
-        when it collided by less than the space's ``edge_deviation`` (the solved path may then
-        pass); None otherwise, when ``failed`` is not tabulated, or when the deviation is 0."""
-        deviation = self.space.edge_deviation
-        if not failed.tabulated or deviation <= 0:
-            return None
-        if not self.checker.motion_valid_within(failed.path, deviation):
-            return None
-        return self.space.solve_edge(a, b)
 
     def _track(self, tree: _GrowingTree, new: int) -> None:
         """Keep the best estimated distance from the start tree to the goal."""

@@ -82,14 +82,15 @@ class Scene:
         backend: str | None = None,
         margin: float | None = None,
         stop=None,
+        srdf=None,
     ) -> CollisionChecker:
         """A validity checker of this scene (``resolution`` in m, default the scene's; ``margin``
         in m, default just over half the resolution, see :mod:`~msv_planner.planning.collision`;
-        an independent re-check of a returned path uses ``margin=0``; ``stop`` as in
+        an independent re-check of a returned path uses ``margin=0``; ``stop`` and ``srdf`` as in
         :func:`~msv_planner.planning.collision.make_checker`)."""
         resolution = self.settings.resolution if resolution is None else resolution
         return make_checker(
-            self.system, self.obstacles, self.bounds, resolution, backend, margin, stop
+            self.system, self.obstacles, self.bounds, resolution, backend, margin, stop, srdf
         )
 
     def sampling_box(self) -> tuple[np.ndarray, np.ndarray]:

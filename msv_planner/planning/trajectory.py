@@ -318,3 +318,52 @@ def _states(system, waypoints, tangents, s, s_dot, s_ddot, corner):
     ends = (corner == 0) | (corner == segments)
     accelerations[ends] = 0.0  # at rest at both ends, h'' s_dot^2 = 0 there
     return positions, velocities, accelerations
+
+
+def trajectory_problems(
+    system: KinematicSystem,
+    times: np.ndarray,
+    positions: np.ndarray,
+    velocities: np.ndarray,
+    accelerations: np.ndarray,
+    limits: MotionLimits,
+    slack: float = 1e-6,
+) -> list[str]:
+    """What is wrong with a timed trajectory (empty when nothing): times not strictly increasing
+    from 0, a limit exceeded (relative ``slack``), not at rest at both ends, or velocities that
+    disagree with the positions (the mean velocity over a step, ``difference / dt``, must be
+    within ``a_max dt / 2`` of the mean of its two end velocities). Any ``K`` samples of a
+    trajectory received from the node can be checked this way."""
+    times = np.asarray(times, dtype=float)
+    velocities, accelerations = np.atleast_2d(velocities), np.atleast_2d(accelerations)
+    problems = []
+    shape = (len(times), system.nv)
+    if velocities.shape != shape or accelerations.shape != shape or len(positions) != len(times):
+        return [
+            f"expected {shape} velocities and accelerations, got {velocities.shape}, "
+            f"{accelerations.shape} for {len(positions)} positions"
+        ]
+    if times[0] != 0 or np.any(np.diff(times) <= 0):
+        problems.append("times do not increase strictly from 0")
+    for what, values, bound in (
+        ("velocity", velocities, limits.velocity),
+        ("acceleration", accelerations, limits.acceleration),
+    ):
+        ratio = limited_quantities(system, values) / bound
+        if np.max(ratio) > 1 + slack:
+            problems.append(f"{what} reaches {np.max(ratio):.6g} x its limit")
+    for end, label in ((0, "start"), (-1, "end")):
+        if np.any(velocities[end] != 0) or np.any(accelerations[end] != 0):
+            problems.append(f"not at rest at the {label}")
+    steps = np.diff(times)
+    if len(steps):
+        mean = system.difference_many(positions[:-1], positions[1:]) / steps[:, None]
+        ends = 0.5 * (velocities[1:] + velocities[:-1])
+        allowed = 0.5 * float(np.max(limits.acceleration)) * steps * (1 + slack) + 1e-9
+        worst = np.max(np.max(limited_quantities(system, mean - ends), axis=1) / allowed)
+        if worst > 1:
+            problems.append(
+                f"finite differences of positions disagree with the velocities "
+                f"({worst:.3g} x the allowed a_max dt / 2)"
+            )
+    return problems

@@ -20,9 +20,17 @@ import numpy as np
 from msv_planner.metric import GeodesicResult, make_metric
 from msv_planner.planning import Scene, load_scene
 from msv_planner.planning.limits import configuration_problem
+from msv_planner.planning.trajectory import (
+    MotionLimits,
+    Trajectory,
+    TrajectoryError,
+    motion_limits,
+    time_parameterize,
+)
 from msv_planner.ros.conversions import as_vector
 from msv_planner.ros.errors import RequestError
-from msv_planner.ros.parameters import METRICS, NodeParameters, ParameterError
+from msv_planner.ros.parameters import METRICS, PLANNERS, NodeParameters, ParameterError
+from msv_planner.ros.scene_edits import SceneEdits
 from msv_planner.ros.tables import TableBuilds, needs_table
 from msv_planner.systems import BUILTIN_SYSTEMS, KinematicSystem, load_system
 from msv_planner_msgs.msg import ErrorCodes
@@ -90,6 +98,24 @@ def load_scenes(entries: tuple[str, ...]) -> dict[str, Scene]:
     return scenes
 
 
+def srdf_files(entries: tuple[str, ...], models: dict[str, KinematicSystem]) -> dict[str, str]:
+    """``{model: SRDF path}`` of the loaded models among ``model=path`` entries; ParameterError
+    when a loaded model's file is missing."""
+    out = {}
+    for entry in entries:
+        name, _, path = entry.partition("=")
+        if name not in models:
+            continue
+        try:
+            resolved = resolve_path(path)
+        except ValueError as error:
+            raise ParameterError(f"self_collision.srdf: {entry!r}: {error}") from error
+        if not Path(resolved).is_file():
+            raise ParameterError(f"self_collision.srdf: {entry!r}: no such file {resolved}")
+        out[name] = resolved
+    return out
+
+
 @dataclass(frozen=True)
 class DistanceOutcome:
     """A distance and the wall-clock time the core took (s)."""
@@ -108,6 +134,10 @@ class Backend:
         self.models = {name: system for name, (_, system) in loaded.items()}
         self.model_entries = {name: entry for name, (entry, _) in loaded.items()}
         self.scenes = load_scenes(params.scenes)
+        self.srdf = srdf_files(params.self_collision_srdf, self.models)
+        self.edits = SceneEdits(
+            {name: (not s.system.planar, len(s.obstacles)) for name, s in self.scenes.items()}
+        )
         self.estimator_locks: dict[tuple, threading.Lock] = {}
         self.estimators: dict[tuple, object] = {}
         self._params = params
@@ -144,6 +174,17 @@ class Backend:
             raise ParameterError(
                 f"default_model: {params.default_model!r} is not a loaded model "
                 f"(models: {sorted(self.models)})"
+            )
+        count = len(params.trajectory_max_acceleration)
+        others = [
+            f"{name} ({system.nv})"
+            for name, system in sorted(self.models.items())
+            if system.kind == "arm" and count > 1 and system.nv != count
+        ]
+        if others:
+            raise ParameterError(
+                f"trajectory.max_acceleration: {count} values (one per joint) but these arms have "
+                f"another number of joints: {', '.join(others)}; give one value for all"
             )
 
     def update(self, params: NodeParameters) -> None:
@@ -200,6 +241,64 @@ class Backend:
             return system.validate_configuration(q, what)
         except ValueError as error:
             raise RequestError(code, f"invalid {what}: {error}") from error
+
+    def planner_id(self, planner_id: str) -> str:
+        """A goal's planner; empty means ``planner.default_planner_id``."""
+        name = planner_id or self.params.planner_default_planner_id
+        if name not in PLANNERS:
+            raise RequestError(
+                ErrorCodes.INVALID_PLANNER_ID,
+                f"unknown planner_id {name!r}: valid planners are {list(PLANNERS)}",
+            )
+        return name
+
+    def scaling(self, velocity: float, acceleration: float) -> tuple[float, float]:
+        """A request's (velocity, acceleration) scaling factors, each in (0, 1]; 0 means the
+        parameter default."""
+        p = self.params
+        defaults = (
+            p.trajectory_default_velocity_scaling_factor,
+            p.trajectory_default_acceleration_scaling_factor,
+        )
+        out = []
+        for name, value, default in zip(
+            ("velocity", "acceleration"), (velocity, acceleration), defaults
+        ):
+            if value == 0:
+                out.append(default)
+            elif math.isfinite(value) and 0 < value <= 1:
+                out.append(float(value))
+            else:
+                raise RequestError(
+                    ErrorCodes.INVALID_PLANNER_LIMITS,
+                    f"max_{name}_scaling_factor must be in (0, 1] (0: the default {default}), "
+                    f"got {value}",
+                )
+        return out[0], out[1]
+
+    def motion_limits(self, system: KinematicSystem, scaling: tuple[float, float]) -> MotionLimits:
+        """The trajectory limits of ``system`` from the URDF and the parameters, scaled."""
+        p = self.params
+        limits = motion_limits(
+            system,
+            p.trajectory_max_acceleration,
+            p.trajectory_default_max_velocity,
+            (p.trajectory_max_linear_velocity, p.trajectory_max_linear_acceleration),
+            (p.trajectory_max_angular_velocity, p.trajectory_max_angular_acceleration),
+        )
+        return limits.scaled(*scaling)
+
+    def timed(
+        self, system: KinematicSystem, path: np.ndarray, scaling: tuple[float, float]
+    ) -> Trajectory:
+        """The time-parameterised ``path``; RequestError(PLANNING_FAILED) if toppra fails."""
+        try:
+            limits = self.motion_limits(system, scaling)
+            return time_parameterize(system, path, limits, self.params.trajectory_time_step)
+        except TrajectoryError as error:
+            raise RequestError(
+                ErrorCodes.PLANNING_FAILED, f"time parameterisation failed: {error}"
+            ) from error
 
     def steps(self, steps: int) -> int:
         """A request's geodesic steps; 0 means ``geodesic.steps``."""

@@ -17,7 +17,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from msv_planner_msgs.action import Plan
-from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
+from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic, EditScene
 
 # Every client of a service receives every response of the server and keeps only its own, so a
 # shallow history drops responses under concurrent load (seen with 8 clients): keep a deep one.
@@ -30,7 +30,8 @@ class ClientTimeoutError(TimeoutError):
 
 
 class PlannerClient:
-    """Calls ``<server>/compute_distance``, ``<server>/compute_geodesic`` and ``<server>/plan``."""
+    """Calls ``<server>/compute_distance``, ``<server>/compute_geodesic``,
+    ``<server>/edit_scene`` and ``<server>/plan``."""
 
     def __init__(self, name: str = "msv_planner_client", server: str = "/msv_planner") -> None:
         self.node = Node(name)
@@ -41,6 +42,9 @@ class PlannerClient:
         )
         self.geodesic_client = self.node.create_client(
             ComputeGeodesic, f"{server}/compute_geodesic", qos_profile=SERVICE_QOS
+        )
+        self.edit_client = self.node.create_client(
+            EditScene, f"{server}/edit_scene", qos_profile=SERVICE_QOS
         )
         self.plan_client = ActionClient(self.node, Plan, f"{server}/plan")
 
@@ -60,7 +64,7 @@ class PlannerClient:
     def wait_for_server(self, timeout: float = DISCOVERY_TIMEOUT) -> None:
         """Block until both services and the action server are discovered; ClientTimeoutError if not."""
         deadline = time.monotonic() + timeout
-        for client in (self.distance_client, self.geodesic_client):
+        for client in (self.distance_client, self.geodesic_client, self.edit_client):
             while not client.wait_for_service(timeout_sec=0.2):
                 if time.monotonic() > deadline:
                     raise ClientTimeoutError(
@@ -88,6 +92,10 @@ class PlannerClient:
         """Call ``compute_geodesic`` with request ``fields`` (model, metric, start, goal, steps)."""
         request = ComputeGeodesic.Request(**fields)
         return self.spin_until(self.geodesic_client.call_async(request), timeout)
+
+    def edit_scene(self, timeout: float = 30.0, **fields) -> EditScene.Response:
+        """Call ``edit_scene`` with request ``fields`` (scene, operation, ids, primitives, poses)."""
+        return self.spin_until(self.edit_client.call_async(EditScene.Request(**fields)), timeout)
 
     # ------------------------------------------------------------------ action
     def send_plan(

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Duration
-from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Transform, Vector3
+from geometry_msgs.msg import Point, Pose, PoseStamped, Quaternion, Transform, Twist, Vector3
 from nav_msgs.msg import Path
 from std_msgs.msg import Header
 from trajectory_msgs.msg import (
@@ -20,6 +20,8 @@ from trajectory_msgs.msg import (
     MultiDOFJointTrajectory,
     MultiDOFJointTrajectoryPoint,
 )
+
+from msv_planner.planning.trajectory import Trajectory
 
 FREE_BODY_KINDS = ("se2", "se3")
 
@@ -175,17 +177,106 @@ def path_to_nav_path(path: np.ndarray, kind: str, header: Header) -> Path:
     return msg
 
 
+def twist_message(tangent: np.ndarray, kind: str) -> Twist:
+    """A free body's body twist (SE(2) ``[vx, vy, omega]``, SE(3) ``[v, omega]``) as a Twist."""
+    if kind == "se2":
+        vx, vy, omega = (float(v) for v in tangent)
+        return Twist(linear=Vector3(x=vx, y=vy, z=0.0), angular=Vector3(x=0.0, y=0.0, z=omega))
+    v = [float(x) for x in tangent]
+    return Twist(linear=Vector3(x=v[0], y=v[1], z=v[2]), angular=Vector3(x=v[3], y=v[4], z=v[5]))
+
+
+def twist_vector(twist: Twist, kind: str) -> np.ndarray:
+    """Inverse of :func:`twist_message`."""
+    lin, ang = twist.linear, twist.angular
+    if kind == "se2":
+        return np.array([lin.x, lin.y, ang.z])
+    return np.array([lin.x, lin.y, lin.z, ang.x, ang.y, ang.z])
+
+
+def timed_joint_trajectory(
+    trajectory: Trajectory, joint_names: Sequence[str], header: Header | None = None
+) -> JointTrajectory:
+    """A timed arm trajectory as a JointTrajectory: positions (rad), velocities (rad/s) and
+    accelerations (rad/s^2) in every point."""
+    if trajectory.positions.shape[1] != len(joint_names):
+        raise ValueError(
+            f"trajectory has {trajectory.positions.shape[1]} coordinates for "
+            f"{len(joint_names)} joints"
+        )
+    msg = JointTrajectory(header=header or Header(), joint_names=list(joint_names))
+    msg.points = [
+        JointTrajectoryPoint(
+            positions=q.tolist(),
+            velocities=v.tolist(),
+            accelerations=a.tolist(),
+            time_from_start=duration_from_seconds(float(t)),
+        )
+        for t, q, v, a in zip(
+            trajectory.times, trajectory.positions, trajectory.velocities, trajectory.accelerations
+        )
+    ]
+    return msg
+
+
+def timed_multi_dof_trajectory(
+    trajectory: Trajectory, kind: str, joint_name: str, header: Header | None = None
+) -> MultiDOFJointTrajectory:
+    """A timed free-body trajectory: world transforms, body twists (m/s, rad/s) and their time
+    derivatives in every point, one joint named ``joint_name``."""
+    msg = MultiDOFJointTrajectory(header=header or Header(), joint_names=[joint_name])
+    msg.points = [
+        MultiDOFJointTrajectoryPoint(
+            transforms=[configuration_to_transform(q, kind)],
+            velocities=[twist_message(v, kind)],
+            accelerations=[twist_message(a, kind)],
+            time_from_start=duration_from_seconds(float(t)),
+        )
+        for t, q, v, a in zip(
+            trajectory.times, trajectory.positions, trajectory.velocities, trajectory.accelerations
+        )
+    ]
+    return msg
+
+
+def joint_trajectory_arrays(msg: JointTrajectory) -> dict[str, np.ndarray]:
+    """``times (K,)``, ``positions``, ``velocities``, ``accelerations`` ``(K, n_joints)``."""
+    n = len(msg.joint_names)
+    out = {"times": np.array([seconds_from_duration(p.time_from_start) for p in msg.points])}
+    for field in ("positions", "velocities", "accelerations"):
+        rows = [list(getattr(p, field)) for p in msg.points]
+        out[field] = np.array(rows, dtype=float).reshape(len(msg.points), -1 if rows else n)
+    return out
+
+
+def multi_dof_trajectory_arrays(msg: MultiDOFJointTrajectory, kind: str) -> dict[str, np.ndarray]:
+    """As :func:`joint_trajectory_arrays` for one free body: positions in user coordinates,
+    velocities and accelerations as body twists."""
+    points = msg.points
+    return {
+        "times": np.array([seconds_from_duration(p.time_from_start) for p in points]),
+        "positions": multi_dof_trajectory_to_path(msg, kind),
+        "velocities": np.array([twist_vector(p.velocities[0], kind) for p in points]),
+        "accelerations": np.array([twist_vector(p.accelerations[0], kind) for p in points]),
+    }
+
+
+def resting_positions(arrays: dict[str, np.ndarray]) -> np.ndarray:
+    """The positions of the points at rest (every velocity exactly 0): the waypoints of the
+    path a trajectory follows (:func:`joint_trajectory_arrays`, :func:`multi_dof_trajectory_arrays`)."""
+    return arrays["positions"][np.all(arrays["velocities"] == 0, axis=1)]
+
+
 def trajectories(
-    path: np.ndarray,
+    trajectory: Trajectory,
     kind: str,
     joint_names: Sequence[str],
     model_name: str,
-    time_step: float,
     header: Header,
 ) -> tuple[JointTrajectory, MultiDOFJointTrajectory]:
     """The (joint, multi-DOF) trajectory pair of a result: the one that does not apply is empty."""
     if kind in FREE_BODY_KINDS:
-        multi = path_to_multi_dof_trajectory(path, kind, model_name, time_step, header)
+        multi = timed_multi_dof_trajectory(trajectory, kind, model_name, header)
         return JointTrajectory(header=header), multi
-    joint = path_to_joint_trajectory(path, joint_names, time_step, header)
+    joint = timed_joint_trajectory(trajectory, joint_names, header)
     return joint, MultiDOFJointTrajectory(header=header)

@@ -18,7 +18,7 @@ from msv_planner.ros.backend import Backend
 from msv_planner.ros.conversions import trajectories
 from msv_planner.ros.errors import RequestError
 from msv_planner_msgs.msg import ErrorCodes
-from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
+from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic, EditScene
 
 LOG = logging.getLogger("msv_planner.ros")
 
@@ -70,6 +70,9 @@ def compute_geodesic(
         start = backend.configuration(system, request.start, "start")
         goal = backend.configuration(system, request.goal, "goal")
         steps = backend.steps(request.steps)
+        scaling = backend.scaling(
+            request.max_velocity_scaling_factor, request.max_acceleration_scaling_factor
+        )
         started = time.perf_counter()
         result = backend.geodesic(name, metric, start, goal, steps)
         finite = np.all(np.isfinite(result.path)) and np.isfinite(result.length)
@@ -82,13 +85,9 @@ def compute_geodesic(
         response.length = float(result.length)
         response.status = str(result.status)
         response.iterations = int(result.iterations)
+        timed = backend.timed(system, result.path, scaling)
         response.joint_trajectory, response.multi_dof_joint_trajectory = trajectories(
-            result.path,
-            system.kind,
-            system.joint_names,
-            name,
-            backend.params.trajectory_time_step,
-            header,
+            timed, system.kind, system.joint_names, name, header
         )
         response.success = bool(result.success)
         if result.success:
@@ -97,5 +96,26 @@ def compute_geodesic(
         else:
             response.error_code = ErrorCodes.PLANNING_FAILED
             response.message = f"geodesic solver did not converge ({result.status}); best path sent"
+
+    return guarded(response, work)
+
+
+def edit_scene(
+    backend: Backend, request: EditScene.Request, response: EditScene.Response
+) -> EditScene.Response:
+    """Apply one scene edit (:class:`~msv_planner.ros.scene_edits.SceneEdits`); the response
+    lists the scene's object ids after it."""
+
+    def work() -> None:
+        response.ids = backend.edits.apply(
+            request.scene,
+            request.operation,
+            list(request.ids),
+            list(request.primitives),
+            list(request.poses),
+            backend.params.planner_max_obstacles,
+        )
+        response.success, response.error_code = True, ErrorCodes.SUCCESS
+        response.message = f"scene {request.scene!r}: {len(response.ids)} objects"
 
     return guarded(response, work)

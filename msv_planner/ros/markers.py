@@ -12,7 +12,8 @@ from geometry_msgs.msg import Point, Pose, Quaternion, Vector3
 from std_msgs.msg import ColorRGBA, Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from msv_planner.planning import Box3D, PlanReport, Scene
+from msv_planner.planning import Box, Box3D, PlanReport, Scene
+from msv_planner.planning.obstacles import Cylinder3D, Disc, Sphere3D
 from msv_planner.planning.plotting import body_outlines, reference_points
 from msv_planner.ros.conversions import yaw_quaternion
 
@@ -45,9 +46,14 @@ def _outline(header, ns, index, outline: np.ndarray, color) -> Marker:
 
 
 def scene_markers(header: Header, scene: Scene) -> list[Marker]:
-    """Workspace border and obstacle boxes (flat cubes 0.1 m high for planar scenes; spatial
-    scenes: the workspace box's 12 edges and each Box3D at its pose)."""
-    lo, hi = scene.bounds
+    """Workspace border and obstacles (planar scenes: flat shapes 0.1 m high; spatial scenes: the
+    workspace box's 12 edges and each obstacle at its pose)."""
+    return workspace_markers(header, scene.bounds, scene.obstacles)
+
+
+def workspace_markers(header: Header, bounds: np.ndarray, obstacles) -> list[Marker]:
+    """:func:`scene_markers` of a workspace ``bounds`` ``(2, 2)`` or ``(2, 3)`` and obstacles."""
+    lo, hi = bounds
     if len(lo) == 2:
         (x0, y0), (x1, y1) = lo, hi
         border = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
@@ -58,20 +64,30 @@ def scene_markers(header: Header, scene: Scene) -> list[Marker]:
         pairs = [(a, a | 1 << i) for a in range(8) for i in range(3) if not a >> i & 1]
         edges.points = _points(corners[np.array(pairs).ravel()])
         markers = [edges]
-    for i, box in enumerate(scene.obstacles):
-        marker = _marker(header, "obstacles", i, Marker.CUBE, GREY)
-        marker.pose = Pose()
-        if isinstance(box, Box3D):
-            marker.pose.position = Point(**dict(zip("xyz", map(float, box.center))))
-            qx, qy, qz, qw = map(float, box.quaternion)
-            marker.pose.orientation = Quaternion(x=qx, y=qy, z=qz, w=qw)
-            marker.scale = Vector3(**dict(zip("xyz", map(float, box.size))))
-        else:
-            marker.pose.position.x, marker.pose.position.y = map(float, box.center)
-            marker.pose.orientation = yaw_quaternion(box.yaw)
-            marker.scale = Vector3(x=float(box.size[0]), y=float(box.size[1]), z=0.1)
-        markers.append(marker)
+    markers += [obstacle_marker(header, i, item) for i, item in enumerate(obstacles)]
     return markers
+
+
+def obstacle_marker(header: Header, index: int, item) -> Marker:
+    """One obstacle at its pose: a CUBE (boxes), SPHERE or CYLINDER; planar ones 0.1 m high."""
+    kinds = {Sphere3D: Marker.SPHERE, Cylinder3D: Marker.CYLINDER, Disc: Marker.CYLINDER}
+    marker = _marker(header, "obstacles", index, kinds.get(type(item), Marker.CUBE), GREY)
+    marker.pose = Pose()
+    center = [float(c) for c in item.center] + [0.0] * (3 - len(item.center))
+    marker.pose.position = Point(**dict(zip("xyz", center)))
+    if isinstance(item, Box):
+        marker.pose.orientation = yaw_quaternion(item.yaw)
+        marker.scale = Vector3(x=float(item.size[0]), y=float(item.size[1]), z=0.1)
+        return marker
+    qx, qy, qz, qw = map(float, getattr(item, "quaternion", (0.0, 0.0, 0.0, 1.0)))
+    marker.pose.orientation = Quaternion(x=qx, y=qy, z=qz, w=qw)
+    if isinstance(item, Box3D):
+        marker.scale = Vector3(**dict(zip("xyz", map(float, item.size))))
+    else:
+        width = 2 * float(item.radius)
+        height = float(getattr(item, "height", 0.1 if isinstance(item, Disc) else width))
+        marker.scale = Vector3(x=width, y=width, z=height)
+    return marker
 
 
 def body_markers(header: Header, scene: Scene, q: np.ndarray, ns: str, first: int, color):

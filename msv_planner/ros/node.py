@@ -35,8 +35,9 @@ from msv_planner.ros.parameters import (
     make_validator,
     unknown_overrides,
 )
+from msv_planner.ros.scene_edits import edited_scene_markers
 from msv_planner_msgs.action import Plan
-from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
+from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic, EditScene
 
 DRAIN_TIME = 3.0  # s: on shutdown, how long running goals get to report PREEMPTED
 RESULT_TIME = 0.5  # s: then, how long their result responses get to go out
@@ -47,7 +48,8 @@ LATCHED = QoSProfile(
 
 
 class MsvPlannerNode(Node):
-    """Serves ``~/compute_distance``, ``~/compute_geodesic`` and the ``~/plan`` action."""
+    """Serves ``~/compute_distance``, ``~/compute_geodesic``, ``~/edit_scene`` and the ``~/plan``
+    action."""
 
     def __init__(self, **kwargs) -> None:
         super().__init__("msv_planner", **kwargs)
@@ -73,6 +75,13 @@ class MsvPlannerNode(Node):
             ComputeGeodesic,
             "~/compute_geodesic",
             self._compute_geodesic,
+            callback_group=group,
+            qos_profile=SERVICE_QOS,
+        )
+        self.create_service(
+            EditScene,
+            "~/edit_scene",
+            self._edit_scene,
             callback_group=group,
             qos_profile=SERVICE_QOS,
         )
@@ -133,6 +142,17 @@ class MsvPlannerNode(Node):
 
     def _compute_geodesic(self, request, response):
         return handlers.compute_geodesic(self.backend, request, response, self.header())
+
+    def _edit_scene(self, request, response):
+        response = handlers.edit_scene(self.backend, request, response)
+        if response.success:
+            try:
+                self.markers_pub.publish(
+                    edited_scene_markers(self.backend, request.scene, self.header())
+                )
+            except Exception as error:  # noqa: BLE001 - the edit stands; say why none were sent
+                self.get_logger().warning(f"scene markers not published: {error}")
+        return response
 
     def _accept_goal(self, _goal_request) -> GoalResponse:
         with self._goals_lock:

@@ -13,11 +13,16 @@ import difflib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 METRICS = ("msv", "riemannian")
+#: planner_id values of Plan goals (the next planners join later)
+PLANNERS = ("rrt", "rrt_connect")
+#: the SRDF shipped with the built-in UR5 (disable_collisions of its box links)
+UR5_SRDF = str(Path(__file__).resolve().parents[1] / "systems" / "data" / "ur5.srdf")
 DEFAULT_MODELS = (
     "rod",
     "arrowhead",
@@ -105,6 +110,21 @@ def _interval(v: tuple[float, ...]) -> str | None:
     if len(v) != 2 or not v[0] < v[1]:
         return f"must be [min, max] with min < max, got {list(v)}"
     return _within(v)
+
+
+def _positive_list(v: tuple[float, ...]) -> str | None:
+    if not v or any(not 0 < x <= 1e3 for x in v):
+        return f"must be one or more values in (0, 1000], got {list(v)}"
+    return None
+
+
+def _srdf_entries(v: tuple[str, ...]) -> str | None:
+    models = [entry.partition("=")[0] for entry in v]
+    if any("=" not in entry or not m or not entry.partition("=")[2] for entry, m in zip(v, models)):
+        return f"entries must be 'model=path', got {list(v)}"
+    if len(set(models)) != len(models):
+        return f"one entry per model, got {list(v)}"
+    return None
 
 
 def _frame(v: str) -> str | None:
@@ -315,11 +335,89 @@ SPECS: tuple[Spec, ...] = (
         read_only=True,
     ),
     Spec(
+        "planner.default_planner_id",
+        "str",
+        "rrt",
+        f"Planner of goals that leave planner_id empty: one of {list(PLANNERS)}.",
+        _one_of(PLANNERS),
+    ),
+    Spec(
+        "self_collision.srdf",
+        "str_list",
+        [f"ur5={UR5_SRDF}"],
+        "SRDF file per spatial arm, as 'model=path' (package:// works): its disable_collisions "
+        "pairs are not checked (MoveIt's convention). Links of spatial arms are checked against "
+        "every non-adjacent link otherwise; entries of models not loaded are ignored. Default: "
+        "the UR5's shipped msv_planner/systems/data/ur5.srdf.",
+        _srdf_entries,
+        read_only=True,
+    ),
+    Spec(
         "trajectory.time_step",
         "float",
-        0.1,
-        "time_from_start between consecutive trajectory waypoints (s), in [0.001, 3600].",
+        0.05,
+        "Largest time between consecutive points of a returned trajectory (s), in [0.001, 3600]; "
+        "the path's waypoints are points too.",
         _between(0.001, 3600.0),
+    ),
+    Spec(
+        "trajectory.max_acceleration",
+        "float_list",
+        [3.0],
+        "Joint acceleration limits (rad/s^2, m/s^2 for prismatic joints; URDF has none): one "
+        "value for every joint, or one per joint (then every loaded arm must have that many).",
+        _positive_list,
+    ),
+    Spec(
+        "trajectory.default_max_velocity",
+        "float",
+        1.0,
+        "Velocity limit (rad/s) of joints whose URDF gives none (the built-in planar arms), in "
+        "[1e-6, 1000].",
+        _between(1e-6, 1000.0),
+    ),
+    Spec(
+        "trajectory.max_linear_velocity",
+        "float",
+        1.0,
+        "Free bodies: largest speed of the body origin (m/s), in [1e-6, 1000].",
+        _between(1e-6, 1000.0),
+    ),
+    Spec(
+        "trajectory.max_angular_velocity",
+        "float",
+        1.0,
+        "Free bodies: largest rotation rate (rad/s), in [1e-6, 1000].",
+        _between(1e-6, 1000.0),
+    ),
+    Spec(
+        "trajectory.max_linear_acceleration",
+        "float",
+        2.0,
+        "Free bodies: largest linear acceleration (m/s^2, of the body twist), in [1e-6, 1000].",
+        _between(1e-6, 1000.0),
+    ),
+    Spec(
+        "trajectory.max_angular_acceleration",
+        "float",
+        2.0,
+        "Free bodies: largest angular acceleration (rad/s^2), in [1e-6, 1000].",
+        _between(1e-6, 1000.0),
+    ),
+    Spec(
+        "trajectory.default_velocity_scaling_factor",
+        "float",
+        1.0,
+        "Velocity scaling of requests that leave max_velocity_scaling_factor at 0, in [1e-6, 1].",
+        _between(1e-6, 1.0),
+    ),
+    Spec(
+        "trajectory.default_acceleration_scaling_factor",
+        "float",
+        1.0,
+        "Acceleration scaling of requests that leave max_acceleration_scaling_factor at 0, in "
+        "[1e-6, 1].",
+        _between(1e-6, 1.0),
     ),
     Spec(
         "markers.snapshots",
@@ -372,7 +470,17 @@ class NodeParameters:
     planner_feedback_period: float
     planner_max_concurrent_goals: int
     scenes: tuple[str, ...]
+    planner_default_planner_id: str
+    self_collision_srdf: tuple[str, ...]
     trajectory_time_step: float
+    trajectory_max_acceleration: tuple[float, ...]
+    trajectory_default_max_velocity: float
+    trajectory_max_linear_velocity: float
+    trajectory_max_angular_velocity: float
+    trajectory_max_linear_acceleration: float
+    trajectory_max_angular_acceleration: float
+    trajectory_default_velocity_scaling_factor: float
+    trajectory_default_acceleration_scaling_factor: float
     markers_snapshots: int
     markers_tree: bool
     threads: int

@@ -12,6 +12,7 @@ import threading
 import time
 
 from msv_planner.planning import PlanReport, PlanStatus
+from msv_planner.planning.trajectory import Trajectory
 from msv_planner.ros import planning_job
 from msv_planner.ros.backend import one_line
 from msv_planner.ros.conversions import FREE_BODY_KINDS, path_to_nav_path, trajectories
@@ -81,12 +82,21 @@ def execute(node, goal_handle) -> Plan.Result:
         result.message = f"internal error: {type(error).__name__}: {one_line(error)}"
         goal_handle.abort()
         return result
-    fill_result(node, job, report, result)
+    try:
+        timed = fill_result(node, job, report, result)
+    except RequestError as error:  # the path could not be time-parameterised
+        node.get_logger().error(f"Plan goal failed: {error}")
+        result.success, result.error_code, result.message = False, error.code, str(error)
+        goal_handle.abort()
+        return result
     if report.solved:
         # the topics follow the result (markers of 10^4 obstacles take about a second to build
         # and serialise): a background thread, so the client is answered first
         threading.Thread(
-            target=publish_quietly, args=(node, job, report), name="publish plan", daemon=True
+            target=publish_quietly,
+            args=(node, job, report, timed),
+            name="publish plan",
+            daemon=True,
         ).start()
         goal_handle.succeed()
     elif report.status is PlanStatus.CANCELLED and goal_handle.is_cancel_requested:
@@ -116,8 +126,11 @@ def stopped_result(node, goal_handle, result: Plan.Result, when: str, elapsed: f
     return result
 
 
-def fill_result(node, job: planning_job.PlanJob, report: PlanReport, result: Plan.Result) -> None:
-    """Copy a planning report into a Plan.Result (trajectories only when a path was found)."""
+def fill_result(
+    node, job: planning_job.PlanJob, report: PlanReport, result: Plan.Result
+) -> Trajectory | None:
+    """Copy a planning report into a Plan.Result (trajectories only when a path was found, time-
+    parameterised under the goal's scaled limits); returns the timed path, if any."""
     result.success = report.solved
     result.error_code = STATUS_CODES[report.status]
     result.status = report.status.value
@@ -132,40 +145,35 @@ def fill_result(node, job: planning_job.PlanJob, report: PlanReport, result: Pla
         )
     if job.note and not report.solved:
         result.message += f" {job.note}"
-    if report.solved:
-        system = job.scene.system
-        result.joint_trajectory, result.multi_dof_joint_trajectory = trajectories(
-            report.path,
-            system.kind,
-            system.joint_names,
-            job.model,
-            node.params.trajectory_time_step,
-            node.header(),
-        )
+    if not report.solved:
+        return None
+    system = job.scene.system
+    timed = node.backend.timed(system, report.path, job.scaling)
+    result.joint_trajectory, result.multi_dof_joint_trajectory = trajectories(
+        timed, system.kind, system.joint_names, job.model, node.header()
+    )
+    result.message += (
+        f" ({job.planner_id}, {len(job.scene.obstacles)} obstacles; trajectory "
+        f"{timed.duration:.2f} s)"
+    )
+    return timed
 
 
-def publish_quietly(node, job: planning_job.PlanJob, report: PlanReport) -> None:
+def publish_quietly(node, job: planning_job.PlanJob, report: PlanReport, timed: Trajectory) -> None:
     """:func:`publish`, logging a failure (e.g. the node shutting down) instead of raising."""
     try:
-        publish(node, job, report)
+        publish(node, job, report, timed)
     except Exception as error:  # noqa: BLE001 - a background thread must not die loudly
         if not node.stopping.is_set():
             node.get_logger().warning(f"plan not published: {type(error).__name__}: {error}")
 
 
-def publish(node, job: planning_job.PlanJob, report: PlanReport) -> None:
+def publish(node, job: planning_job.PlanJob, report: PlanReport, timed: Trajectory) -> None:
     """Latest plan on ``~/trajectory`` (arms) or ``~/path`` + ``~/multi_dof_trajectory``
-    (free bodies), and its markers on ``~/markers``."""
+    (free bodies), time-parameterised, and its markers on ``~/markers``."""
     header = node.header()
     system = job.scene.system
-    joint, multi = trajectories(
-        report.path,
-        system.kind,
-        system.joint_names,
-        job.model,
-        node.params.trajectory_time_step,
-        header,
-    )
+    joint, multi = trajectories(timed, system.kind, system.joint_names, job.model, header)
     if system.kind in FREE_BODY_KINDS:
         node.path_pub.publish(path_to_nav_path(report.path, system.kind, header))
         node.multi_dof_pub.publish(multi)

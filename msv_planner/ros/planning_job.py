@@ -10,17 +10,13 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 
 import numpy as np
-from geometry_msgs.msg import Pose
-from shape_msgs.msg import SolidPrimitive
 
 from msv_planner.metric.api import METRICS
 from msv_planner.planning import (
     PLANNING_METRIC_OPTIONS,
-    Box,
-    Box3D,
     CollisionChecker,
     PlannerSettings,
     PlanReport,
@@ -29,11 +25,11 @@ from msv_planner.planning import (
     make_estimator,
 )
 from msv_planner.planning.collision import SetupCancelled
-from msv_planner.planning.limits import MAX_POSITION, box_problem
 from msv_planner.ros import tables
 from msv_planner.ros.backend import Backend
-from msv_planner.ros.conversions import pose_to_matrix
 from msv_planner.ros.errors import RequestError
+from msv_planner.ros.obstacles import SetupStopped, obstacles_from_messages
+from msv_planner.ros.scene_edits import objects_as_obstacles
 from msv_planner_msgs.msg import ErrorCodes
 
 
@@ -50,144 +46,9 @@ class PlanJob:
     time_limit: float
     max_nodes: int
     seed: int
+    planner_id: str = "rrt"
+    scaling: tuple[float, float] = (1.0, 1.0)  # velocity, acceleration scaling factors
     note: str = ""  # what the goal waited for, when it ended before planning
-
-
-class SetupStopped(Exception):  # noqa: N818 - an outcome, not an error
-    """The goal was cancelled, or its time limit passed, while its problem was being set up."""
-
-
-CHUNK = 500  # obstacles converted between two checks of cancel / time limit
-
-
-def _box_dimensions(primitive: SolidPrimitive, what: str) -> np.ndarray:
-    """The 3 positive sides of a BOX primitive; INVALID_OBSTACLE for anything else."""
-    if primitive.type != SolidPrimitive.BOX:
-        raise RequestError(
-            ErrorCodes.INVALID_OBSTACLE,
-            f"{what}: only BOX primitives ({SolidPrimitive.BOX}) are supported, got type "
-            f"{primitive.type}",
-        )
-    dims = np.asarray(primitive.dimensions, dtype=float)
-    if dims.shape != (3,) or not np.all(np.isfinite(dims)) or np.any(dims <= 0):
-        raise RequestError(
-            ErrorCodes.INVALID_OBSTACLE,
-            f"{what}: a BOX needs 3 positive finite dimensions [x, y, z], got {dims.tolist()}",
-        )
-    return dims
-
-
-def _pose_matrix(pose: Pose, what: str) -> np.ndarray:
-    try:
-        return pose_to_matrix(pose)
-    except ValueError as error:
-        raise RequestError(ErrorCodes.INVALID_OBSTACLE, f"{what}: {error}") from error
-
-
-def _check_magnitude(center, size, what: str) -> None:
-    problem = box_problem(center, size)
-    if problem is not None:
-        raise RequestError(ErrorCodes.INVALID_OBSTACLE, f"{what}: {problem}")
-
-
-def box_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box:
-    """A BOX primitive placed by ``pose`` (rotation about z only) as a planning-layer Box."""
-    what = f"obstacle {index}"
-    dims = _box_dimensions(primitive, what)
-    matrix = _pose_matrix(pose, what)
-    _check_magnitude(matrix[:3, 3], dims, what)
-    if not np.allclose(matrix[2, :3], [0.0, 0.0, 1.0], atol=1e-6):
-        raise RequestError(
-            ErrorCodes.INVALID_OBSTACLE, f"{what}: the pose may only rotate about z (the plane)"
-        )
-    yaw = float(np.arctan2(matrix[1, 0], matrix[0, 0]))
-    center = (float(matrix[0, 3]), float(matrix[1, 3]))
-    return Box(center, (float(dims[0]), float(dims[1])), yaw)
-
-
-def box3d_from_primitive(primitive: SolidPrimitive, pose: Pose, index: int) -> Box3D:
-    """A BOX primitive at a full 3D ``pose`` (spatial models) as a planning-layer Box3D."""
-    what = f"obstacle {index}"
-    dims = _box_dimensions(primitive, what)
-    _pose_matrix(pose, what)  # finite, unit quaternion
-    o, p = pose.orientation, pose.position
-    _check_magnitude((p.x, p.y, p.z), dims, what)
-    quaternion = np.array([o.x, o.y, o.z, o.w]) / np.linalg.norm([o.x, o.y, o.z, o.w])
-    return Box3D(
-        (float(p.x), float(p.y), float(p.z)),
-        tuple(float(d) for d in dims),
-        tuple(float(c) for c in quaternion),
-    )
-
-
-def obstacles_from_messages(
-    primitives: Sequence[SolidPrimitive],
-    poses: Sequence[Pose],
-    spatial: bool = False,
-    stop: Callable[[], bool] | None = None,
-) -> tuple[Box, ...] | tuple[Box3D, ...]:
-    """The goal's obstacles; INVALID_OBSTACLE when malformed or the two lists differ in length.
-
-    Planar models get :class:`Box` (the pose may only rotate about z), spatial models
-    (``spatial``) :class:`Box3D` at the full pose. Only BOX primitives are supported, in both
-    cases. ``stop()`` is checked every :data:`CHUNK` obstacles (SetupStopped when True).
-    """
-    if len(primitives) != len(poses):
-        raise RequestError(
-            ErrorCodes.INVALID_OBSTACLE,
-            f"{len(primitives)} obstacles but {len(poses)} obstacle_poses: one pose per obstacle",
-        )
-    convert = box3d_from_primitive if spatial else box_from_primitive
-    out: list = []
-    for first in range(0, len(primitives), CHUNK):
-        if stop is not None and stop():
-            raise SetupStopped(f"after {first} of {len(primitives)} obstacles")
-        chunk = slice(first, first + CHUNK)
-        out += _convert_chunk(primitives[chunk], poses[chunk], first, spatial, convert)
-    return tuple(out)
-
-
-def _convert_chunk(primitives, poses, first: int, spatial: bool, convert) -> list:
-    """Obstacles ``first, first + 1, ...`` checked at once with NumPy; the first bad one is
-    converted on its own, which raises the precise INVALID_OBSTACLE."""
-    count = len(primitives)
-    types = np.array([p.type for p in primitives], dtype=int)
-    sides = [p.dimensions for p in primitives]
-    ok = (types == SolidPrimitive.BOX) & np.array([len(d) == 3 for d in sides], dtype=bool)
-    dims = np.array([tuple(d) if len(d) == 3 else (np.nan,) * 3 for d in sides], dtype=float)
-    dims = dims.reshape(count, 3)
-    positions = np.array(
-        [(q.position.x, q.position.y, q.position.z) for q in poses], dtype=float
-    ).reshape(count, 3)
-    quaternions = np.array(
-        [(q.orientation.x, q.orientation.y, q.orientation.z, q.orientation.w) for q in poses],
-        dtype=float,
-    ).reshape(count, 4)
-    with np.errstate(invalid="ignore", over="ignore"):
-        ok &= np.all(np.isfinite(dims), axis=1) & np.all(dims > 0, axis=1)
-        ok &= np.all(np.isfinite(positions), axis=1) & np.all(np.isfinite(quaternions), axis=1)
-        norms = np.linalg.norm(quaternions, axis=1)
-        ok &= np.abs(norms - 1.0) <= 1e-3
-        ok &= np.all(np.abs(positions) <= MAX_POSITION, axis=1) & np.all(dims <= MAX_POSITION, 1)
-        x, y, z, w = (quaternions / norms[:, None]).T
-        if not spatial:  # the third row of the rotation must be [0, 0, 1]
-            row = np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], 1)
-            ok &= np.all(np.abs(row - [0.0, 0.0, 1.0]) <= 1e-6, axis=1)
-    if not ok.all():
-        k = int(np.argmin(ok))
-        convert(primitives[k], poses[k], first + k)  # raises the reason
-        raise RequestError(ErrorCodes.INVALID_OBSTACLE, f"obstacle {first + k} is malformed")
-    if spatial:
-        unit = np.stack([x, y, z, w], axis=1)
-        return [
-            Box3D(tuple(c), tuple(d), tuple(q))
-            for c, d, q in zip(positions.tolist(), dims.tolist(), unit.tolist())
-        ]
-    yaw = np.arctan2(2 * (x * y + z * w), 1 - 2 * (y * y + z * z))
-    return [
-        Box((c[0], c[1]), (d[0], d[1]), a)
-        for c, d, a in zip(positions.tolist(), dims.tolist(), yaw.tolist())
-    ]
 
 
 def request_scene(backend: Backend, model: str, obstacles: tuple = ()) -> Scene:
@@ -227,17 +88,22 @@ def prepare(
     metric = backend.metric_name(goal.metric)
     time_limit = backend.timeout(goal.timeout)
     max_nodes = backend.max_nodes(goal.max_nodes)
+    planner_id = backend.planner_id(goal.planner_id)
+    scaling = backend.scaling(
+        goal.max_velocity_scaling_factor, goal.max_acceleration_scaling_factor
+    )
 
     def stop() -> bool:
         cancelled = should_stop is not None and should_stop()
         return cancelled or time.perf_counter() - started >= time_limit
 
-    if goal.scene:
-        if goal.scene not in backend.scenes:
-            raise RequestError(
-                ErrorCodes.INVALID_SCENE,
-                f"unknown scene {goal.scene!r}: loaded scenes are {sorted(backend.scenes)}",
-            )
+    if goal.scene and not backend.edits.known(goal.scene):
+        raise RequestError(
+            ErrorCodes.INVALID_SCENE,
+            f"unknown scene {goal.scene!r}: scenes are {backend.edits.names()}",
+        )
+    objects = backend.edits.snapshot(goal.scene) if goal.scene else ()  # fixed from here on
+    if goal.scene in backend.scenes:
         scene = backend.scenes[goal.scene]
         model = scene.system.name
         if goal.model and goal.model != model:
@@ -253,49 +119,79 @@ def prepare(
             )
     else:
         model, _ = backend.system(goal.model)
-        scene = request_scene(backend, model)
+        scene = dataclasses.replace(request_scene(backend, model), name=goal.scene or "request")
     system = scene.system
     limit = backend.params.planner_max_obstacles
-    count = len(scene.obstacles) + len(goal.obstacles)
+    count = len(scene.obstacles) + len(objects) + len(goal.obstacles)
     if count > limit:
         raise RequestError(
             ErrorCodes.INVALID_OBSTACLE,
             f"the goal brings {count} obstacles (scene included), more than "
             f"planner.max_obstacles = {limit}",
         )
-    start = scene.start if (goal.scene and len(goal.start) == 0) else goal.start
-    target = scene.goal if (goal.scene and len(goal.goal) == 0) else goal.goal
+    loaded = goal.scene in backend.scenes  # a loaded scene brings a start and a goal
+    start = scene.start if (loaded and len(goal.start) == 0) else goal.start
+    target = scene.goal if (loaded and len(goal.goal) == 0) else goal.goal
     start = backend.configuration(system, start, "start")
     target = backend.configuration(system, target, "goal")
+    edited = objects_as_obstacles(objects, not system.planar, stop)
+    first = len(scene.obstacles) + len(edited)  # the goal's obstacles are numbered from here
     obstacles = obstacles_from_messages(
-        goal.obstacles, goal.obstacle_poses, spatial=not system.planar, stop=stop
+        goal.obstacles,
+        goal.obstacle_poses,
+        spatial=not system.planar,
+        stop=stop,
+        names=range(first, first + len(goal.obstacles)),
     )
-    scene = dataclasses.replace(scene, obstacles=scene.obstacles + obstacles)
+    labels = [f"obstacle {i}" for i in range(len(scene.obstacles))]
+    labels += [f"object {key!r} of scene {goal.scene!r}" for key, _, _ in objects]
+    labels += [f"obstacle {first + i}" for i in range(len(obstacles))]
+    scene = dataclasses.replace(scene, obstacles=scene.obstacles + edited + obstacles)
     if stop():
         raise SetupStopped(f"before the collision structure of {count} obstacles")
     try:
-        checker = scene.checker(stop=stop)
+        checker = scene.checker(stop=stop, srdf=backend.srdf.get(model, ""))
     except SetupCancelled as cancelled:
         raise SetupStopped(f"while the collision structure was built, {cancelled}") from None
     except ValueError as error:
         raise RequestError(
             ErrorCodes.INVALID_GROUP_NAME, f"model {model!r} cannot be planned for: {error}"
         ) from error
-    check_endpoint(checker, start, "start")
-    check_endpoint(checker, target, "goal")
-    return PlanJob(model, metric, scene, checker, start, target, time_limit, max_nodes, goal.seed)
+    check_endpoint(checker, start, "start", labels)
+    check_endpoint(checker, target, "goal", labels)
+    return PlanJob(
+        model,
+        metric,
+        scene,
+        checker,
+        start,
+        target,
+        time_limit,
+        max_nodes,
+        goal.seed,
+        planner_id,
+        scaling,
+    )
 
 
-def check_endpoint(checker: CollisionChecker, q: np.ndarray, what: str) -> None:
-    """Raise *_IN_COLLISION or *_VIOLATES_PATH_CONSTRAINTS (workspace, limits) with the reason."""
+def check_endpoint(
+    checker: CollisionChecker, q: np.ndarray, what: str, labels: list[str] | None = None
+) -> None:
+    """Raise *_IN_COLLISION (an obstacle, named by ``labels[i]``, or two links of the arm) or
+    *_VIOLATES_PATH_CONSTRAINTS (workspace, limits) with the reason."""
     hits = checker.colliding_obstacles(q)
     reason = checker.explain(q)
     if not hits and reason is None:
         return
     start = what == "start"
-    if hits:
+    if hits or checker.self_collisions(q):
         code = ErrorCodes.START_STATE_IN_COLLISION if start else ErrorCodes.GOAL_IN_COLLISION
-        reason = reason or f"is in collision with obstacle {hits[0]}"
+        if hits:
+            label = labels[hits[0]] if labels else f"obstacle {hits[0]}"
+            reason = (
+                f"is in collision with {label} ({checker.obstacles[hits[0]]}), or within the "
+                f"{checker.margin:g} m clearance margin of it"
+            )
     else:
         code = (
             ErrorCodes.START_STATE_VIOLATES_PATH_CONSTRAINTS
@@ -378,6 +274,7 @@ def run(
     )
     planner = job.scene.planner(
         metric,
+        connect=job.planner_id == "rrt_connect",
         space=space,
         checker=job.checker,
         shortcut_attempts=backend.params.planner_shortcut_attempts,

@@ -170,3 +170,55 @@ def _mesh(geom, name: str, scale: np.ndarray) -> tuple[np.ndarray, list[list[int
     except ValueError:
         shape = Polyhedron.convex_hull(vertices)  # open or non-manifold mesh: its convex hull
     return shape.vertices, [list(f) for f in shape.faces]
+
+
+def shipped_srdf(system: KinematicSystem) -> Path | None:
+    """The SRDF shipped next to a built-in URDF of the same name (``data/ur5.srdf``), if any."""
+    path = Path(__file__).parent / "data" / f"{system.name}.srdf"
+    return path if path.is_file() else None
+
+
+def disabled_pairs(srdf: str | Path) -> set[frozenset[str]]:
+    """The ``disable_collisions`` link pairs of an SRDF file (MoveIt's convention)."""
+    import xml.etree.ElementTree as ElementTree
+
+    try:
+        root = ElementTree.parse(str(srdf)).getroot()
+    except (OSError, ElementTree.ParseError) as error:
+        raise UrdfError(f"SRDF {srdf} cannot be read: {error}") from error
+    pairs = set()
+    for item in root.iter("disable_collisions"):
+        a, b = item.get("link1"), item.get("link2")
+        if not a or not b:
+            raise UrdfError(f"SRDF {srdf}: disable_collisions needs link1 and link2")
+        pairs.add(frozenset((a, b)))
+    return pairs
+
+
+def link_name(system: KinematicSystem, index: int) -> str:
+    """The URDF link of geometry object ``index`` of a system's geometry model."""
+    geometry = system.geometry_model.geometryObjects[index]
+    return system.model.frames[geometry.parentFrame].name
+
+
+def self_collision_pairs(
+    system: KinematicSystem, srdf: str | Path | None = None
+) -> list[tuple[int, int]]:
+    """Geometry-object index pairs of a spatial arm to check against each other: links on
+    non-adjacent joints (neither the same joint nor parent and child), minus the SRDF's
+    ``disable_collisions`` pairs. Planar arms and free bodies: none."""
+    if system.kind != "arm" or system.planar or system.geometry_model is None:
+        return []
+    disabled = disabled_pairs(srdf) if srdf else set()
+    parents = system.model.parents
+    objects = system.geometry_model.geometryObjects
+    pairs = []
+    for i in range(len(objects)):
+        for j in range(i + 1, len(objects)):
+            a, b = objects[i].parentJoint, objects[j].parentJoint
+            if a == b or parents[a] == b or parents[b] == a:
+                continue
+            if frozenset((link_name(system, i), link_name(system, j))) in disabled:
+                continue
+            pairs.append((i, j))
+    return pairs

@@ -51,7 +51,9 @@ int32 INVALID_METRIC=-100
 # scene name not among the loaded scenes
 int32 INVALID_SCENE=-101
 # an obstacle primitive is malformed (type, dimensions, pose, magnitude, or obstacles/poses length
-# mismatch), or a goal brings more than parameter `planner.max_obstacles` obstacles
+# mismatch), or a goal or scene edit brings more than parameter `planner.max_obstacles` obstacles
 int32 INVALID_OBSTACLE=-102
-# a limit (timeout, max_nodes, steps) is out of range
+# a limit (timeout, max_nodes, steps, a scaling factor) is out of range
 int32 INVALID_PLANNER_LIMITS=-103
+# planner_id is not one of the node's planners
+int32 INVALID_PLANNER_ID=-104

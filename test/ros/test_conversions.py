@@ -9,21 +9,27 @@ import pytest
 from geometry_msgs.msg import Pose
 from std_msgs.msg import Header
 
+from msv_planner.planning.trajectory import Trajectory, motion_limits, time_parameterize
 from msv_planner.ros.conversions import (
     as_vector,
     configuration_to_pose,
     duration_from_seconds,
+    joint_trajectory_arrays,
     joint_trajectory_to_path,
+    multi_dof_trajectory_arrays,
     multi_dof_trajectory_to_path,
     path_to_joint_trajectory,
     path_to_multi_dof_trajectory,
     path_to_nav_path,
     pose_to_matrix,
+    resting_positions,
     seconds_from_duration,
+    timed_joint_trajectory,
+    timed_multi_dof_trajectory,
     trajectories,
 )
 from msv_planner.ros.process import format_value
-from msv_planner.systems import wrap_angle
+from msv_planner.systems import load_system, wrap_angle
 
 RNG = np.random.default_rng(0)
 
@@ -57,12 +63,46 @@ def test_se3_multi_dof_round_trip():
     np.testing.assert_allclose(multi_dof_trajectory_to_path(msg, "se3"), path)
 
 
+def timed(name: str, path) -> Trajectory:
+    system = load_system(name)
+    return time_parameterize(system, np.array(path, float), motion_limits(system, [2.0]), 0.1)
+
+
 def test_trajectories_fill_the_field_that_applies():
     header = Header(frame_id="world")
-    joint, multi = trajectories(np.zeros((3, 2)), "arm", ["a", "b"], "arm", 0.1, header)
-    assert len(joint.points) == 3 and not multi.points and joint.header.frame_id == "world"
-    joint, multi = trajectories(np.zeros((3, 3)), "se2", ["root"], "rod", 0.1, header)
-    assert len(multi.points) == 3 and not joint.points
+    arm = timed("double_pendulum", [[0, 0], [1, 0.5]])
+    joint, multi = trajectories(arm, "arm", ["a", "b"], "arm", header)
+    assert len(joint.points) == len(arm.times) and not multi.points
+    assert joint.header.frame_id == "world"
+    body = timed("rod", [[0, 0, 0], [1, 0, 1]])
+    joint, multi = trajectories(body, "se2", ["root"], "rod", header)
+    assert len(multi.points) == len(body.times) and not joint.points
+
+
+@pytest.mark.parametrize(
+    ("name", "path"),
+    [
+        ("double_pendulum", [[0, 0], [1, 0.5], [0.2, -1.0]]),
+        ("rod", [[0, 0, 0], [1, 0.5, 1.0], [2, 0, 0]]),
+        ("rod3d", [[0, 0, 0, 0, 0, 0, 1], [1, 0.5, 0.2, 0, 0, 0.6, 0.8]]),
+    ],
+)
+def test_timed_trajectory_round_trip(name, path):
+    system = load_system(name)
+    trajectory = timed(name, path)
+    if system.kind == "arm":
+        arrays = joint_trajectory_arrays(
+            trajectory_msg := timed_joint_trajectory(trajectory, system.joint_names)
+        )
+        assert trajectory_msg.joint_names == system.joint_names
+    else:
+        msg = timed_multi_dof_trajectory(trajectory, system.kind, name)
+        arrays = multi_dof_trajectory_arrays(msg, system.kind)
+    np.testing.assert_allclose(arrays["times"], trajectory.times, atol=1e-9)
+    np.testing.assert_allclose(arrays["velocities"], trajectory.velocities, atol=1e-15)
+    np.testing.assert_allclose(arrays["accelerations"], trajectory.accelerations, atol=1e-15)
+    waypoints = resting_positions(arrays)
+    np.testing.assert_allclose(waypoints[:, :2], np.array(path)[:, :2], atol=1e-12)
 
 
 def test_nav_path():
@@ -128,8 +168,9 @@ def test_box_and_full_pose_become_a_3d_box_for_spatial_models():
     from shape_msgs.msg import SolidPrimitive
 
     from msv_planner.planning import Box, Box3D
+    from msv_planner.planning.obstacles import Disc, Sphere3D
     from msv_planner.ros.errors import RequestError
-    from msv_planner.ros.planning_job import obstacles_from_messages
+    from msv_planner.ros.obstacles import obstacles_from_messages
 
     half = 0.3  # a rotation of 0.6 rad about the unit axis (1, 2, 2) / 3
     axis = np.array([1.0, 2.0, 2.0]) / 3.0
@@ -151,9 +192,23 @@ def test_box_and_full_pose_become_a_3d_box_for_spatial_models():
     )
     (footprint,) = obstacles_from_messages([flat], [flat_pose])
     assert isinstance(footprint, Box) and footprint.yaw == pytest.approx(0.4)
-    # other primitives and malformed boxes are refused in 3D too
-    sphere, sphere_pose = box_message((0, 0, 0), (0.5,), [0, 0, 0, 1], SolidPrimitive.SPHERE)
-    with pytest.raises(RequestError, match="only BOX primitives"):
+    # spheres and cylinders: coal shapes in 3D, discs in the plane; cones are refused
+    sphere, sphere_pose = box_message((0, 0, 0.2), (0.5,), [0, 0, 0, 1], SolidPrimitive.SPHERE)
+    (ball,) = obstacles_from_messages([sphere], [sphere_pose], spatial=True)
+    assert ball == Sphere3D((0.0, 0.0, 0.2), 0.5)
+    (disc,) = obstacles_from_messages([sphere], [sphere_pose])
+    assert disc == Disc((0.0, 0.0), 0.5)
+    tube, tube_pose = box_message((1, 0, 0), (0.4, 0.1), quaternion, SolidPrimitive.CYLINDER)
+    (cylinder,) = obstacles_from_messages([tube], [tube_pose], spatial=True)
+    assert (cylinder.radius, cylinder.height) == (0.1, 0.4)
+    np.testing.assert_allclose(cylinder.quaternion, quaternion, atol=1e-12)
+    with pytest.raises(RequestError, match="only rotate about z"):
+        obstacles_from_messages([tube], [tube_pose])
+    cone, cone_pose = box_message((0, 0, 0), (0.5, 0.2), [0, 0, 0, 1], SolidPrimitive.CONE)
+    with pytest.raises(RequestError, match="supported primitives are BOX"):
+        obstacles_from_messages([cone], [cone_pose], spatial=True)
+    sphere.dimensions = [0.1, 0.2]
+    with pytest.raises(RequestError, match=r"SPHERE needs 1 positive finite dimensions \[radius\]"):
         obstacles_from_messages([sphere], [sphere_pose], spatial=True)
     primitive.dimensions = [0.1, -0.2, 0.3]
     with pytest.raises(RequestError, match="3 positive finite dimensions"):

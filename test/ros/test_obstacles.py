@@ -1,7 +1,7 @@
 """Obstacles in Plan goals (issue 14, points 3, 4, 9): many obstacles are set up in linear time,
 within the goal's time limit and cancellably, and capped by ``planner.max_obstacles``; a start or
 goal inside a request obstacle is refused at once, naming it; the action's comment says what is
-true (BOX only). One node process for the module, its cache in a fresh folder.
+true (BOX, SPHERE, CYLINDER). One node process for the module, its cache in a fresh folder.
 """
 
 from __future__ import annotations
@@ -167,18 +167,18 @@ def test_an_end_inside_a_request_obstacle_is_refused_at_once_naming_it(
 
 
 # ----------------------------------------------------------------------------- point 9
-def test_the_action_comment_promises_box_obstacles_only(client):
+def test_the_action_comment_says_which_primitives_are_supported(client):
     from ament_index_python.packages import get_package_share_directory
 
     text = (
         Path(get_package_share_directory("msv_planner_msgs")) / "action/Plan.action"
     ).read_text()
     comments = " ".join(line for line in text.splitlines() if line.startswith("#"))
-    assert "BOX primitives only" in comments
-    for kind in ("SPHERE", "CYLINDER", "PRISM", "CONE"):
-        assert kind not in comments
-    for kind in (SolidPrimitive.SPHERE, SolidPrimitive.CYLINDER, SolidPrimitive.CONE):
-        primitive, pose = box(3.0, 3.0, size=(0.1, 0.1, 0.1), kind=kind)
+    for supported in ("BOX (type 1", "SPHERE (type 2", "CYLINDER (type 3"):
+        assert supported in comments
+    assert "any other type (CONE, PRISM) is refused with INVALID_OBSTACLE" in comments
+    for kind in (SolidPrimitive.CONE, SolidPrimitive.PRISM):
+        primitive, pose = box(3.0, 3.0, size=(0.1, 0.1), kind=kind)
         status, result = plan(client, obstacles=[primitive], obstacle_poses=[pose], **ROD)
         assert result.error_code == ErrorCodes.INVALID_OBSTACLE
-        assert "only BOX" in result.message
+        assert "supported primitives are BOX (1), SPHERE (2), CYLINDER (3)" in result.message

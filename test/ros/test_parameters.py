@@ -10,6 +10,7 @@ import pytest
 from rcl_interfaces.srv import SetParameters
 from rclpy.parameter import Parameter
 
+from msv_planner.ros.conversions import joint_trajectory_arrays, resting_positions
 from msv_planner.ros.parameters import SPECS, NodeParameters, ParameterError
 from msv_planner.ros.process import NodeProcess
 
@@ -110,7 +111,8 @@ def test_good_set_takes_effect(client):
         response = client.compute_geodesic(
             model="double_pendulum", start=[0.0, 0.0], goal=[0.4, 0.2]
         )
-        assert response.success and len(response.joint_trajectory.points) == 7
+        waypoints = resting_positions(joint_trajectory_arrays(response.joint_trajectory))
+        assert response.success and len(waypoints) == 7
     finally:
         (result,) = set_parameters(client, Parameter("geodesic.steps", value=20))
         assert result.successful

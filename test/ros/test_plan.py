@@ -18,7 +18,12 @@ from visualization_msgs.msg import MarkerArray
 
 from msv_planner.metric.api import METRICS
 from msv_planner.planning import PLANNING_METRIC_OPTIONS, TableGrid, load_scene, make_estimator
-from msv_planner.ros.conversions import joint_trajectory_to_path, multi_dof_trajectory_to_path
+from msv_planner.ros.conversions import (
+    joint_trajectory_arrays,
+    multi_dof_trajectory_arrays,
+    multi_dof_trajectory_to_path,
+    resting_positions,
+)
 from msv_planner.ros.parameters import NodeParameters
 from msv_planner.systems import wrap_angle
 from msv_planner_msgs.action import Plan
@@ -53,7 +58,7 @@ def test_free_body_plan_equals_core_and_feedback_arrives(client):
     expected = core_plan("narrow_passage", "riemannian", seed=0)
     assert result.nodes == expected.nodes
     assert result.swept_volume == pytest.approx(expected.swept_volume, rel=1e-9)
-    path = multi_dof_trajectory_to_path(result.multi_dof_joint_trajectory, "se2")
+    path = resting_positions(multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, "se2"))
     assert path.shape == expected.path.shape
     np.testing.assert_allclose(path[:, :2], expected.path[:, :2], atol=1e-9)
     np.testing.assert_allclose(wrap_angle(path[:, 2] - expected.path[:, 2]), 0, atol=1e-9)
@@ -73,7 +78,8 @@ def test_arm_plan_equals_core(client):
     assert result.nodes == expected.nodes
     assert result.swept_volume == pytest.approx(expected.swept_volume, rel=1e-9)
     assert list(result.joint_trajectory.joint_names) == ["joint1", "joint2"]
-    np.testing.assert_allclose(joint_trajectory_to_path(result.joint_trajectory), expected.path)
+    path = resting_positions(joint_trajectory_arrays(result.joint_trajectory))
+    np.testing.assert_allclose(path, expected.path)
     assert not result.multi_dof_joint_trajectory.points
 
 
@@ -210,8 +216,12 @@ BAD_GOALS = [
 
 def obstacle_case(kind: str):
     primitive, pose = box(0.0, -2.0, 0.3, 0.3)
-    if kind == "sphere":
-        primitive = SolidPrimitive(type=SolidPrimitive.SPHERE, dimensions=[0.5])
+    if kind == "cone":
+        primitive = SolidPrimitive(type=SolidPrimitive.CONE, dimensions=[0.5, 0.2])
+    elif kind == "sphere_two_dims":
+        primitive = SolidPrimitive(type=SolidPrimitive.SPHERE, dimensions=[0.5, 0.2])
+    elif kind == "flat_cylinder":
+        primitive = SolidPrimitive(type=SolidPrimitive.CYLINDER, dimensions=[0.0, 0.2])
     elif kind == "negative":
         primitive.dimensions = [0.3, -0.3, 1.0]
     elif kind == "two_dims":
@@ -227,7 +237,17 @@ def obstacle_case(kind: str):
     return {"obstacles": [primitive], "obstacle_poses": [pose]}
 
 
-OBSTACLE_KINDS = ["sphere", "negative", "two_dims", "nan_pose", "bad_quaternion", "tilted", "count"]
+OBSTACLE_KINDS = [
+    "cone",
+    "sphere_two_dims",
+    "flat_cylinder",
+    "negative",
+    "two_dims",
+    "nan_pose",
+    "bad_quaternion",
+    "tilted",
+    "count",
+]
 
 
 @pytest.mark.parametrize(("fields", "code", "words"), BAD_GOALS)

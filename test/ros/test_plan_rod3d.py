@@ -15,7 +15,11 @@ from shape_msgs.msg import SolidPrimitive
 
 from msv_planner.planning import Box3D, make_checker
 from msv_planner.ros.client import PlannerClient
-from msv_planner.ros.conversions import multi_dof_trajectory_to_path
+from msv_planner.ros.conversions import (
+    multi_dof_trajectory_arrays,
+    multi_dof_trajectory_to_path,
+    resting_positions,
+)
 from msv_planner.ros.process import NodeProcess
 from msv_planner.systems import load_system
 from msv_planner_msgs.action import Plan
@@ -103,7 +107,10 @@ def test_rod3d_plans_through_the_window_collision_free(client, metric, seed):
         assert checker.explain(q) is None, checker.explain(q)
     points = checker.checkpoints(path)
     assert checker.valid_many(points).all()
-    assert len(points) > 5 * len(path)
+    waypoints = resting_positions(
+        multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, "se3")
+    )
+    assert len(points) > 5 * len(waypoints)
     straight = np.array([START, GOAL])  # the wall is really in the way
     assert not checker.motion_valid(straight)
     assert np.isfinite(result.swept_volume) and result.swept_volume > 0

@@ -26,7 +26,7 @@ from msv_planner.planning import (
     make_checker,
     make_estimator,
 )
-from msv_planner.ros.conversions import joint_trajectory_to_path
+from msv_planner.ros.conversions import joint_trajectory_arrays, resting_positions
 from msv_planner.ros.parameters import NodeParameters
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
@@ -55,10 +55,11 @@ def plan(client, **fields):
 
 
 def returned_path(result, scene, start, goal) -> np.ndarray:
-    """The result's path; it must start at ``start`` and end exactly at ``goal``."""
+    """The result's path (its waypoints: the points at rest); it must start at ``start`` and end
+    exactly at ``goal``."""
     assert list(result.joint_trajectory.joint_names) == UR5_JOINTS
     assert not result.multi_dof_joint_trajectory.points
-    path = joint_trajectory_to_path(result.joint_trajectory)
+    path = resting_positions(joint_trajectory_arrays(result.joint_trajectory))
     assert path.shape[1] == 6 and len(path) >= 2
     np.testing.assert_allclose(path[0], start, atol=1e-9)
     np.testing.assert_array_equal(path[-1], goal)  # bounded joints: exactly, never goal + 2 pi
@@ -186,6 +187,7 @@ def test_3d_obstacles_reach_the_collision_checks(client, scene):
     assert "obstacle 4" in result.message  # after the scene's four boxes
     _, result = plan(client, **common, obstacles=[above[0]], obstacle_poses=[above[1]])
     assert result.error_code == ErrorCodes.PLANNING_FAILED, result.message  # node limit: planned
-    sphere = box(tool, (0.1,), kind=SolidPrimitive.SPHERE)
-    _, result = plan(client, **common, obstacles=[sphere[0]], obstacle_poses=[sphere[1]])
-    assert result.error_code == ErrorCodes.INVALID_OBSTACLE and "only BOX" in result.message
+    cone = box(tool, (0.1, 0.1), kind=SolidPrimitive.CONE)
+    _, result = plan(client, **common, obstacles=[cone[0]], obstacle_poses=[cone[1]])
+    assert result.error_code == ErrorCodes.INVALID_OBSTACLE, result.message
+    assert "supported primitives are BOX (1), SPHERE (2), CYLINDER (3)" in result.message

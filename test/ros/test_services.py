@@ -8,7 +8,11 @@ import numpy as np
 import pytest
 
 from msv_planner.metric import make_metric
-from msv_planner.ros.conversions import joint_trajectory_to_path, multi_dof_trajectory_to_path
+from msv_planner.ros.conversions import (
+    joint_trajectory_arrays,
+    multi_dof_trajectory_arrays,
+    resting_positions,
+)
 from msv_planner.systems import load_system, wrap_angle
 from msv_planner_msgs.msg import ErrorCodes
 
@@ -53,12 +57,13 @@ def test_geodesic_equals_core(client, model, metric, start, goal):
     if system.kind == "arm":
         assert list(response.joint_trajectory.joint_names) == system.joint_names
         assert not response.multi_dof_joint_trajectory.points
-        path = joint_trajectory_to_path(response.joint_trajectory)
+        path = resting_positions(joint_trajectory_arrays(response.joint_trajectory))
         np.testing.assert_allclose(path, expected.path, atol=1e-12)
     else:
         assert response.multi_dof_joint_trajectory.joint_names == [model]
         assert not response.joint_trajectory.points
-        path = multi_dof_trajectory_to_path(response.multi_dof_joint_trajectory, system.kind)
+        arrays = multi_dof_trajectory_arrays(response.multi_dof_joint_trajectory, system.kind)
+        path = resting_positions(arrays)
         assert path.shape == expected.path.shape == (11, system.nq)
         if system.kind == "se2":
             np.testing.assert_allclose(path[:, :2], expected.path[:, :2], atol=1e-9)
@@ -74,10 +79,10 @@ def test_geodesic_equals_core(client, model, metric, start, goal):
 def test_geodesic_default_steps_and_times(client):
     response = client.compute_geodesic(model="double_pendulum", start=[0.0, 0.0], goal=[0.5, 0.5])
     assert response.success, response.message
-    points = response.joint_trajectory.points
-    assert len(points) == 21  # geodesic.steps = 20
-    times = [p.time_from_start.sec + 1e-9 * p.time_from_start.nanosec for p in points]
-    np.testing.assert_allclose(np.diff(times), 0.1, atol=1e-9)
+    arrays = joint_trajectory_arrays(response.joint_trajectory)
+    assert len(resting_positions(arrays)) == 21  # geodesic.steps = 20 (its waypoints, at rest)
+    steps = np.diff(arrays["times"])  # trajectory.time_step = 0.05 s at most between points
+    assert np.all(steps > 0) and np.all(steps <= 0.05 + 1e-9)
 
 
 def test_empty_model_and_metric_use_defaults(client):
