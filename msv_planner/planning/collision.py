@@ -183,7 +183,9 @@ class CollisionChecker:
         kinds = PLANAR_OBSTACLES if dim == 2 else SPATIAL_OBSTACLES
         for i, obstacle in enumerate(self.obstacles):
             if not isinstance(obstacle, kinds):
-                takes = "is planar and takes 2D Box, Disc" if dim == 2 else "moves in space and takes"
+                takes = (
+                    "is planar and takes 2D Box, Disc" if dim == 2 else "moves in space and takes"
+                )
                 if dim == 3:
                     takes += " Box3D, Sphere3D, Cylinder3D"
                 raise ValueError(

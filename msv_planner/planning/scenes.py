@@ -12,8 +12,8 @@ expanded into two wall boxes; ``load_scene("narrow_passage", tunnel_width=0.7)``
 from __future__ import annotations
 
 import os
-import sys
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -129,17 +129,12 @@ class Scene:
 
 
 def scene_dir() -> Path:
-    """Folder of the shipped scenes: ``$MSV_PLANNER_SCENES``, the source tree's ``config/scenes``,
-    or the installed ``share/msv_planner/config/scenes``."""
-    candidates = [
-        Path(os.environ.get(SCENES_ENV, "")),
-        Path(__file__).resolve().parents[2] / "config" / "scenes",
-        Path(sys.prefix) / "share" / "msv_planner" / "config" / "scenes",
-    ]
-    for candidate in candidates:
-        if str(candidate) != "." and candidate.is_dir():
-            return candidate
-    return candidates[1]
+    """Folder of the shipped scenes: ``$MSV_PLANNER_SCENES`` if it is a folder, else the package
+    data ``msv_planner/config/scenes`` (``config/scenes`` in the source tree links to it)."""
+    override = os.environ.get(SCENES_ENV, "")
+    if override and Path(override).is_dir():
+        return Path(override)
+    return Path(str(resources.files("msv_planner") / "config" / "scenes"))  # zip_safe=False
 
 
 def scene_names() -> list[str]:

@@ -7,7 +7,8 @@ q_{k+1})`` (a straight joint segment for arms, a one-parameter subgroup for free
 computed by TOPP-RA (the ``toppra`` library, reachability analysis on a grid of the path
 parameter; Pham & Pham 2018).
 
-Why the motion comes to rest at every waypoint: a path with a corner (two segments of different
+Why the motion comes to rest at every corner (a waypoint where the direction changes; waypoints
+inside a straight run are passed at speed): a path with a corner (two segments of different
 direction) cannot be followed at non-zero speed with bounded acceleration. The segments are
 therefore parameterised by the smoothstep ``h(u) = 3u^2 - 2u^3`` (``h'(0) = h'(1) = 0``), which
 leaves the geometric path unchanged and makes it differentiable, so that TOPP-RA itself finds the
@@ -102,7 +103,7 @@ class Trajectory:
     """A timed path: ``K`` samples of time (s), configuration, velocity and acceleration.
 
     ``velocities`` / ``accelerations`` are ``(K, nv)`` tangent vectors (joint rates; body twists
-    for free bodies). ``waypoints`` are the sample indices of the path's waypoints (where the
+    for free bodies). ``waypoints`` are the sample indices of the path's corners (where the
     motion is at rest); the samples between them are at most ``time_step`` apart."""
 
     times: np.ndarray
@@ -197,16 +198,29 @@ class _ParameterPath:
         return None
 
 
-def _distinct_waypoints(system: KinematicSystem, path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The path without repeated waypoints, and the tangents ``xi_k`` of its segments."""
+def corner_waypoints(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
+    """The waypoints where a path turns (its ends included): repeated waypoints and those inside
+    a straight run (consecutive tangents with the same direction, within 1e-9) are dropped. The
+    trajectory comes to rest exactly at these."""
+    return _corners(system, np.atleast_2d(np.asarray(path, dtype=float)))[0]
+
+
+def _corners(system: KinematicSystem, path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`corner_waypoints` and the tangents ``xi_k`` of the segments between them."""
     keep = [0]
-    tangents = []
     for k in range(1, len(path)):
-        xi = system.difference(path[keep[-1]], path[k])
-        if np.max(np.abs(xi)) > 1e-12:
-            keep.append(k)
-            tangents.append(xi)
-    return path[keep], np.array(tangents).reshape(-1, system.nv)
+        if np.max(np.abs(system.difference(path[keep[-1]], path[k]))) <= 1e-12:
+            continue  # repeated
+        if len(keep) >= 2:
+            a = system.difference(path[keep[-2]], path[keep[-1]])
+            b = system.difference(path[keep[-1]], path[k])
+            if np.linalg.norm(a / np.linalg.norm(a) - b / np.linalg.norm(b)) <= 1e-9:
+                keep[-1] = k  # the same straight run (one-parameter subgroup) goes on
+                continue
+        keep.append(k)
+    corners = path[keep]
+    tangents = [system.difference(a, b) for a, b in zip(corners[:-1], corners[1:])]
+    return corners, np.array(tangents).reshape(-1, system.nv)
 
 
 def time_parameterize(
@@ -216,7 +230,8 @@ def time_parameterize(
     time_step: float = 0.05,
 ) -> Trajectory:
     """The time-optimal trajectory along ``path`` ``(N, nq)`` under ``limits``, at rest at every
-    waypoint, sampled at the waypoints and at most ``time_step`` s apart in between.
+    corner of the path (:func:`corner_waypoints`), sampled at the corners and at most
+    ``time_step`` s apart in between.
 
     Raises TrajectoryError when the path is malformed or toppra finds no parameterisation."""
     import toppra
@@ -229,7 +244,7 @@ def time_parameterize(
         raise TrajectoryError(f"path must be finite of shape (N, {system.nq}), got {path.shape}")
     if not (np.isfinite(time_step) and time_step > 0):
         raise TrajectoryError(f"time_step must be positive (s), got {time_step}")
-    waypoints, tangents = _distinct_waypoints(system, path)
+    waypoints, tangents = _corners(system, path)
     if len(waypoints) == 1:  # nothing to move: one sample at rest
         zero = np.zeros((1, system.nv))
         return Trajectory(np.zeros(1), waypoints, zero, zero, np.zeros(1, int), limits)

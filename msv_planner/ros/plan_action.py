@@ -145,17 +145,16 @@ def fill_result(
         )
     if job.note and not report.solved:
         result.message += f" {job.note}"
+    about = f"{job.planner_id}, {len(job.scene.obstacles)} obstacles"
     if not report.solved:
+        result.message += f" ({about})"
         return None
     system = job.scene.system
     timed = node.backend.timed(system, report.path, job.scaling)
     result.joint_trajectory, result.multi_dof_joint_trajectory = trajectories(
         timed, system.kind, system.joint_names, job.model, node.header()
     )
-    result.message += (
-        f" ({job.planner_id}, {len(job.scene.obstacles)} obstacles; trajectory "
-        f"{timed.duration:.2f} s)"
-    )
+    result.message += f" ({about}; trajectory {timed.duration:.2f} s)"
     return timed
 
 

@@ -112,7 +112,7 @@ def test_good_set_takes_effect(client):
             model="double_pendulum", start=[0.0, 0.0], goal=[0.4, 0.2]
         )
         waypoints = resting_positions(joint_trajectory_arrays(response.joint_trajectory))
-        assert response.success and len(waypoints) == 7
+        assert response.success and 2 <= len(waypoints) <= 7  # 6 steps: at most 7 corners
     finally:
         (result,) = set_parameters(client, Parameter("geodesic.steps", value=20))
         assert result.successful

@@ -18,6 +18,7 @@ from visualization_msgs.msg import MarkerArray
 
 from msv_planner.metric.api import METRICS
 from msv_planner.planning import PLANNING_METRIC_OPTIONS, TableGrid, load_scene, make_estimator
+from msv_planner.planning.trajectory import corner_waypoints
 from msv_planner.ros.conversions import (
     joint_trajectory_arrays,
     multi_dof_trajectory_arrays,
@@ -59,9 +60,10 @@ def test_free_body_plan_equals_core_and_feedback_arrives(client):
     assert result.nodes == expected.nodes
     assert result.swept_volume == pytest.approx(expected.swept_volume, rel=1e-9)
     path = resting_positions(multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, "se2"))
-    assert path.shape == expected.path.shape
-    np.testing.assert_allclose(path[:, :2], expected.path[:, :2], atol=1e-9)
-    np.testing.assert_allclose(wrap_angle(path[:, 2] - expected.path[:, 2]), 0, atol=1e-9)
+    expected_path = corner_waypoints(load_scene("narrow_passage").system, expected.path)
+    assert path.shape == expected_path.shape
+    np.testing.assert_allclose(path[:, :2], expected_path[:, :2], atol=1e-9)
+    np.testing.assert_allclose(wrap_angle(path[:, 2] - expected_path[:, 2]), 0, atol=1e-9)
     assert not result.joint_trajectory.points
     assert len(feedback) >= 2
     nodes = [f.nodes for f in feedback]
@@ -79,7 +81,8 @@ def test_arm_plan_equals_core(client):
     assert result.swept_volume == pytest.approx(expected.swept_volume, rel=1e-9)
     assert list(result.joint_trajectory.joint_names) == ["joint1", "joint2"]
     path = resting_positions(joint_trajectory_arrays(result.joint_trajectory))
-    np.testing.assert_allclose(path, expected.path)
+    system = load_scene("arm_tight").system
+    np.testing.assert_allclose(path, corner_waypoints(system, expected.path))
     assert not result.multi_dof_joint_trajectory.points
 
 

@@ -26,6 +26,7 @@ from msv_planner.planning import (
     make_checker,
     make_estimator,
 )
+from msv_planner.planning.trajectory import corner_waypoints
 from msv_planner.ros.conversions import joint_trajectory_arrays, resting_positions
 from msv_planner.ros.parameters import NodeParameters
 from msv_planner_msgs.action import Plan
@@ -107,7 +108,7 @@ def test_ur5_plan_on_ur5_boxes_is_collision_free(client, scene, metric, seed):
         scene.start, scene.goal, seed=seed, time_limit=60.0, max_nodes=20000
     )
     assert result.nodes == expected.nodes
-    np.testing.assert_allclose(path, expected.path, atol=1e-12)
+    np.testing.assert_allclose(path, corner_waypoints(scene.system, expected.path), atol=1e-12)
     assert result.swept_volume == pytest.approx(expected.swept_volume, rel=1e-9)
 
 

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from msv_planner.metric import make_metric
+from msv_planner.planning.trajectory import corner_waypoints
 from msv_planner.ros.conversions import (
     joint_trajectory_arrays,
     multi_dof_trajectory_arrays,
@@ -58,19 +59,20 @@ def test_geodesic_equals_core(client, model, metric, start, goal):
         assert list(response.joint_trajectory.joint_names) == system.joint_names
         assert not response.multi_dof_joint_trajectory.points
         path = resting_positions(joint_trajectory_arrays(response.joint_trajectory))
-        np.testing.assert_allclose(path, expected.path, atol=1e-12)
+        np.testing.assert_allclose(path, corner_waypoints(system, expected.path), atol=1e-12)
     else:
         assert response.multi_dof_joint_trajectory.joint_names == [model]
         assert not response.joint_trajectory.points
         arrays = multi_dof_trajectory_arrays(response.multi_dof_joint_trajectory, system.kind)
         path = resting_positions(arrays)
-        assert path.shape == expected.path.shape == (11, system.nq)
+        corners = corner_waypoints(system, expected.path)
+        assert path.shape == corners.shape and expected.path.shape == (11, system.nq)
         if system.kind == "se2":
-            np.testing.assert_allclose(path[:, :2], expected.path[:, :2], atol=1e-9)
-            np.testing.assert_allclose(wrap_angle(path[:, 2] - expected.path[:, 2]), 0, atol=1e-9)
+            np.testing.assert_allclose(path[:, :2], corners[:, :2], atol=1e-9)
+            np.testing.assert_allclose(wrap_angle(path[:, 2] - corners[:, 2]), 0, atol=1e-9)
         else:
-            np.testing.assert_allclose(path[:, :3], expected.path[:, :3], atol=1e-9)
-            dots = np.abs(np.sum(path[:, 3:] * expected.path[:, 3:], axis=1))
+            np.testing.assert_allclose(path[:, :3], corners[:, :3], atol=1e-9)
+            dots = np.abs(np.sum(path[:, 3:] * corners[:, 3:], axis=1))
             np.testing.assert_allclose(dots, 1.0, atol=1e-9)
     header = response.joint_trajectory.header
     assert header.frame_id == "map"
@@ -80,7 +82,8 @@ def test_geodesic_default_steps_and_times(client):
     response = client.compute_geodesic(model="double_pendulum", start=[0.0, 0.0], goal=[0.5, 0.5])
     assert response.success, response.message
     arrays = joint_trajectory_arrays(response.joint_trajectory)
-    assert len(resting_positions(arrays)) == 21  # geodesic.steps = 20 (its waypoints, at rest)
+    path = resting_positions(arrays)  # the corners of the 20 steps (geodesic.steps), at rest
+    assert 2 <= len(path) <= 21 and np.all(np.isfinite(path))
     steps = np.diff(arrays["times"])  # trajectory.time_step = 0.05 s at most between points
     assert np.all(steps > 0) and np.all(steps <= 0.05 + 1e-9)
 
