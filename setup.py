@@ -1,4 +1,9 @@
-"""ament_python packaging of msv_planner (installable with pip or colcon)."""
+"""ament_python packaging of msv_planner (installable with pip or colcon).
+
+Name, version, dependencies and console scripts are in pyproject.toml. This file adds what only
+setup.py can say: the package data and the ament layout (``data_files``: the package marker in the
+ament index and ``share/msv_planner``), which colcon and ``get_package_share_directory`` need.
+"""
 
 from glob import glob
 
@@ -7,13 +12,12 @@ from setuptools import find_packages, setup
 PACKAGE = "msv_planner"
 
 setup(
-    name=PACKAGE,
-    version="0.1.0",
-    description="Motion planning with the minimum swept-volume metric, and its ROS 2 node.",
-    license="Apache-2.0",
-    python_requires=">=3.11",
+    license="Apache-2.0",  # not in pyproject: an SPDX string there needs setuptools >= 77
     packages=find_packages(exclude=["test", "test.*"]),
-    package_data={"msv_planner.systems": ["data/*.urdf"]},
+    package_data={
+        "msv_planner": ["config/*.yaml", "config/scenes/*.yaml"],
+        "msv_planner.systems": ["data/*.urdf", "data/*.srdf"],
+    },
     include_package_data=False,
     data_files=[
         ("share/ament_index/resource_index/packages", [f"resource/{PACKAGE}"]),
@@ -23,10 +27,4 @@ setup(
         (f"share/{PACKAGE}/urdf", sorted(glob("msv_planner/systems/data/*.urdf"))),
     ],
     zip_safe=False,
-    entry_points={
-        "console_scripts": [
-            "msv_planner_node = msv_planner.ros.node:main",
-            "msv_planner_demo = msv_planner.ros.demo:main",
-        ],
-    },
 )

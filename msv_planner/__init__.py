@@ -5,6 +5,8 @@ Lie group, F) -> ``metric`` (geodesics, d', Riemannian baseline) -> ``planning``
 collision) -> ``ros`` (the node). See docs/design.md.
 """
 
+import importlib.metadata
+
 from msv_planner.geometry import Polygon, Polyhedron
 from msv_planner.metric import (
     GeodesicResult,
@@ -23,6 +25,11 @@ from msv_planner.systems import (
     load_system,
     planar_arm,
 )
+
+try:
+    __version__ = importlib.metadata.version("msv_planner")  # pyproject.toml's, as installed
+except importlib.metadata.PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
 
 __all__ = [
     "GeodesicResult",

@@ -104,7 +104,7 @@ else
 fi
 
 # 4. msv_planner (editable, with its console scripts)
-pkg_hash="$(hash_of setup.py package.xml)-$ROOT"
+pkg_hash="$(hash_of pyproject.toml setup.py package.xml)-$ROOT"
 if stamp_ok package "$pkg_hash" && [ -x "$VENV/bin/msv_planner_node" ] \
   && "$PY" -c 'import msv_planner' 2>/dev/null; then
   log "msv_planner (editable) up to date"
