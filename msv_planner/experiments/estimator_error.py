@@ -8,7 +8,7 @@ For each system: the relative error ``|estimate / d' - 1|`` on random pairs (med
 percentile, by distance band; spatial arms also the signed error ``estimate / d' - 1`` by chart
 length of the pair), the median nearest-neighbour query time on a 5000-node tree, and how often
 the estimated nearest node of a small tree is the true nearest one (all geodesics solved).
-The first run builds the tables (about 1 and 2.5 minutes on 2 cores) and caches them.
+The first run builds the tables (minutes; docs/measurements.md) and caches them.
 """
 
 from __future__ import annotations

@@ -13,8 +13,8 @@ Writes ``triplets.csv`` (one row per triplet, appended as results come), ``rates
 ``--family translations`` draws a structured family instead (free planar bodies only): chains of
 two pure translations with no change of heading, ``b = a + D1 e``, ``c = b + D2 e'`` along body axes
 ``e, e'`` (x or y, either sign), ``D1, D2`` in [0.1, 0.8] m, where the straight slide is a local
-minimum and the true geodesic turns the body (the family that broke the triangle inequality by up
-to 34 % before the structured guesses).
+minimum and the true geodesic turns the body (a family that broke the triangle inequality before
+the structured guesses; README, Geodesics).
 
     python -m msv_planner.experiments.triangle --family translations --systems rod arrowhead bracket
 

@@ -18,7 +18,7 @@ What we verified (test/test_polyhedron.py, against independent quadrature):
 * Degraded regime: ω nearly parallel to a facet normal. With ``t = |ω_t|/|ω|`` the tangential
   fraction of ω for that facet, the denominator is ``t²|ω|²`` after the cancelling difference
   ``|ω|² - <ω,n>²`` and the numerator is a cancelling sum over a closed loop, so the relative
-  error grows like ``1e-16 / t²``; see :func:`appendix_facet_rates` for the measured values.
+  error grows like ``1e-16 / t²`` (measured values: docs/measurements.md).
   :class:`Polyhedron` therefore uses the stable fan/split formula instead.
 """
 
@@ -71,20 +71,12 @@ def appendix_facet_rates(
 
     Notes
     -----
-    Measured (2000 random twists per row, ``u ~ N(0, I)``, ``|ω|`` in [0.1, 3], ``ω`` at angle
-    ``t`` from a face normal; worst relative error of ``G_B`` against the stable formula) on a unit
-    cube centred at (0.4, -0.3, 0.2), axis-aligned / rotated::
-
-        t         1e-2     1e-3     1e-4     1e-5     1e-6     1e-7     1e-8     0
-        aligned   6.5e-13  6.8e-11  7.0e-9   7.5e-7   6.9e-5   6.9e-3   0.40     2e-15
-        rotated   3.0e-12  2.8e-10  3.3e-8   3.8e-6   2.6e-4   3.4e-2   0.43     0.67
-
-    i.e. about ``1e-16 / t²`` (dominated by the cancelling ``|ω|² - <ω,n>²``), and exact
-    parallelism is not detected once rounding makes that difference nonzero (rotated, t = 0).
-    A threshold ``parallel_tol = τ`` replaces this by an O(τ) model error (best worst case about
-    3e-6 at τ = 5e-6). ``cross_denominator=True`` computes the denominator as ``|ω × n|²``
-    (no cancellation), which leaves the numerator's cancellation, about ``1e-15 / t``
-    (1e-10 at t = 1e-5, 1e-7 at 1e-8), but still needs a threshold at t = 0.
+    Near-parallel ω the relative error grows like ``1e-16 / t²`` (``t`` the tangential fraction
+    of ω), from the cancelling ``|ω|² - <ω,n>²``, and exact parallelism is not detected once
+    rounding makes that difference nonzero. A threshold ``parallel_tol = τ`` replaces this by an
+    O(τ) model error; ``cross_denominator=True`` removes the denominator's cancellation, which
+    leaves the numerator's (about ``1e-15 / t``), but still needs a threshold at ``t = 0``. The
+    measured errors: docs/measurements.md.
     """
     arr = as_twists(twist, 6)
     u, w = arr[..., :3], arr[..., 3:]
