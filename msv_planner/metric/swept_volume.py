@@ -62,7 +62,7 @@ from msv_planner.metric.riemannian import (
     straight_line,
 )
 from msv_planner.metric.shooting import CONVERGED, ShootingProblem
-from msv_planner.systems import KinematicSystem, wrap_angle
+from msv_planner.systems import KinematicSystem, SE2Space
 
 SMOOTHING_SCHEDULE = ((1e-1, 1e-2), (1e-2, 1e-4), (1e-3, 0.0))  # (eps / s_ref, reg)
 MAX_SCREENED_LIFTS = 8  # more lifts than this are pre-ranked by their straight line's sweep
@@ -503,10 +503,7 @@ class SweptVolumeMetric:
         if self.system.kind == "se3":
             return np.zeros(6), shooting_se3.relative_chart(a, b)
         if self.system.kind == "se2":  # a^-1 b, heading in [-pi, pi)
-            c, s = np.cos(a[2]), np.sin(a[2])
-            dx, dy = b[0] - a[0], b[1] - a[1]
-            theta = float(wrap_angle(b[2] - a[2]))
-            return np.zeros(3), np.array([c * dx + s * dy, -s * dx + c * dy, theta])
+            return np.zeros(3), SE2Space.relative(a, b)
         return a, a + coordinate_difference(self.system, a, b)
 
     def _from_chart(self, a: np.ndarray, path: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -516,9 +513,7 @@ class SweptVolumeMetric:
             return out
         if self.system.kind != "se2":
             return np.array(path, dtype=float)
-        c, s = np.cos(a[2]), np.sin(a[2])  # a * g for each node, theta continuous (the lift)
-        x, y = path[:, 0], path[:, 1]
-        return np.column_stack([a[0] + c * x - s * y, a[1] + s * x + c * y, a[2] + path[:, 2]])
+        return SE2Space.compose(a, path)  # a * g for each node, theta continuous (the lift)
 
     def _ranked_lifts(self, start: np.ndarray, goal: np.ndarray, steps: int) -> list[np.ndarray]:
         """The lifts to screen: all of them, or the ``MAX_SCREENED_LIFTS`` whose straight line

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from msv_planner.systems import KinematicSystem
+from msv_planner.systems import KinematicSystem, SE2Space
 
 MAX_REFINEMENTS = 8  # passes of "split every step that still moves a vertex too far"
 
@@ -33,11 +33,7 @@ def world_vertices(system: KinematicSystem, configurations: np.ndarray) -> np.nd
     """
     q = np.atleast_2d(np.asarray(configurations, dtype=float))
     if system.kind == "se2":
-        local = system.bodies[0].shape.vertices
-        c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]
-        x = q[:, :1] + c * local[:, 0] - s * local[:, 1]
-        y = q[:, 1:2] + s * local[:, 0] + c * local[:, 1]
-        return np.stack([x, y], axis=-1)
+        return SE2Space.place(q, system.bodies[0].shape.vertices)
     data = system.model.createData()
     dim = 2 if system.planar else 3
     local = _homogeneous_vertices(system)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from msv_planner.systems import KinematicSystem, wrap_angle
+from msv_planner.systems import KinematicSystem, SE2Space, wrap_angle
 
 
 def relative_coordinates(system: KinematicSystem, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -25,10 +25,8 @@ def relative_coordinates(system: KinematicSystem, nodes: np.ndarray, q: np.ndarr
     nodes = np.atleast_2d(nodes)
     q = np.asarray(q, dtype=float)
     if system.kind == "se2":
-        dx, dy = q[0] - nodes[:, 0], q[1] - nodes[:, 1]
-        c, s = np.cos(nodes[:, 2]), np.sin(nodes[:, 2])
-        x, y = c * dx + s * dy, -s * dx + c * dy
-        return np.stack([np.hypot(x, y), np.arctan2(y, x), wrap_angle(q[2] - nodes[:, 2])], axis=1)
+        x, y, theta = SE2Space.relative(nodes, q).T
+        return np.stack([np.hypot(x, y), np.arctan2(y, x), theta], axis=1)
     rest = nodes[:, 1:]
     return np.column_stack(
         [
@@ -70,7 +68,5 @@ def to_world(system: KinematicSystem, a: np.ndarray, chart_path: np.ndarray) -> 
     chart path's change since its start.
     """
     if system.kind == "se2":
-        c, s = np.cos(a[2]), np.sin(a[2])
-        x, y, theta = chart_path.T
-        return np.stack([a[0] + c * x - s * y, a[1] + s * x + c * y, a[2] + theta], axis=1)
+        return SE2Space.compose(a, chart_path)
     return a[None, :] + chart_path - chart_path[:1]

@@ -8,15 +8,19 @@ from msv_planner.systems.builders import (
     planar_arm,
     planar_arm_urdf,
 )
-from msv_planner.systems.system import KinematicSystem, LinkBody, wrap_angle
+from msv_planner.systems.spaces import JointSpace, SE2Space, SE3Space, wrap_angle
+from msv_planner.systems.system import KinematicSystem, LinkBody
 from msv_planner.systems.urdf import UrdfError
 
 __all__ = [
     "BUILTIN_SYSTEMS",
+    "JointSpace",
     "KinematicSystem",
     "LinkBody",
     "RigidBody2D",
     "RigidBody3D",
+    "SE2Space",
+    "SE3Space",
     "UrdfError",
     "load_system",
     "planar_arm",

@@ -20,11 +20,9 @@ import numpy as np
 import pinocchio as pin
 
 from msv_planner.geometry import Polygon, Polyhedron
+from msv_planner.systems.spaces import ConfigurationSpace, space_of
 
 SystemKind = Literal["se2", "se3", "arm"]
-_UNBOUNDED_REVOLUTE = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRUBU")
-_REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
-_PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 LIMIT_TOLERANCE = 1e-9  # rad or m by which a configuration may exceed its coordinate limits
 QUATERNION_TOLERANCE = 1e-6  # largest | |quaternion| - 1 | of a valid SE(3) configuration
 
@@ -62,7 +60,7 @@ class KinematicSystem:
     bodies: tuple[LinkBody, ...]
     planar: bool
     geometry_model: pin.GeometryModel | None = None
-    _layout: _CoordinateLayout = field(init=False, repr=False)
+    space: ConfigurationSpace = field(init=False, repr=False)
     _workspace: threading.local = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -75,7 +73,7 @@ class KinematicSystem:
                     f"body {body.name!r}: expected a {shape_type.__name__} for a "
                     f"{'planar' if self.planar else '3D'} system"
                 )
-        object.__setattr__(self, "_layout", _CoordinateLayout.from_model(self.model, self.kind))
+        object.__setattr__(self, "space", space_of(self.model, self.kind))
         object.__setattr__(self, "_workspace", threading.local())
 
     def data(self) -> pin.Data:
@@ -89,7 +87,7 @@ class KinematicSystem:
     @property
     def nq(self) -> int:
         """Number of user coordinates."""
-        return self._layout.nq
+        return self.space.nq
 
     @property
     def nv(self) -> int:
@@ -99,12 +97,12 @@ class KinematicSystem:
     @property
     def lower(self) -> np.ndarray:
         """Lower bounds of the user coordinates (``-inf`` where there is none)."""
-        return self._layout.lower.copy()
+        return self.space.lower.copy()
 
     @property
     def upper(self) -> np.ndarray:
         """Upper bounds of the user coordinates (``+inf`` where there is none)."""
-        return self._layout.upper.copy()
+        return self.space.upper.copy()
 
     @property
     def circular(self) -> np.ndarray:
@@ -113,7 +111,7 @@ class KinematicSystem:
         SE(2) theta and continuous (unbounded revolute) joints; revolute joints with limits are not
         circular, whatever their range.
         """
-        return self._layout.circular.copy()
+        return self.space.circular.copy()
 
     @property
     def joint_names(self) -> list[str]:
@@ -134,14 +132,14 @@ class KinematicSystem:
             norm = np.linalg.norm(q[3:7])
             if abs(norm - 1.0) > QUATERNION_TOLERANCE:
                 raise ValueError(f"{what}: quaternion [qx, qy, qz, qw] has norm {norm:.6g}, not 1")
-        outside = (q < self._layout.lower - LIMIT_TOLERANCE) | (
-            q > self._layout.upper + LIMIT_TOLERANCE
+        outside = (q < self.space.lower - LIMIT_TOLERANCE) | (
+            q > self.space.upper + LIMIT_TOLERANCE
         )
         if np.any(outside):
             i = int(np.flatnonzero(outside)[0])
             raise ValueError(
                 f"{what}: coordinate {i} = {q[i]:.6g} outside its limits "
-                f"[{self._layout.lower[i]:.6g}, {self._layout.upper[i]:.6g}]"
+                f"[{self.space.lower[i]:.6g}, {self.space.upper[i]:.6g}]"
             )
         return q
 
@@ -150,7 +148,7 @@ class KinematicSystem:
         q = np.asarray(q, dtype=float)
         if q.ndim != 2 or q.shape[1] != self.nq:
             raise ValueError(f"configurations have shape {q.shape}, expected (N, {self.nq})")
-        lower, upper = self._layout.lower - LIMIT_TOLERANCE, self._layout.upper + LIMIT_TOLERANCE
+        lower, upper = self.space.lower - LIMIT_TOLERANCE, self.space.upper + LIMIT_TOLERANCE
         ok = np.all(np.isfinite(q) & (q >= lower) & (q <= upper), axis=1)
         if self.kind == "se3":
             ok &= np.abs(np.linalg.norm(q[:, 3:7], axis=1) - 1.0) <= QUATERNION_TOLERANCE
@@ -161,11 +159,11 @@ class KinematicSystem:
 
     def to_pinocchio(self, q: np.ndarray) -> np.ndarray:
         """User coordinates -> Pinocchio configuration vector."""
-        return self._layout.to_pinocchio(np.asarray(q, dtype=float))
+        return self.space.to_pinocchio(np.asarray(q, dtype=float))
 
     def from_pinocchio(self, q_pin: np.ndarray) -> np.ndarray:
         """Pinocchio configuration vector -> user coordinates (angles in (-pi, pi])."""
-        return self._layout.from_pinocchio(np.asarray(q_pin, dtype=float))
+        return self.space.from_pinocchio(np.asarray(q_pin, dtype=float))
 
     def neutral(self) -> np.ndarray:
         """The neutral configuration (identity placement, zero joint angles)."""
@@ -182,10 +180,10 @@ class KinematicSystem:
         Infinite bounds on angles are replaced by ``[-pi, pi]``; a free body's position needs finite
         bounds (the default is the unit box ``[-1, 1]``). SE(3) rotations are uniform (Haar).
         """
-        lo = self._layout.lower if lower is None else np.asarray(lower, dtype=float)
-        hi = self._layout.upper if upper is None else np.asarray(upper, dtype=float)
-        lo = np.where(np.isfinite(lo), lo, np.where(self._layout.circular, -np.pi, -1.0))
-        hi = np.where(np.isfinite(hi), hi, np.where(self._layout.circular, np.pi, 1.0))
+        lo = self.space.lower if lower is None else np.asarray(lower, dtype=float)
+        hi = self.space.upper if upper is None else np.asarray(upper, dtype=float)
+        lo = np.where(np.isfinite(lo), lo, np.where(self.space.circular, -np.pi, -1.0))
+        hi = np.where(np.isfinite(hi), hi, np.where(self.space.circular, np.pi, 1.0))
         q = rng.uniform(lo, hi)
         if self.kind == "se3":
             quat = rng.normal(size=4)
@@ -200,7 +198,7 @@ class KinematicSystem:
         """
         q = np.asarray(q, dtype=float)
         q_next = self.from_pinocchio(pin.integrate(self.model, self.to_pinocchio(q), v))
-        return self._layout.unwrap_like(q_next, q)
+        return self.space.unwrap_like(q_next, q)
 
     def difference(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """``Log_{q0}(q1)``: the tangent vector at ``q0`` reaching ``q1`` (shortest lift; a turn of
@@ -212,7 +210,7 @@ class KinematicSystem:
     @property
     def _closed_form(self) -> bool:
         """True when :meth:`difference_many` / :meth:`integrate_many` have closed forms."""
-        return self.kind == "se2" or (self.kind == "arm" and self.nv == self.nq)
+        return self.space.closed_form
 
     def interpolate(self, q0: np.ndarray, q1: np.ndarray, t: float) -> np.ndarray:
         """``Exp_{q0}(t Log_{q0}(q1))``, continuous in ``t`` from ``q0``."""
@@ -229,17 +227,7 @@ class KinematicSystem:
         q0, q1 = _same_rows(q0, q1)
         if not self._closed_form:
             return np.array([self.difference(a, b) for a, b in zip(q0, q1)])
-        if self.kind == "arm":
-            delta = q1 - q0
-            delta[:, self.circular] = wrap_angle(delta[:, self.circular])
-            return delta
-        theta = wrap_angle(q1[:, 2] - q0[:, 2])
-        c, s = np.cos(q0[:, 2]), np.sin(q0[:, 2])
-        dx, dy = q1[:, 0] - q0[:, 0], q1[:, 1] - q0[:, 1]
-        x, y = c * dx + s * dy, -s * dx + c * dy  # translation in q0's frame
-        a, b = _se2_v_entries(theta)  # V(theta) = [[a, -b], [b, a]]
-        scale = 1.0 / (a * a + b * b)
-        return np.stack([scale * (a * x + b * y), scale * (a * y - b * x), theta], axis=1)
+        return self.space.difference_many(q0, q1)
 
     def integrate_many(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         """:meth:`integrate` row by row: ``q (N, nq), v (N, nv) -> (N, nq)`` (closed forms as in
@@ -247,16 +235,8 @@ class KinematicSystem:
         q, v = _same_rows(q, v)
         if not self._closed_form:
             return np.array([self.integrate(a, w) for a, w in zip(q, v)])
-        if self.kind == "arm":
-            out = q + v
-        else:
-            a, b = _se2_v_entries(v[:, 2])
-            x, y = a * v[:, 0] - b * v[:, 1], b * v[:, 0] + a * v[:, 1]
-            c, s = np.cos(q[:, 2]), np.sin(q[:, 2])
-            out = np.stack([q[:, 0] + c * x - s * y, q[:, 1] + s * x + c * y, q[:, 2] + v[:, 2]], 1)
-        circular = self.circular
-        out[:, circular] = q[:, circular] + wrap_angle(out[:, circular] - q[:, circular])
-        return out
+        out = self.space.integrate_many(q, v)
+        return self.space.unwrap_like(out, q)
 
     # ------------------------------------------------------------------ the metric F
     def link_twists(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -305,101 +285,8 @@ class KinematicSystem:
         return self.kind in ("se2", "se3")
 
 
-@dataclass(frozen=True)
-class _CoordinateLayout:
-    """How user coordinates map to Pinocchio's ``q`` (angles vs cos/sin, SE(2) theta)."""
-
-    nq: int
-    lower: np.ndarray
-    upper: np.ndarray
-    circular: np.ndarray
-    kind: SystemKind
-    # For arms: per joint (idx_q in pinocchio, nq of joint).
-    joints: tuple[tuple[int, int], ...]
-
-    @classmethod
-    def from_model(cls, model: pin.Model, kind: SystemKind) -> _CoordinateLayout:
-        if kind == "se2":
-            inf = np.full(3, np.inf)
-            return cls(3, -inf, inf, np.array([False, False, True]), kind, ())
-        if kind == "se3":
-            inf = np.full(7, np.inf)
-            return cls(7, -inf, inf, np.zeros(7, dtype=bool), kind, ())
-        lower, upper, circular, joints = [], [], [], []
-        for j in range(1, model.njoints):
-            joint = model.joints[j]
-            name = joint.shortname()
-            if name in _UNBOUNDED_REVOLUTE:
-                lower.append(-np.inf)
-                upper.append(np.inf)
-                circular.append(True)
-            elif name in _REVOLUTE + _PRISMATIC:
-                lower.append(model.lowerPositionLimit[joint.idx_q])
-                upper.append(model.upperPositionLimit[joint.idx_q])
-                # A revolute joint with limits is an interval, as in Pinocchio, even when its
-                # range exceeds 2 pi (UR5: +-2 pi): q and q + 2 pi are different joint states
-                # (cable wind-up), so it has no lifts and is never wrapped.
-                circular.append(False)
-            else:
-                raise ValueError(
-                    f"joint {model.names[j]!r} of type {name} is not supported in an arm "
-                    "(revolute, continuous and prismatic joints are)"
-                )
-            joints.append((joint.idx_q, joint.nq))
-        return cls(
-            len(joints),
-            np.array(lower),
-            np.array(upper),
-            np.array(circular, dtype=bool),
-            kind,
-            tuple(joints),
-        )
-
-    def to_pinocchio(self, q: np.ndarray) -> np.ndarray:
-        if self.kind == "se2":
-            return np.array([q[0], q[1], np.cos(q[2]), np.sin(q[2])])
-        if self.kind == "se3":
-            return q.copy()
-        out = []
-        for qi, (_, nq) in zip(q, self.joints):
-            out.extend([np.cos(qi), np.sin(qi)] if nq == 2 else [qi])
-        return np.array(out)
-
-    def from_pinocchio(self, q_pin: np.ndarray) -> np.ndarray:
-        if self.kind == "se2":
-            return np.array([q_pin[0], q_pin[1], np.arctan2(q_pin[3], q_pin[2])])
-        if self.kind == "se3":
-            return q_pin.copy()
-        return np.array(
-            [np.arctan2(q_pin[i + 1], q_pin[i]) if nq == 2 else q_pin[i] for i, nq in self.joints]
-        )
-
-    def unwrap_like(self, q: np.ndarray, reference: np.ndarray) -> np.ndarray:
-        """Shift circular coordinates of ``q`` by multiples of 2 pi to lie within pi of ``reference``."""
-        out = q.copy()
-        c = self.circular  # unbounded angles only: a bounded revolute joint is never shifted
-        out[c] = reference[c] + wrap_angle(q[c] - reference[c])
-        return out
-
-
 def _same_rows(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``a`` and ``b`` as 2D float arrays with as many rows (a single row is repeated)."""
     a, b = np.atleast_2d(np.asarray(a, dtype=float)), np.atleast_2d(np.asarray(b, dtype=float))
     rows = max(len(a), len(b))
     return np.broadcast_to(a, (rows, a.shape[1])), np.broadcast_to(b, (rows, b.shape[1]))
-
-
-def _se2_v_entries(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``sin(theta) / theta`` and ``(1 - cos(theta)) / theta`` (series near 0): the entries of the
-    SE(2) left Jacobian ``V(theta) = [[a, -b], [b, a]]`` that maps a body twist to a translation."""
-    theta = np.asarray(theta, dtype=float)
-    small = np.abs(theta) < 1e-8
-    safe = np.where(small, 1.0, theta)
-    a = np.where(small, 1.0, np.sin(theta) / safe)
-    b = np.where(small, 0.5 * theta, 2.0 * np.sin(0.5 * theta) ** 2 / safe)  # no cancellation
-    return a, b
-
-
-def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
-    """Wrap angles (rad) into ``[-pi, pi)``."""
-    return (np.asarray(angle) + np.pi) % (2 * np.pi) - np.pi

@@ -1,0 +1,68 @@
+"""Configuration spaces: the SE(2) frame change written once, closed forms against Pinocchio."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from msv_planner.systems import JointSpace, SE2Space, SE3Space, load_system
+
+
+def _poses(rng, count):
+    return np.column_stack([rng.uniform(-2, 2, (count, 2)), rng.uniform(-np.pi, np.pi, count)])
+
+
+def test_se2_relative_and_compose_are_inverse_frame_changes():
+    rng = np.random.default_rng(0)
+    a, b = _poses(rng, 50), _poses(rng, 50)
+    g = SE2Space.relative(a, b)
+    assert np.all((g[:, 2] >= -np.pi) & (g[:, 2] < np.pi))
+    back = SE2Space.compose(a, g)
+    assert np.allclose(back[:, :2], b[:, :2], atol=1e-12)
+    assert np.allclose(np.cos(back[:, 2] - b[:, 2]), 1.0)
+    # against Pinocchio's SE(2) group: a^-1 b
+    for pa, pb, pg in zip(a[:5], b[:5], g[:5]):
+        ma = pin.SE3(pin.rpy.rpyToMatrix(0, 0, pa[2]), np.r_[pa[:2], 0.0])
+        mb = pin.SE3(pin.rpy.rpyToMatrix(0, 0, pb[2]), np.r_[pb[:2], 0.0])
+        rel = ma.actInv(mb)
+        assert np.allclose(rel.translation[:2], pg[:2], atol=1e-12)
+
+
+def test_se2_closed_forms_match_pinocchio():
+    rod = load_system("rod")
+    rng = np.random.default_rng(1)
+    a, b = _poses(rng, 20), _poses(rng, 20)
+    twists = rod.space.difference_many(a, b)
+    for pa, pb, w in zip(a, b, twists):
+        expected = pin.difference(rod.model, rod.to_pinocchio(pa), rod.to_pinocchio(pb))
+        assert np.allclose(w, expected, atol=1e-7)  # Pinocchio's SE(2) log: about 1e-8
+    reached = rod.integrate_many(a, twists)
+    assert np.allclose(reached[:, :2], b[:, :2], atol=1e-12)
+    assert np.allclose(np.cos(reached[:, 2] - b[:, 2]), 1.0)
+
+
+def test_placing_a_body_is_the_frame_change_of_its_vertices():
+    rod = load_system("rod")
+    vertices = rod.bodies[0].shape.vertices
+    pose = np.array([0.3, -0.2, 0.7])
+    placed = SE2Space.place(pose, vertices)[0]
+    expected = np.array([SE2Space.compose(pose, np.r_[v, 0.0])[:2] for v in vertices])
+    assert np.allclose(placed, expected, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("name", "cls", "circular"),
+    [
+        ("rod", SE2Space, [False, False, True]),
+        ("rod3d", SE3Space, [False] * 7),
+        ("double_pendulum", JointSpace, [True, True]),
+        ("ur5", JointSpace, [False] * 6),
+    ],
+)
+def test_every_system_holds_its_space(name, cls, circular):
+    system = load_system(name)
+    assert isinstance(system.space, cls) and system.space.kind == system.kind
+    assert list(system.circular) == circular
+    q = system.random_configuration(np.random.default_rng(2))
+    assert np.allclose(system.from_pinocchio(system.to_pinocchio(q)), q)
