@@ -20,10 +20,10 @@ from msv_planner.metric import (
 )
 from msv_planner.systems import (
     KinematicSystem,
-    RigidBody2D,
-    RigidBody3D,
     load_system,
     planar_arm,
+    rigid_body_2d,
+    rigid_body_3d,
 )
 
 try:
@@ -37,8 +37,8 @@ __all__ = [
     "Polygon",
     "Polyhedron",
     "RiemannianMetric",
-    "RigidBody2D",
-    "RigidBody3D",
+    "rigid_body_2d",
+    "rigid_body_3d",
     "SweptVolumeMetric",
     "distance",
     "distances",

@@ -2,11 +2,11 @@
 
 from msv_planner.systems.builders import (
     BUILTIN_SYSTEMS,
-    RigidBody2D,
-    RigidBody3D,
     load_system,
     planar_arm,
     planar_arm_urdf,
+    rigid_body_2d,
+    rigid_body_3d,
 )
 from msv_planner.systems.spaces import JointSpace, SE2Space, SE3Space, wrap_angle
 from msv_planner.systems.system import KinematicSystem, LinkBody
@@ -17,8 +17,8 @@ __all__ = [
     "JointSpace",
     "KinematicSystem",
     "LinkBody",
-    "RigidBody2D",
-    "RigidBody3D",
+    "rigid_body_2d",
+    "rigid_body_3d",
     "SE2Space",
     "SE3Space",
     "UrdfError",

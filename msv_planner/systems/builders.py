@@ -16,7 +16,7 @@ from msv_planner.systems.urdf import arm_from_urdf
 PLANAR_ARM_THICKNESS = 0.1  # m, thickness h of the shipped planar-arm URDF boxes (along z)
 
 
-def RigidBody2D(polygon: Polygon, name: str = "body") -> KinematicSystem:  # noqa: N802
+def rigid_body_2d(polygon: Polygon, name: str = "body") -> KinematicSystem:
     """A free body in SE(2): configuration ``[x, y, theta]``, tangent ``[vx, vy, omega]`` (body)."""
     model = pin.Model()
     model.name = name
@@ -24,7 +24,7 @@ def RigidBody2D(polygon: Polygon, name: str = "body") -> KinematicSystem:  # noq
     return KinematicSystem(name, "se2", model, (LinkBody(joint, polygon, name),), planar=True)
 
 
-def RigidBody3D(polyhedron: Polyhedron, name: str = "body") -> KinematicSystem:  # noqa: N802
+def rigid_body_3d(polyhedron: Polyhedron, name: str = "body") -> KinematicSystem:
     """A free body in SE(3): configuration ``[x, y, z, qx, qy, qz, qw]``, tangent ``[v, omega]``."""
     model = pin.Model()
     model.name = name
@@ -75,11 +75,11 @@ def _urdf_path(name: str) -> Path:
 
 
 _FREE_BODIES = {
-    "rod": lambda: RigidBody2D(bodies.rod(), "rod"),
-    "arrowhead": lambda: RigidBody2D(bodies.arrowhead(), "arrowhead"),
-    "bracket": lambda: RigidBody2D(bodies.bracket(), "bracket"),
-    "polygon64": lambda: RigidBody2D(bodies.regular_polygon(64), "polygon64"),
-    "rod3d": lambda: RigidBody3D(bodies.rod3d(), "rod3d"),
+    "rod": lambda: rigid_body_2d(bodies.rod(), "rod"),
+    "arrowhead": lambda: rigid_body_2d(bodies.arrowhead(), "arrowhead"),
+    "bracket": lambda: rigid_body_2d(bodies.bracket(), "bracket"),
+    "polygon64": lambda: rigid_body_2d(bodies.regular_polygon(64), "polygon64"),
+    "rod3d": lambda: rigid_body_3d(bodies.rod3d(), "rod3d"),
 }
 _PLANAR_ARMS = ("double_pendulum", "triple_pendulum")
 _SPATIAL_ARMS = ("ur5",)
