@@ -47,6 +47,7 @@ from __future__ import annotations
 import itertools
 import logging
 import time
+from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
 import numpy as np
@@ -221,16 +222,16 @@ class SweptVolumeMetric:
             candidates = [self._warm_start(a, start_chart, goal_chart, guess, screen.steps)]
             schedule, refine = SMOOTHING_SCHEDULE[-WARM_START_STAGES:], 1
         for candidate in candidates[:refine]:
-            _, path, status, iters, _, goal, scale = candidate
-            path = _resample(path, steps)
+            path = _resample(candidate.path, steps)
             for eps, reg in schedule:
-                path, status, more = problem.solve(start_chart, goal, path, eps * scale, reg)
-                iters += more
-            candidate[:4] = [self._action(path), path, status, iters]
-        refined = [c for c in candidates[:refine] if c[2] in CONVERGED]
-        best = min(refined or candidates[:refine], key=lambda c: c[0])
-        length, path, status, _, name, _, _ = best
-        path = self._from_chart(a, path, b)
+                path, candidate.status, more = problem.solve(
+                    start_chart, candidate.goal, path, eps * candidate.scale, reg
+                )
+                candidate.iterations += more
+            candidate.path, candidate.action = path, self._action(path)
+        refined = [c for c in candidates[:refine] if c.status in CONVERGED]
+        best = min(refined or candidates[:refine], key=lambda c: c.action)
+        path = self._from_chart(a, best.path, b)
         circular = system.circular
         lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
         path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
@@ -239,12 +240,12 @@ class SweptVolumeMetric:
             path=path,
             length=length,
             success=bool(refined),
-            status=status,
+            status=best.status,
             lift=lift,
-            iterations=int(sum(c[3] for c in candidates)),
+            iterations=int(sum(c.iterations for c in candidates)),
             solve_time=time.perf_counter() - started,
-            initial_guess=name,
-            candidates=[(c[4], float(c[0])) for c in candidates],
+            initial_guess=best.name,
+            candidates=[(c.name, float(c.action)) for c in candidates],
             bounds=self._bounds(a, b, steps),
         )
 
@@ -353,7 +354,7 @@ class SweptVolumeMetric:
         started = time.perf_counter()
         start, goal = self._chart_endpoints(a, b)
         candidate = self._warm_start(a, start, goal, guess, min(SCREENING_STEPS, steps))
-        path, scale = _resample(candidate[1], steps), candidate[6]
+        path, scale = _resample(candidate.path, steps), candidate.scale
         fine, converged, iters, _ = self._newton.solve(path[None], np.array([scale]), NEWTON_WARM)
         return self._newton_result(
             a,
@@ -453,9 +454,11 @@ class SweptVolumeMetric:
         return [lifts[k] for k in keep], speeds[keep]
 
     # ------------------------------------------------------------------ charts and guesses
-    def _screened(self, start: np.ndarray, goal: np.ndarray, screen: ShootingProblem) -> list:
+    def _screened(
+        self, start: np.ndarray, goal: np.ndarray, screen: ShootingProblem
+    ) -> list[_Candidate]:
         """Every (lift, initial guess) pair after the first continuation stage on the coarse
-        problem, best action first: ``[action, path, status, iterations, name, goal, scale]``."""
+        problem (IPOPT), best action first."""
         rng = np.random.default_rng(self.seed)
         candidates = []
         for lifted in self._ranked_lifts(start, goal, screen.steps):
@@ -464,13 +467,15 @@ class SweptVolumeMetric:
             for name, guess in self._guesses(line, rng):
                 eps, reg = SMOOTHING_SCHEDULE[0]
                 path, status, iters = screen.solve(start, lifted, guess, eps * scale, reg)
-                candidates.append([self._action(path), path, status, iters, name, lifted, scale])
-        candidates.sort(key=lambda c: c[0])
+                candidates.append(
+                    _Candidate(self._action(path), path, status, iters, name, lifted, scale)
+                )
+        candidates.sort(key=lambda c: c.action)
         return candidates
 
     def _warm_start(
         self, a: np.ndarray, start: np.ndarray, goal: np.ndarray, guess, screen_steps: int
-    ) -> list:
+    ) -> _Candidate:
         """The candidate of a user-supplied path from ``a`` (chart form, its own lift)."""
         if self.system.kind == "se3":
             raise NotImplementedError("warm-started geodesics handle SE(2) and arms, not SE(3)")
@@ -483,12 +488,9 @@ class SweptVolumeMetric:
         if not np.allclose(offset - 2 * np.pi * turns, 0.0, atol=1e-9):
             raise ValueError(f"guess must start at the start {a} (up to 2 pi), not at {guess[0]}")
         guess -= 2 * np.pi * turns  # the same path, starting at a itself
-        if self.system.kind == "se2":
-            c, s = np.cos(a[2]), np.sin(a[2])
-            d = guess[:, :2] - a[:2]
-            chart = np.column_stack(
-                [c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], guess[:, 2] - a[2]]
-            )
+        if self.system.kind == "se2":  # a^-1 g for each node, theta continuous (its lift)
+            chart = SE2Space.relative(a, guess)
+            chart[:, 2] = guess[:, 2] - a[2]
         else:
             chart = guess
         lifted = goal.copy()
@@ -496,7 +498,7 @@ class SweptVolumeMetric:
         chart[0], chart[-1] = start, lifted
         scale = self._reference_speed(self._chart_line(start, lifted, screen_steps))
         # action: filled in once the candidate is solved (a single candidate is never ranked)
-        return [np.inf, chart, "warm start", 0, "warm start", lifted, scale]
+        return _Candidate(np.inf, chart, "warm start", 0, "warm start", lifted, scale)
 
     def _chart_endpoints(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Endpoints in the shooting chart; rigid bodies are moved to ``e -> a^-1 b``."""
@@ -569,6 +571,21 @@ class SweptVolumeMetric:
         if self.system.kind == "se3":
             chart_path = shooting_se3.configurations_from_chart(chart_path)
         return path_swept_volume(self.system, chart_path)
+
+
+@dataclass
+class _Candidate:
+    """A (lift, initial guess) candidate of the IPOPT backend: its path in the chart, the exact
+    action of that path, the solver's status and iterations so far, the guess's name, the lifted
+    goal it solves for and its smoothing reference speed ``s_ref``."""
+
+    action: float
+    path: np.ndarray
+    status: str
+    iterations: int
+    name: str
+    goal: np.ndarray
+    scale: float
 
 
 def _resample(path: np.ndarray, steps: int) -> np.ndarray:
