@@ -163,13 +163,12 @@ def test_planner_ids(client, planner_id):
 
 
 def test_rrt_connect_is_the_planning_layers_rrt_connect(client):
-    from msv_planner.metric.api import METRICS
-    from msv_planner.planning import PLANNING_METRIC_OPTIONS, make_estimator
+    from msv_planner.planning import make_estimator, planning_metric
 
     status, result = plan(client, scene="ur5_boxes", metric="msv", seed=3, planner_id="rrt_connect")
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
     scene = load_scene("ur5_boxes")
-    metric = METRICS["msv"](scene.system, **PLANNING_METRIC_OPTIONS["msv"])
+    metric = planning_metric(scene.system, "msv")
     space = scene.space(metric, estimator=make_estimator(scene.system, metric))
     expected = scene.planner(metric, connect=True, space=space, shortcut_attempts=100).solve(
         scene.start, scene.goal, seed=3, time_limit=60.0, max_nodes=20000
