@@ -25,6 +25,7 @@ import numpy as np
 from tqdm import tqdm
 
 from msv_planner.experiments.fanout import write_rows
+from msv_planner.metric import metric_names
 from msv_planner.planning import (
     CollisionChecker,
     PlanReport,
@@ -36,7 +37,7 @@ from msv_planner.planning import (
 from msv_planner.planning.motion import world_vertices
 from msv_planner.planning.space import EDGE_DEVIATION, MotionSpace
 
-METRICS = ("msv", "riemannian")
+METRICS = metric_names()
 #: Shortcut attempts on each found path: nodes, RRT time (``time_s``) and the raw path's
 #: ``swept_volume`` are those of the tree as found; ``shortcut_swept_volume`` is after them.
 DEFAULT_SHORTCUTS = 100

@@ -8,12 +8,7 @@ import numpy as np
 
 from msv_planner.metric.action import GeodesicResult
 from msv_planner.metric.base import Metric, check_metric, metric_names, metric_types
-from msv_planner.metric.riemannian import RiemannianMetric
-from msv_planner.metric.swept_volume import SweptVolumeMetric
 from msv_planner.systems import BUILTIN_SYSTEMS, KinematicSystem, load_system
-
-# TODO(issue 16): the ROS layer's planning_job still reads this; it goes once it uses metric_types()
-METRICS = {"msv": SweptVolumeMetric, "riemannian": RiemannianMetric}
 
 
 def make_metric(system: KinematicSystem | str, metric: str | Metric = "msv", **options) -> Metric:

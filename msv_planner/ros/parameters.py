@@ -18,7 +18,9 @@ from typing import Any
 
 import numpy as np
 
-METRICS = ("msv", "riemannian")
+from msv_planner.metric.base import metric_names
+
+METRICS = metric_names()  # the metric registry's names
 #: planner_id values of Plan goals (the next planners join later)
 PLANNERS = ("rrt", "rrt_connect")
 #: the SRDF shipped with the built-in UR5 (disable_collisions of its box links)

@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from msv_planner.metric.api import METRICS
+from msv_planner.metric.base import metric_types
 from msv_planner.planning import (
     PLANNING_METRIC_OPTIONS,
     CollisionChecker,
@@ -251,7 +251,8 @@ def run(
     for when it ends without planning."""
     started = time.perf_counter() if started is None else started
     deadline = started + job.time_limit
-    metric = METRICS[job.metric](job.scene.system, **PLANNING_METRIC_OPTIONS[job.metric])
+    # a metric object of the goal's own (solver workspaces are not shared between goals)
+    metric = metric_types()[job.metric](job.scene.system, **PLANNING_METRIC_OPTIONS[job.metric])
     try:
         estimate = estimator(
             backend,

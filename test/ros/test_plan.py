@@ -16,7 +16,7 @@ from shape_msgs.msg import SolidPrimitive
 from trajectory_msgs.msg import JointTrajectory
 from visualization_msgs.msg import MarkerArray
 
-from msv_planner.metric.api import METRICS
+from msv_planner.metric.base import metric_types
 from msv_planner.planning import PLANNING_METRIC_OPTIONS, TableGrid, load_scene, make_estimator
 from msv_planner.planning.trajectory import corner_waypoints
 from msv_planner.ros.conversions import (
@@ -37,7 +37,7 @@ LIMITS = {"timeout": 120.0, "max_nodes": 20000}
 def core_plan(scene_name: str, metric_name: str, seed: int, **overrides):
     """The planning layer called directly, as the node does."""
     scene = load_scene(scene_name, **overrides)
-    metric = METRICS[metric_name](scene.system, **PLANNING_METRIC_OPTIONS[metric_name])
+    metric = metric_types()[metric_name](scene.system, **PLANNING_METRIC_OPTIONS[metric_name])
     estimator = make_estimator(scene.system, metric, grid=TableGrid.coarse(), progress=False)
     defaults = NodeParameters.defaults()  # as the node, by default
     space = scene.space(metric, estimator=estimator, edge_deviation=defaults.planner_edge_deviation)

@@ -17,7 +17,7 @@ from geometry_msgs.msg import Pose
 from shape_msgs.msg import SolidPrimitive
 
 import msv_planner.systems
-from msv_planner.metric.api import METRICS
+from msv_planner.metric.base import metric_types
 from msv_planner.planning import (
     PLANNING_METRIC_OPTIONS,
     Box3D,
@@ -101,7 +101,7 @@ def test_ur5_plan_on_ur5_boxes_is_collision_free(client, scene, metric, seed):
     assert checked > 5 * len(path)
     print(f"ur5_boxes {metric}: {result.message}, {result.swept_volume:.4f} m^3, {checked} checks")
     # the node plans exactly as the planning layer does
-    core_metric = METRICS[metric](scene.system, **PLANNING_METRIC_OPTIONS[metric])
+    core_metric = metric_types()[metric](scene.system, **PLANNING_METRIC_OPTIONS[metric])
     space = scene.space(core_metric, estimator=make_estimator(scene.system, core_metric))
     shortcuts = NodeParameters.defaults().planner_shortcut_attempts
     expected = scene.planner(core_metric, space=space, shortcut_attempts=shortcuts).solve(
