@@ -178,12 +178,7 @@ class LineSweepEstimator:
     ) -> None:
         if system.kind != "arm":
             raise ValueError(f"LineSweepEstimator needs an arm, {system.name!r} is a {system.kind}")
-        if int(steps) < 1:
-            raise ValueError(f"steps must be >= 1, got {steps}")
-        self.system = system
-        self.steps = int(steps)
-        errors = _segment_errors(self, validation_pairs)
-        self.relative_error = float(np.quantile(errors, 0.9)) if errors else float("inf")
+        errors = _validated_segments(self, system, steps, validation_pairs)
         self.info = {"median_relative_error": float(np.median(errors)) if errors else np.nan}
 
     def __call__(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -266,12 +261,7 @@ class SE3LineSweepEstimator:
     def __init__(self, system: KinematicSystem, steps: int = 4, validation_pairs: int = 32) -> None:
         if system.kind != "se3" or len(system.bodies) != 1:
             raise ValueError(f"SE3LineSweepEstimator needs an SE(3) body, {system.name!r} is not")
-        if int(steps) < 1:
-            raise ValueError(f"steps must be >= 1, got {steps}")
-        self.system = system
-        self.steps = int(steps)
-        errors = _segment_errors(self, validation_pairs)
-        self.relative_error = float(np.quantile(errors, 0.9)) if errors else float("inf")
+        _validated_segments(self, system, steps, validation_pairs)
 
     def __call__(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Estimated ``d'(node, q)`` (m^3) for each row of ``nodes`` ``(N, 7)``, shape (N,)."""
@@ -298,6 +288,18 @@ class SE3LineSweepEstimator:
             twists = np.concatenate([linear, body_rotation], axis=1)
             total += shape.swept_volume_rate(twists) / steps
         return total
+
+
+def _validated_segments(estimator, system: KinematicSystem, steps, pairs: int) -> list[float]:
+    """Set up a segment-sweep estimator (``system``, ``steps``) and its ``relative_error``: the 90th
+    percentile of :func:`_segment_errors` on ``pairs`` random pairs (inf without any); returns them."""
+    if int(steps) < 1:
+        raise ValueError(f"steps must be >= 1, got {steps}")
+    estimator.system = system
+    estimator.steps = int(steps)
+    errors = _segment_errors(estimator, pairs)
+    estimator.relative_error = float(np.quantile(errors, 0.9)) if errors else float("inf")
+    return errors
 
 
 def _segment_errors(estimator, pairs: int) -> list[float]:
