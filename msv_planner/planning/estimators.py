@@ -145,27 +145,18 @@ class LineSweepEstimator:
     difference (:func:`~msv_planner.metric.riemannian.coordinate_differences`: the direct way on
     bounded joints, the short way on continuous ones) and ``K`` = :data:`LINE_ESTIMATE_STEPS`: the midpoint rule
     of the swept volume of the segment, evaluated for all nodes at once with the vectorised
-    kinematics of :mod:`msv_planner.systems.batched` (about 5 us per F on the UR5, so a query on
-    1000 nodes costs about 10 ms, against about 2 s for one solved UR5 geodesic).
+    kinematics of :mod:`msv_planner.systems.batched`.
 
     Why it is principled: the segment is a path from ``a`` to ``b``, so its swept volume (which
     this estimate approximates, up to the quadrature error below) is an upper bound of d'; and for
-    short segments it is nearly tight, because in a fixed normed space straight
-    lines are shortest (the triangle inequality of the norm ``F(q, .)``) and F varies slowly with
-    ``q``. Measured on the UR5 (``python -m msv_planner.experiments.estimator_error --systems ur5
-    --pairs 40 --tree 2000 --queries 50 --check-nodes 20 --check-queries 3``: 10 random pairs per
-    chart length, d' solved with the planning options, M = 12), ``segment / d' - 1`` was never
-    negative and had median (max) +0.5 % (1.4 %) at 0.1 rad, +3.4 % (11 %) at 0.3 rad, +5.1 %
-    (13 %) at 1 rad and +16 % (55 %) at 3 rad; a full RRT step of the ``ur5_boxes`` scene
-    (0.022 m^3) toward a uniform sample is 0.8 rad long (median; quartiles 0.57 and 1.2 rad). The estimated nearest node was the true one in 3 of 3 queries
-    on 20 nodes; a query on 2000 nodes took 18 ms (median, machine under load).
+    short segments it is nearly tight, because in a fixed normed space straight lines are
+    shortest (the triangle inequality of the norm ``F(q, .)``) and F varies slowly with ``q``
+    (its excess over d' on the UR5, by segment length: docs/measurements.md).
 
     The space that uses this estimator steers along the same segments (``steering = "line"``), so
     the estimate is the length of the edge it ranks, up to quadrature: ``relative_error`` is the
     90th percentile of ``|estimate / fine - 1|`` against the same segment with 64 steps, measured
-    on ``validation_pairs`` uniform random pairs at construction (11 % on the UR5, whose random
-    pairs over its +-2 pi limits are up to 25 rad apart; at 1 rad the 90th percentile is 0.2 %,
-    at 3 rad 1.5 %: the error matters little for ranking near neighbours).
+    on ``validation_pairs`` uniform random pairs at construction.
     """
 
     steering = "line"

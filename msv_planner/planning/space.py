@@ -5,15 +5,12 @@ RRT needs (OMPL's ``StateSpace`` role); the planner never sees the metric. Edges
 geodesics (straight lines for the Riemannian metric), and lengths along them are measured in the
 metric's own units: m^2 of swept area (m^3 in 3D) for MSV, chart units (m and rad) for Riemannian.
 
-Steering ``"line"`` (the default where the estimator says so: MSV on spatial arms, see
-:class:`~msv_planner.planning.estimators.LineSweepEstimator`) replaces the solved geodesic by the
-straight chart segment, still measured in the metric's units: under MSV an RRT step is then a
-straight joint-space step of ``step_size`` m^3 of swept volume, not a geodesic. The reason is cost:
-one UR5 geodesic takes about 2 s with the planning options (0.27 s with a single lift and M = 6,
-measured under load), against about a millisecond for a segment, whose swept volume exceeded the
-solved d' by a median 3.4 % (max 11 %) at 0.3 rad and 5.1 % (max 13 %) at 1 rad in the
-measurements quoted by ``LineSweepEstimator``; a path is thus a chain of straight joint-space steps
-whose swept volume is an upper bound of the sum of their d'.
+Steering ``"line"`` (the default where the estimator says so: MSV on spatial arms and SE(3)
+bodies, see :class:`~msv_planner.planning.estimators.LineSweepEstimator`) replaces the solved
+geodesic by the straight chart segment, still measured in the metric's units: under MSV an RRT
+step is then a straight joint-space step of ``step_size`` m^3 of swept volume, not a geodesic,
+because a segment costs about a thousandth of a solved UR5 geodesic (docs/measurements.md). A path
+is thus a chain of straight steps whose swept volume is an upper bound of the sum of their d'.
 """
 
 from __future__ import annotations
