@@ -16,7 +16,6 @@ from msv_planner.planning.collision import (
 from msv_planner.planning.estimators import (
     ChartDistance,
     LineSweepEstimator,
-    PreselectEstimator,
     TableEstimator,
     TableGrid,
     make_estimator,
@@ -47,7 +46,6 @@ __all__ = [
     "PlanStatus",
     "PlannerSettings",
     "PolygonChecker",
-    "PreselectEstimator",
     "Scene",
     "TableEstimator",
     "TableGrid",

@@ -86,12 +86,6 @@ class ChartDistance:
         return np.linalg.norm(coordinate_differences(self.system, nodes, q), axis=1)
 
 
-class PreselectEstimator(ChartDistance):
-    """Chart distance used only to preselect candidates for true solves (error unknown)."""
-
-    relative_error = float("inf")
-
-
 class TableEstimator:
     """d' read from a :class:`GridTable` over the system's relative coordinates."""
 
@@ -330,9 +324,10 @@ def make_estimator(
     Riemannian metrics get :class:`ChartDistance` (:class:`SE3ChartDistance` on SE(3)); MSV on
     SE(2) bodies and planar two-joint arms a :class:`TableEstimator` (loaded from the cache or
     built, which takes about a minute per system on 2 cores with the default grid); MSV on other
-    arms (spatial, or planar with three or more joints) a :class:`LineSweepEstimator`, on SE(3) bodies an :class:`SE3LineSweepEstimator`; others
-    a :class:`PreselectEstimator`. A cached table that fails :func:`load_table` is rebuilt (and
-    overwritten); ``on_invalid(reason)`` is told why, once.
+    arms (spatial, planar with three or more joints, or with a bounded base joint) a
+    :class:`LineSweepEstimator`, on SE(3) bodies an :class:`SE3LineSweepEstimator`. A cached
+    table that fails :func:`load_table` is rebuilt (and overwritten); ``on_invalid(reason)`` is
+    told why, once.
     """
     if metric.name != "msv":
         return SE3ChartDistance(system) if system.kind == "se3" else ChartDistance(system)
@@ -340,8 +335,6 @@ def make_estimator(
         return LineSweepEstimator(system)
     if system.kind == "se3":
         return SE3LineSweepEstimator(system)
-    if not supports_table(system):
-        return PreselectEstimator(system)
     grid = grid or TableGrid()
     path = table_path(system, metric, grid, directory)
     if path.is_file():
