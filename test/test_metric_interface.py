@@ -7,7 +7,7 @@ import pytest
 
 import msv_planner as msv
 from msv_planner.metric import Metric, RiemannianMetric, SweptVolumeMetric, make_metric
-from msv_planner.planning import MotionSpace, load_scene
+from msv_planner.planning import MotionSpace, TableGrid, load_scene, make_estimator
 from msv_planner.systems import load_system
 
 
@@ -61,3 +61,17 @@ def test_a_scene_plans_with_a_metric_name():
     space = MotionSpace(load_system("rod3d"), "msv")
     assert isinstance(space.metric, SweptVolumeMetric)
     assert space.metric.steps == 12  # the planning options
+
+
+def test_a_space_says_before_it_builds_a_table_or_refuses_to(tmp_path, monkeypatch, caplog):
+    # constructing a MotionSpace used to spend minutes building a d' table without a word
+    from msv_planner.planning.estimators import TableNotBuilt
+
+    monkeypatch.setenv("MSV_PLANNER_CACHE", str(tmp_path))
+    system = load_system("arrowhead")
+    with pytest.raises(TableNotBuilt, match="no d' table of 'arrowhead'"):
+        MotionSpace(system, "msv", build_tables=False)
+    assert not list(tmp_path.rglob("*.npz"))
+    with caplog.at_level("WARNING"):
+        make_estimator(system, make_metric(system, "msv", steps=12), TableGrid.coarse(), tmp_path)
+    assert "building the d' table of arrowhead" in caplog.text

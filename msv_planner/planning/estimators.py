@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 import time
 import zipfile
 from collections.abc import Callable
@@ -51,6 +52,8 @@ from msv_planner.planning.table import (
     periodic_axis,
 )
 from msv_planner.systems import KinematicSystem
+
+_LOG = logging.getLogger(__name__)
 
 LINE_ESTIMATE_STEPS = 2  # midpoint-rule steps of the straight-segment estimate (LineSweepEstimator)
 TABLE_FORMAT = 3  # bump when the stored arrays or metadata change (part of the cache key)
@@ -306,6 +309,10 @@ def supports_table(system: KinematicSystem) -> bool:
     return system.kind == "arm" and system.planar and system.nq == 2 and bool(system.circular[0])
 
 
+class TableNotBuilt(LookupError):  # noqa: N818 - reads as "the table is not built"
+    """No cached d' table, and the caller asked not to build one (``build=False``)."""
+
+
 class InvalidTable(ValueError):  # noqa: N818 - reads as "the table is invalid"
     """A cached table that cannot be used: unreadable, truncated, or built for something else."""
 
@@ -318,6 +325,7 @@ def make_estimator(
     workers: int = 2,
     progress: bool = True,
     on_invalid: Callable[[str], None] | None = None,
+    build: bool = True,
 ):
     """The fastest good estimator of ``metric`` on ``system`` (see the module docstring).
 
@@ -327,7 +335,9 @@ def make_estimator(
     arms (spatial, planar with three or more joints, or with a bounded base joint) a
     :class:`LineSweepEstimator`, on SE(3) bodies an :class:`SE3LineSweepEstimator`. A cached
     table that fails :func:`load_table` is rebuilt (and overwritten); ``on_invalid(reason)`` is
-    told why, once.
+    told why, once. A table that must be built is announced with a warning first (minutes with
+    the default grid); with ``build=False`` a missing table raises :class:`TableNotBuilt`
+    instead (the ROS node builds tables in its own processes and never waits in a constructor).
     """
     if metric.name != "msv":
         return SE3ChartDistance(system) if system.kind == "se3" else ChartDistance(system)
@@ -343,6 +353,18 @@ def make_estimator(
         except InvalidTable as error:
             if on_invalid is not None:
                 on_invalid(str(error))
+    if not build:
+        raise TableNotBuilt(
+            f"no d' table of {system.name!r} for this metric and grid in {path.parent}: build it "
+            f"with make_estimator(system, metric) (minutes once, then cached)"
+        )
+    _LOG.warning(
+        "building the d' table of %s on %d workers (minutes with the default grid, once: "
+        "cached as %s)",
+        system.name,
+        workers,
+        path,
+    )
     table = build_table(system, metric, grid, workers=workers, progress=progress)
     table.save(path)
     return TableEstimator(system, table)

@@ -112,6 +112,9 @@ class MotionSpace:
     solved_edges : bool
         Replace every tabulated edge by the metric's geodesic warm-started from it (the table
         gives the lift and the basin, the solver the exact geodesic; a few milliseconds each).
+    build_tables : bool
+        Without an ``estimator``, whether a missing d' table may be built here (minutes, with a
+        warning first); False raises :class:`~msv_planner.planning.estimators.TableNotBuilt`.
 
     Attributes
     ----------
@@ -134,6 +137,7 @@ class MotionSpace:
         steering: str | None = None,
         edge_deviation: float = EDGE_DEVIATION,
         solved_edges: bool = False,
+        build_tables: bool = True,
     ) -> None:
         if not edge_deviation >= 0:
             raise ValueError(f"edge_deviation must be >= 0 (m), got {edge_deviation}")
@@ -144,7 +148,9 @@ class MotionSpace:
         self.metric = make_metric(system, self.metric)  # a metric of this system, or an error
         self.lower = system.lower if lower is None else np.asarray(lower, dtype=float)
         self.upper = system.upper if upper is None else np.asarray(upper, dtype=float)
-        self.estimator = estimator if estimator is not None else make_estimator(system, metric)
+        if estimator is None:
+            estimator = make_estimator(system, self.metric, build=build_tables)
+        self.estimator = estimator
         error = float(getattr(self.estimator, "relative_error", np.inf))
         if refine is None:
             refine = 5 if np.isinf(error) else 0
