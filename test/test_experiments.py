@@ -6,6 +6,7 @@ from msv_planner.experiments import triangle
 from msv_planner.experiments.fanout import read_rows
 
 
+@pytest.mark.slow  # 10-30 s here: a Dask cluster of two workers
 def test_triangle_experiment_runs_on_two_workers_and_resumes(tmp_path):
     args = ["--out", str(tmp_path), "--systems", "rod", "--steps", "6", "--chunk", "2"]
     triangle.main([*args, "--triplets", "4", "--workers", "2"])

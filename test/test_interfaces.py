@@ -6,6 +6,8 @@ from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
 from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic
 
+pytestmark = pytest.mark.ros
+
 MOVEIT_CODES = {
     "SUCCESS": 1,
     "FAILURE": 99999,

@@ -1,13 +1,10 @@
 """RRT / RRT-Connect over a MotionSpace: valid paths, reproducibility, limits, cancellation, errors."""
 
-import time
+import itertools
+import types
 
-import coal
 import numpy as np
-import pinocchio as pin
 import pytest
-import shapely
-from shapely import affinity
 
 from msv_planner.experiments.goal_extensions import GoalExtensionLog
 from msv_planner.metric import path_swept_volume
@@ -21,15 +18,7 @@ from msv_planner.planning import (
     make_estimator,
     planning_metric,
 )
-from msv_planner.systems import wrap_angle
-
-FINE = 0.005  # m, resolution of the independent re-check (the planner checks at 0.01)
-
-
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    """One d' table cache for the session (the coarse table is built once, by the first user)."""
-    return tmp_path_factory.getbasetemp() / "msv_planner_cache"
+from msv_planner.planning import rrt as rrt_module
 
 
 @pytest.fixture(scope="module")
@@ -54,69 +43,15 @@ def msv_space(wide, cache):
     return wide.space(metric, estimator=estimator)
 
 
-def body_in_world(scene, q):
-    """Shapely polygons of the bodies at q, built without the planner's kinematics."""
-    system = scene.system
-    if system.kind == "se2":
-        body = shapely.Polygon(system.bodies[0].shape.vertices)
-        body = affinity.rotate(body, q[2], origin=(0, 0), use_radians=True)
-        return [affinity.translate(body, q[0], q[1])]
-    polygons, angle, origin = [], 0.0, np.zeros(2)
-    for body, qi in zip(system.bodies, q):  # planar serial arm of unit links
-        angle += qi
-        shape = affinity.rotate(shapely.Polygon(body.shape.vertices), angle, (0, 0), True)
-        polygons.append(affinity.translate(shape, *origin))
-        origin = origin + np.array([np.cos(angle), np.sin(angle)])
-    return polygons
-
-
-def assert_collision_free(scene, path, resolution=FINE):
-    """Re-check a path: interpolate each step with system.interpolate until no vertex of any body
-    moves more than ``resolution``, and test every configuration with shapely."""
-    system = scene.system
-    obstacles = shapely.union_all([shapely.Polygon(b.corners()) for b in scene.obstacles])
-    frame = shapely.box(*scene.bounds.ravel())
-    checked = 0
-    for q0, q1 in zip(path[:-1], path[1:]):
-        n = 1
-        while True:
-            qs = [system.interpolate(q0, q1, t) for t in np.linspace(0, 1, n + 1)]
-            points = [np.vstack([p.exterior.coords for p in body_in_world(scene, q)]) for q in qs]
-            if (
-                max(np.linalg.norm(b - a, axis=1).max() for a, b in zip(points, points[1:]))
-                <= resolution
-            ):
-                break
-            n *= 2
-        for q in qs:
-            for polygon in body_in_world(scene, q):
-                assert frame.covers(polygon), f"configuration {q} leaves the workspace"
-                assert not polygon.intersects(obstacles), f"configuration {q} collides"
-            checked += 1
-    return checked
-
-
-def assert_ends(scene, path):
-    """Starts at the start; ends at the goal, up to 2 pi on circular coordinates only: a bounded
-    joint (UR5) must end exactly at the goal and stay within the scene's sampling box."""
-    circular = scene.system.circular
-    assert np.allclose(path[0], scene.start)
-    delta = path[-1] - scene.goal
-    delta[circular] = wrap_angle(delta[circular])
-    assert np.allclose(delta, 0.0, atol=1e-9)
-    bounded = np.isfinite(scene.system.lower) & ~circular
-    assert np.array_equal(path[-1, bounded], scene.goal[bounded])
-    lower, upper = scene.sampling_box()
-    assert np.all(path[:, bounded] >= lower[bounded]) and np.all(path[:, bounded] <= upper[bounded])
-
-
 def solve(scene, space, seed=0, connect=False, **limits):
     planner = scene.planner(space.metric, connect=connect, space=space)
     return planner.solve(scene.start, scene.goal, seed=seed, **limits)
 
 
 @pytest.mark.parametrize("connect", [False, True])
-def test_riemannian_path_is_collision_free_and_ends_where_asked(wide, riemannian_space, connect):
+def test_riemannian_path_is_collision_free_and_ends_where_asked(
+    wide, riemannian_space, connect, assert_collision_free, assert_ends
+):
     report = solve(wide, riemannian_space, connect=connect, time_limit=30)
     assert report.status is PlanStatus.EXACT and report.solved
     assert "path found" in report.message
@@ -134,7 +69,9 @@ def test_same_seed_same_path_other_seed_other_path(wide, riemannian_space):
     assert not (first.nodes == other.nodes and np.array_equal(first.path, other.path))
 
 
-def test_msv_rrt_connect_path_is_collision_free(wide, msv_space):
+def test_msv_rrt_connect_path_is_collision_free(
+    wide, msv_space, assert_collision_free, assert_ends
+):
     report = solve(wide, msv_space, connect=True, time_limit=60)
     assert report.solved, report.message
     assert_ends(wide, report.path)
@@ -142,7 +79,9 @@ def test_msv_rrt_connect_path_is_collision_free(wide, msv_space):
     assert report.metric == "msv"
 
 
-def test_msv_rrt_is_reproducible_and_steps_are_at_most_the_step_size(msv_space, wide):
+def test_msv_rrt_is_reproducible_and_steps_are_at_most_the_step_size(
+    msv_space, wide, assert_collision_free, assert_ends
+):
     scene = load_scene("narrow_passage", start=[-2.0, 0.0, 0.0], goal=[-2.0, 1.5, 1.0])
     report = solve(scene, msv_space, seed=1, time_limit=60)
     assert report.solved, report.message
@@ -156,7 +95,7 @@ def test_msv_rrt_is_reproducible_and_steps_are_at_most_the_step_size(msv_space, 
         assert msv_space.cumulative_length(edge)[-1] <= step * (1 + 1e-6)
 
 
-def test_arm_path_is_collision_free():
+def test_arm_path_is_collision_free(assert_collision_free, assert_ends):
     scene = load_scene("arm_tight")
     space = scene.space(planning_metric(scene.system, "riemannian"))
     report = solve(scene, space, seed=0, time_limit=30)
@@ -174,15 +113,22 @@ def test_unsolvable_problem_stops_at_its_node_limit(blocked):
     assert report.best_distance_to_goal > 0
 
 
-def test_unsolvable_problem_stops_at_its_time_limit(blocked):
+def test_unsolvable_problem_stops_at_its_time_limit(blocked, monkeypatch):
+    """The limit is checked every iteration: the query stops at the first check past it. The
+    planner's clock is a fake one that advances 1 ms per reading (no dependence on the load)."""
+    readings = itertools.count()
+    clock = types.SimpleNamespace(perf_counter=lambda: next(readings) * 1e-3)
+    monkeypatch.setattr(rrt_module, "time", clock)
     space = blocked.space(planning_metric(blocked.system, "riemannian"))
     report = solve(blocked, space, time_limit=0.5, max_nodes=10**6)
     assert report.status is PlanStatus.TIMEOUT and not report.solved
-    assert 0.5 <= report.planning_time < 0.8
+    assert 0.5 <= report.planning_time < 0.51 and 1 < report.nodes < 500
 
 
 @pytest.mark.parametrize("tabulated", [True, False])
-def test_should_stop_cancels_an_msv_query_quickly(blocked, msv_space, tabulated):
+def test_should_stop_cancels_an_msv_query_at_its_next_poll(blocked, msv_space, tabulated):
+    """``should_stop`` is polled every iteration; the query returns at the first poll that says
+    stop, without another step (nor another poll)."""
     space = MotionSpace(
         msv_space.system,
         msv_space.metric,
@@ -191,12 +137,15 @@ def test_should_stop_cancels_an_msv_query_quickly(blocked, msv_space, tabulated)
         estimator=msv_space.estimator,
         tabulated_edges=tabulated,
     )
-    started = time.perf_counter()
-    report = solve(
-        blocked, space, time_limit=60, should_stop=lambda: time.perf_counter() - started > 0.3
-    )
-    assert report.status is PlanStatus.CANCELLED
-    assert time.perf_counter() - started < 0.3 + 0.2
+    polls = []
+
+    def should_stop():
+        polls.append(len(polls) >= 30)
+        return polls[-1]
+
+    report = solve(blocked, space, time_limit=60, should_stop=should_stop)
+    assert report.status is PlanStatus.CANCELLED and report.path is None
+    assert len(polls) == 31 and 0 < report.iterations <= 31
 
 
 def test_progress_reports_nodes_time_and_distance(blocked, riemannian_space):
@@ -224,7 +173,7 @@ def goal_steps(scene, space, goal_memory, seed=0, **limits):
     return report, [(node.tobytes(), valid) for node, valid in log.extensions]
 
 
-def test_goal_memory_steps_toward_the_goal_once_per_node():
+def test_goal_memory_steps_toward_the_goal_once_per_node(assert_collision_free, assert_ends):
     """Textbook RRT retries refused goal steps from the same node (crossroad, a node beside the
     goal facing away); with goal memory no node steps toward the goal twice, and the path is
     still collision-free."""
@@ -253,7 +202,9 @@ def test_goal_memory_explores_once_every_node_has_stepped_toward_the_goal(blocke
     assert report.nodes == 60
 
 
-def test_a_tabulated_step_that_nearly_passes_is_solved_and_then_passes(cache):
+def test_a_tabulated_step_that_nearly_passes_is_solved_and_then_passes(
+    cache, assert_collision_free
+):
     """A pure translation through the 0.68 m tunnel at the arrowhead's best heading: the blend of
     the (coarse) table's geodesics strays into the walls, the solved geodesic passes. With an
     edge deviation larger than the blend's stray, the planner solves the refused step and
@@ -293,7 +244,9 @@ class SolveLog:
         return self._space.solve_edge(a, b)
 
 
-def test_rrt_connect_solves_a_near_miss_connection_and_its_path_is_collision_free(cache):
+def test_rrt_connect_solves_a_near_miss_connection_and_its_path_is_collision_free(
+    cache, assert_collision_free, assert_ends
+):
     """RRT-Connect solves tabulated connections too: some solve_edge call ends at a node of a
     tree (a connection target, where extensions end at samples); the path is still checked."""
     scene = load_scene("narrow_passage")
@@ -356,57 +309,18 @@ def test_bad_start_goal_or_settings_raise(wide, riemannian_space):
 
 
 # ----------------------------------------------------------------------------- UR5 among boxes
-UR5_REACH = 2.0  # m: no point of a UR5 link is farther than this from any joint axis
-
-
-def ur5_collider(scene):
-    """``q -> bool``: pairwise coal.collide of the UR5's link boxes (Pinocchio placements) against
-    the scene's boxes, without the planner's checker."""
-    system = scene.system
-    model, geometry = system.model, system.geometry_model
-    data, geometry_data = model.createData(), pin.GeometryData(geometry)
-    boxes = [
-        (coal.Box(*box.size), coal.Transform3s(box.rotation(), np.asarray(box.center)))
-        for box in scene.obstacles
-    ]
-    request = coal.CollisionRequest()
-
-    def collides(q) -> bool:
-        pin.framesForwardKinematics(model, data, system.to_pinocchio(q))
-        pin.updateGeometryPlacements(model, data, geometry, geometry_data)
-        for k, obj in enumerate(geometry.geometryObjects):
-            link = coal.Transform3s(geometry_data.oMg[k].rotation, geometry_data.oMg[k].translation)
-            for shape, placement in boxes:
-                result = coal.CollisionResult()
-                if coal.collide(obj.geometry, link, shape, placement, request, result):
-                    return True
-        return False
-
-    return collides
-
-
-def assert_ur5_collision_free(scene, path, resolution=FINE):
-    """Re-check a UR5 path: each step is split joint-linearly so that no link point moves more
-    than ``resolution`` (sum_j |dq_j| * UR5_REACH per piece); limits and coal at every piece."""
-    collides, checked = ur5_collider(scene), 0
-    for q0, q1 in zip(path[:-1], path[1:]):
-        pieces = max(1, int(np.ceil(np.abs(q1 - q0).sum() * UR5_REACH / resolution)))
-        for t in np.arange(pieces) / pieces:
-            q = q0 + t * (q1 - q0)
-            assert np.all(np.abs(q) <= 2 * np.pi + 1e-9), f"{q} outside the joint limits"
-            assert not collides(q), f"configuration {q.tolist()} collides"
-            checked += 1
-    assert not collides(path[-1])
-    return checked + 1
-
-
 @pytest.fixture(scope="module")
 def ur5_boxes():
     return load_scene("ur5_boxes")
 
 
-@pytest.mark.parametrize(("metric", "seed"), [("msv", 0), ("riemannian", 6)])
-def test_ur5_plan_among_boxes_is_collision_free_rechecked_with_coal(ur5_boxes, metric, seed):
+@pytest.mark.parametrize(
+    ("metric", "seed"),
+    [("msv", 0), pytest.param("riemannian", 6, marks=pytest.mark.slow)],  # 9-23 s here
+)
+def test_ur5_plan_among_boxes_is_collision_free_rechecked_with_coal(
+    ur5_boxes, metric, seed, assert_ends, assert_ur5_collision_free
+):
     space = ur5_boxes.space(planning_metric(ur5_boxes.system, metric))
     report = solve(ur5_boxes, space, seed=seed, time_limit=60)
     assert report.solved, report.message
@@ -420,7 +334,7 @@ def test_ur5_plan_among_boxes_is_collision_free_rechecked_with_coal(ur5_boxes, m
     print(f"ur5_boxes {metric} seed {seed}: {report.message}, {report.swept_volume:.4f} m^3")
 
 
-def test_the_recheck_finds_the_straight_line_collision(ur5_boxes):
+def test_the_recheck_finds_the_straight_line_collision(ur5_boxes, assert_ur5_collision_free):
     line = np.array([ur5_boxes.start, ur5_boxes.goal])
     with pytest.raises(AssertionError, match="collides"):
         assert_ur5_collision_free(ur5_boxes, line)
@@ -431,7 +345,7 @@ def test_the_recheck_finds_the_straight_line_collision(ur5_boxes):
 @pytest.mark.parametrize(
     "name", ["random_boxes", "narrow_passage", "crossroad", "arm_cluttered", "arm_tight"]
 )
-def test_every_shipped_scene_is_solved(name, metric):
+def test_every_shipped_scene_is_solved(name, metric, assert_collision_free, assert_ends):
     """Default tables (built and cached on first use: minutes), RRT, one seed per scene."""
     scene = load_scene(name)
     space = scene.space(planning_metric(scene.system, metric))

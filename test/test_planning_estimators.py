@@ -1,7 +1,5 @@
 """Distance estimators and the motion space: tables, symmetries, the cache, steering, neighbours."""
 
-import time
-
 import numpy as np
 import pytest
 
@@ -21,12 +19,6 @@ from msv_planner.planning.table import GridTable, periodic_axis
 from msv_planner.systems import load_system, wrap_angle
 
 RNG = np.random.default_rng(11)
-
-
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    """One d' table cache for the session (the coarse table is built once, by the first user)."""
-    return tmp_path_factory.getbasetemp() / "msv_planner_cache"
 
 
 @pytest.fixture(scope="module")
@@ -157,19 +149,23 @@ def test_the_table_comes_from_the_cache(arrowhead, msv, cache, table_estimator, 
     assert np.array_equal(again.table.values, table_estimator.table.values)
 
 
-def test_nearest_neighbour_query_on_5000_nodes_is_fast(arrowhead, msv, table_estimator):
+def test_nearest_neighbour_query_on_5000_nodes_is_one_table_lookup(
+    arrowhead, msv, table_estimator, monkeypatch
+):
+    """What makes a query fast: one batched estimate over all the nodes (a table read), whose
+    least value is the answer (the query time itself: experiments/estimator_error.py)."""
     space = load_scene("random_boxes").space(msv, estimator=table_estimator)
     index = space.nearest_neighbors()
     for _ in range(5000):
         index.add(space.sample(RNG))
     samples = [space.sample(RNG) for _ in range(50)]
-    started = time.perf_counter()
+    batches, estimate = [], space.estimate
+    monkeypatch.setattr(space, "estimate", lambda a, b: batches.append(len(a)) or estimate(a, b))
     found = [index.nearest(q) for q in samples]
-    per_query = (time.perf_counter() - started) / len(samples)
-    assert per_query < 0.02  # target < 5 ms; loose here because the cores are shared
-    i, estimate = found[0]
-    assert estimate == pytest.approx(np.min(table_estimator(index.nodes, samples[0])))
-    assert i == int(np.argmin(table_estimator(index.nodes, samples[0])))
+    assert batches == [5000] * len(samples)
+    for (i, value), q in zip(found, samples):
+        table = table_estimator(index.nodes, q)
+        assert i == int(np.argmin(table)) and value == pytest.approx(np.min(table))
 
 
 def test_steer_truncates_by_metric_length(arrowhead, msv, table_estimator):

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from test_planning import FINE, assert_collision_free, assert_ends
 
 from msv_planner.planning import RRT, TableGrid, load_scene, make_estimator, planning_metric
 from msv_planner.planning.simplify import motion_length, shortcut
@@ -59,11 +58,14 @@ def test_shortcut_never_takes_an_invalid_edge(empty):
     assert taken == 0 and len(out) == len(motions)
 
 
+@pytest.mark.slow  # 10-65 s here: three plans of random_boxes per metric
 @pytest.mark.parametrize("metric", ["riemannian", "msv"])
-def test_planner_shortcuts_reduce_the_metric_length_and_keep_the_tree(scene, metric, tmp_path):
+def test_planner_shortcuts_reduce_the_metric_length_and_keep_the_tree(
+    scene, metric, cache, assert_collision_free, assert_ends
+):
     system = scene.system
     metric_object = planning_metric(system, metric)
-    estimator = make_estimator(system, metric_object, TableGrid.coarse(), tmp_path, progress=False)
+    estimator = make_estimator(system, metric_object, TableGrid.coarse(), cache, progress=False)
     space = scene.space(metric_object, estimator=estimator)
     plain = scene.planner(metric_object, space=space).solve(scene.start, scene.goal, seed=1)
     short = scene.planner(metric_object, space=space, shortcut_attempts=60)
@@ -76,7 +78,7 @@ def test_planner_shortcuts_reduce_the_metric_length_and_keep_the_tree(scene, met
     if metric == "msv":  # shorter under MSV is less swept area
         assert report.swept_volume < report.raw_swept_volume
     assert_ends(scene, report.path)
-    assert assert_collision_free(scene, report.path, FINE) > len(report.path)
+    assert assert_collision_free(scene, report.path) > len(report.path)
     np.testing.assert_array_equal(again.path, report.path)  # deterministic for a seed
 
 

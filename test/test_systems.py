@@ -44,10 +44,12 @@ def test_batched_lie_group_operations_match_pinocchio_row_by_row(system):
     q0 = np.array([system.random_configuration(RNG) for _ in range(50)])
     q1 = np.array([system.random_configuration(RNG) for _ in range(50)])
     v = RNG.uniform(-1, 1, size=(50, system.nv)) * np.logspace(-9, 0, 50)[:, None]  # turns < pi
-    batched = system.difference_many(q0, q1)
-    assert np.allclose(batched, [system.difference(a, b) for a, b in zip(q0, q1)], atol=1e-9)
+    model, to_pin = system.model, system.to_pinocchio
+    logs = [pin.difference(model, to_pin(a), to_pin(b)) for a, b in zip(q0, q1)]
+    assert np.allclose(system.difference_many(q0, q1), logs, atol=1e-7)  # SE(2) log: 1e-8 off
     reached = system.integrate_many(q0, v)
-    assert np.allclose(reached, [system.integrate(a, w) for a, w in zip(q0, v)], atol=1e-12)
+    exps = [pin.integrate(model, to_pin(a), w) for a, w in zip(q0, v)]
+    assert np.allclose([to_pin(q) for q in reached], exps, atol=1e-12)  # angles as (cos, sin)
     assert np.allclose(system.difference_many(q0, reached), v, atol=1e-9)
     with pytest.raises(ValueError, match="configuration 2 contains NaN or inf"):
         system.validate_configurations(np.vstack([q0[:2], np.full(system.nq, np.inf)]))
