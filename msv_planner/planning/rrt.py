@@ -304,16 +304,7 @@ class RRT:
             self._best = min(self._best, distance)
 
     def _join(self, motions: list[np.ndarray]) -> np.ndarray:
-        """Concatenate edge motions into one path; circular coordinates of each motion are shifted
-        by multiples of 2 pi so that it starts where the previous one ended."""
-        if not motions:
-            return self._goal[None].copy()
-        circular = self.space.system.circular
-        out = [motions[0]]
-        for motion in motions[1:]:
-            shift = np.where(circular, out[-1][-1] - motion[0], 0.0)
-            out.append(motion[1:] + 2 * np.pi * np.round(shift / (2 * np.pi)))
-        return np.vstack(out)
+        return join_motions(self.space.system.circular, motions, self._goal)
 
     # ------------------------------------------------------------------ bookkeeping
     def _check_endpoints(self, start, goal) -> tuple[np.ndarray, np.ndarray]:
@@ -370,6 +361,19 @@ class RRT:
         )
         self._clock.report(report.nodes, report.best_distance_to_goal, force=True)
         return report
+
+
+def join_motions(circular: np.ndarray, motions: list[np.ndarray], goal: np.ndarray) -> np.ndarray:
+    """Concatenate edge motions into one path (``goal`` alone when there are none); circular
+    coordinates of each motion are shifted by multiples of 2 pi so that it starts where the
+    previous one ended."""
+    if not motions:
+        return np.asarray(goal, dtype=float)[None].copy()
+    out = [motions[0]]
+    for motion in motions[1:]:
+        shift = np.where(circular, out[-1][-1] - motion[0], 0.0)
+        out.append(motion[1:] + 2 * np.pi * np.round(shift / (2 * np.pi)))
+    return np.vstack(out)
 
 
 class _Clock:

@@ -29,10 +29,12 @@ from msv_planner.planning.collision import (
     workspace_dimension,
 )
 from msv_planner.planning.rrt import RRT
+from msv_planner.planning.rrt_star import RRTStar
 from msv_planner.planning.space import MotionSpace
 from msv_planner.systems import KinematicSystem, load_system
 
 SCENES_ENV = "MSV_PLANNER_SCENES"
+ALGORITHMS = ("rrt", "rrt_connect", "rrt_star")  # scene.planner(algorithm=...)
 TOP_KEYS = {
     "name",
     "description",
@@ -119,13 +121,29 @@ class Scene:
             raise ValueError(f"scene {self.name!r} has no step_size for metric {name!r}")
         return self.settings.step_size[name]
 
-    def planner(self, metric, connect: bool = False, space: MotionSpace | None = None, **kw) -> RRT:
-        """An RRT (or RRT-Connect) for this scene and metric with the scene's settings."""
+    def planner(
+        self,
+        metric,
+        connect: bool = False,
+        space: MotionSpace | None = None,
+        algorithm: str | None = None,
+        **kw,
+    ):
+        """A planner for this scene and metric (a name or a metric object) with the scene's
+        settings: ``algorithm`` one of :data:`ALGORITHMS` (default ``"rrt"``, or
+        ``"rrt_connect"`` when ``connect``); keywords go to the planner's constructor."""
+        algorithm = algorithm or ("rrt_connect" if connect else "rrt")
+        if algorithm not in ALGORITHMS:
+            raise ValueError(f"unknown algorithm {algorithm!r}: expected one of {ALGORITHMS}")
         space = space or self.space(metric)
         goal_bias = kw.pop("goal_bias", self.settings.goal_bias)
         step = kw.pop("step_size", self.step_size(metric))
         checker = kw.pop("checker", None) or self.checker()
-        return RRT(space, checker, step, goal_bias=goal_bias, connect=connect, **kw)
+        if algorithm == "rrt_star":
+            return RRTStar(space, checker, step, goal_bias=goal_bias, **kw)
+        return RRT(
+            space, checker, step, goal_bias=goal_bias, connect=algorithm == "rrt_connect", **kw
+        )
 
 
 def scene_dir() -> Path:

@@ -1,0 +1,251 @@
+"""RRT*: asymptotically optimal planning with the metric's edge length as the cost.
+
+Karaman and Frazzoli's RRT* (k-nearest form, as OMPL's ``RRTstar`` by default): each new node
+is connected to the neighbour that reaches it most cheaply and then offered as a cheaper parent to
+its neighbours (rewiring). The cost of a node is the length, *in the metric's units*, of the
+tree's path to it, the sum of its edges' lengths: under the MSV metric the swept volume of that
+path, so RRT* looks for the path that sweeps least. ``k = ceil(k_rrt log n)`` with ``k_rrt =
+rewire_factor * e (1 + 1/d)`` and ``d`` the dimension of the configuration space, enough for
+asymptotic optimality.
+
+Anytime: the search runs to the time or node limit even after the goal is reached and returns
+the best path found so far; the progress callback's third value is the best path's cost once
+there is one (the estimated distance to the goal before). As :class:`~msv_planner.planning.rrt.RRT`
+it only calls the space, the state checker and a
+:class:`~msv_planner.planning.validator.MotionValidator`, so it never knows which metric it uses.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from msv_planner.metric import path_swept_volume
+from msv_planner.planning.rrt import PlanReport, PlanStatus, ProgressFn, Tree, _Clock, join_motions
+from msv_planner.planning.space import MotionSpace
+from msv_planner.planning.validator import MotionValidator
+
+
+class RRTStar:
+    """RRT* over a :class:`~msv_planner.planning.space.MotionSpace`.
+
+    Parameters
+    ----------
+    space : MotionSpace
+    checker :
+        The validity checker (``explain(q)``, ``motion_valid(path)``,
+        ``motion_valid_within(path, tolerance)``).
+    step_size : float
+        Longest extension, in the metric's units.
+    goal_bias : float
+        Probability of steering toward the goal.
+    rewire_factor : float
+        Scales ``k_rrt`` (OMPL's ``rewire_factor``, default 1.1).
+    """
+
+    def __init__(
+        self,
+        space: MotionSpace,
+        checker,
+        step_size: float,
+        goal_bias: float = 0.05,
+        rewire_factor: float = 1.1,
+    ) -> None:
+        if not step_size > 0:
+            raise ValueError(f"step_size must be positive (metric units), got {step_size}")
+        if not 0.0 <= goal_bias <= 1.0:
+            raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
+        if not rewire_factor >= 1.0:
+            raise ValueError(f"rewire_factor must be >= 1, got {rewire_factor}")
+        self.space = space
+        self.checker = checker
+        self.validator = MotionValidator(space, checker)
+        self.step_size = float(step_size)
+        self.goal_bias = float(goal_bias)
+        dimension = space.system.nv
+        self.k_rrt = rewire_factor * math.e * (1.0 + 1.0 / dimension)
+
+    def solve(
+        self,
+        start: np.ndarray,
+        goal: np.ndarray,
+        seed: int = 0,
+        time_limit: float = 60.0,
+        max_nodes: int = 10_000,
+        should_stop: Callable[[], bool] | None = None,
+        progress: ProgressFn | None = None,
+        progress_period: float = 0.1,
+    ) -> PlanReport:
+        """Grow the tree until a limit and return the cheapest path to the goal found (anytime).
+
+        Deterministic for a given ``seed`` up to the limits; the status is ``exact`` when a
+        path was found, else how the search ended.
+        """
+        system = self.space.system
+        start = self._checked(system.validate_configuration(start, "start"), "start")
+        goal = self._checked(system.validate_configuration(goal, "goal"), "goal")
+        self.space.clear()
+        clock = _Clock(time_limit, max_nodes, should_stop, progress, progress_period)
+        rng = np.random.default_rng(seed)
+        tree = _CostTree(self.space, start)
+        best_estimate = float(self.space.estimate(start[None], goal)[0])
+        iterations, status = 0, None
+        while status is None:
+            best = tree.best_goal_cost()
+            status = clock.check(len(tree), best if np.isfinite(best) else best_estimate)
+            if status is not None:
+                break
+            iterations += 1
+            target = goal if rng.random() < self.goal_bias else self.space.sample(rng)
+            new = self._extend(tree, target, goal)
+            if new is not None and not tree.reaches_goal[new]:
+                estimate = float(self.space.estimate(tree.nodes[new][None], goal)[0])
+                best_estimate = min(best_estimate, estimate)
+        if tree.goal_nodes:
+            status = PlanStatus.EXACT
+        return self._report(tree, status, iterations, clock, goal)
+
+    # ------------------------------------------------------------------ one iteration
+    def _extend(self, tree: _CostTree, target: np.ndarray, goal: np.ndarray) -> int | None:
+        """Steer from the nearest node toward ``target``; connect the new node through its cheapest
+        valid neighbour and rewire the neighbours through it. Returns its index or None."""
+        nearest, _ = tree.index.nearest(target)
+        step = self.space.steer(tree.nodes[nearest], target, self.step_size)
+        if len(step.path) < 2:
+            return None
+        step = self.validator.valid_step(tree.nodes[nearest], target, step, self.step_size)
+        if step is None:
+            return None
+        q = step.path[-1]
+        neighbours, estimates = tree.neighbours(q, self._k(len(tree)))
+        # the estimate bounds an edge's length within its relative error: edges that cannot beat
+        # the current choice are never built nor checked (the lazy part of the search)
+        slack = 1.0 - min(self.space.estimator.relative_error, 0.9)
+        parent, edge, cost = nearest, step, tree.cost[nearest] + step.length
+        candidates = sorted(
+            (tree.cost[i] + estimate, i, estimate)
+            for i, estimate in zip(neighbours, estimates)
+            if i != nearest
+        )
+        for _, i, estimate in candidates:  # in order of estimated cost through them
+            if tree.cost[i] + slack * estimate >= cost:
+                continue  # cannot beat the current choice
+            candidate = self.space.edge(tree.nodes[i], q)
+            total = tree.cost[i] + candidate.length
+            if len(candidate.path) >= 2 and total < cost and self.validator.valid(candidate):
+                parent, edge, cost = i, candidate, total
+        reached = bool(step.reached and np.array_equal(target, goal))
+        new = tree.add(q, parent, edge.path, cost, reached)
+        for i, estimate in zip(neighbours, estimates):  # rewire through the new node
+            if i == parent or cost + slack * estimate >= tree.cost[i]:
+                continue
+            candidate = self.space.edge(q, tree.nodes[i])
+            if len(candidate.path) < 2 or cost + candidate.length >= tree.cost[i] - 1e-12:
+                continue
+            if self.validator.valid(candidate):
+                tree.reparent(i, new, candidate.path, cost + candidate.length)
+        return new
+
+    def _k(self, size: int) -> int:
+        return max(1, math.ceil(self.k_rrt * math.log(size + 1)))
+
+    # ------------------------------------------------------------------ bookkeeping
+    def _checked(self, q: np.ndarray, name: str) -> np.ndarray:
+        reason = self.checker.explain(q)
+        if reason is not None:
+            raise ValueError(f"{name} {q.tolist()} {reason}")
+        return q
+
+    def _report(self, tree, status, iterations, clock, goal) -> PlanReport:
+        path, swept = None, float("nan")
+        if tree.goal_nodes:
+            best = min(tree.goal_nodes, key=lambda i: tree.cost[i])
+            path = join_motions(self.space.system.circular, tree.path_to(best), goal)
+            swept = float(path_swept_volume(self.space.system, path))
+        best_cost = tree.best_goal_cost()
+        report = PlanReport(
+            status=status,
+            nodes=len(tree),
+            iterations=iterations,
+            planning_time=clock.elapsed(),
+            path=path,
+            swept_volume=swept,
+            best_distance_to_goal=0.0 if path is not None else float("nan"),
+            trees=[tree.frozen()],
+            metric=self.space.metric_name,
+            raw_swept_volume=swept,
+        )
+        clock.report(report.nodes, best_cost if path is not None else np.nan, force=True)
+        return report
+
+
+class _CostTree:
+    """Nodes with parents, children, edge motions and path costs (metric units)."""
+
+    def __init__(self, space: MotionSpace, root: np.ndarray) -> None:
+        self.space = space
+        self.index = space.nearest_neighbors()
+        self.parents: list[int] = []
+        self.children: list[list[int]] = []
+        self.edges: list[np.ndarray] = []
+        self.cost: list[float] = []
+        self.reaches_goal: list[bool] = []
+        self.goal_nodes: list[int] = []
+        self.add(root, -1, root[None], 0.0, False)
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    @property
+    def nodes(self) -> np.ndarray:
+        return self.index.nodes
+
+    def add(self, q: np.ndarray, parent: int, path: np.ndarray, cost: float, goal: bool) -> int:
+        self.parents.append(parent)
+        self.children.append([])
+        self.edges.append(path)
+        self.cost.append(float(cost))
+        self.reaches_goal.append(goal)
+        new = self.index.add(q)
+        if parent >= 0:
+            self.children[parent].append(new)
+        if goal:
+            self.goal_nodes.append(new)
+        return new
+
+    def neighbours(self, q: np.ndarray, k: int) -> tuple[list[int], list[float]]:
+        """The ``k`` nodes nearest to ``q`` by the space's estimate, nearest first, and their
+        estimates (metric units)."""
+        estimates = self.space.estimate(self.nodes, q)
+        k = min(k, len(estimates))
+        nearest = np.argpartition(estimates, k - 1)[:k]
+        nearest = nearest[np.argsort(estimates[nearest], kind="stable")]
+        return [int(i) for i in nearest], [float(estimates[i]) for i in nearest]
+
+    def reparent(self, node: int, parent: int, path: np.ndarray, cost: float) -> None:
+        """Make ``parent`` the parent of ``node`` (through ``path``) and update the costs below."""
+        self.children[self.parents[node]].remove(node)
+        self.parents[node] = parent
+        self.children[parent].append(node)
+        self.edges[node] = path
+        change = cost - self.cost[node]
+        stack = [node]
+        while stack:
+            i = stack.pop()
+            self.cost[i] += change
+            stack.extend(self.children[i])
+
+    def best_goal_cost(self) -> float:
+        return min((self.cost[i] for i in self.goal_nodes), default=float("inf"))
+
+    def path_to(self, i: int) -> list[np.ndarray]:
+        out = []
+        while self.parents[i] >= 0:
+            out.append(self.edges[i])
+            i = self.parents[i]
+        return out[::-1]
+
+    def frozen(self) -> Tree:
+        return Tree(self.nodes.copy(), np.array(self.parents), list(self.edges))

@@ -1,0 +1,76 @@
+"""RRT*: anytime, never below the obstacle-free distance, collision-free, metric-agnostic."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from msv_planner.metric import distance
+from msv_planner.planning import load_scene, planning_metric
+from msv_planner.planning.rrt_star import RRTStar
+
+
+@pytest.fixture(scope="module")
+def wide():
+    return load_scene("narrow_passage", tunnel_width=1.2)
+
+
+def _star(scene, metric_name):
+    metric = planning_metric(scene.system, metric_name)
+    space = scene.space(metric)
+    return RRTStar(space, scene.checker(), scene.step_size(metric), scene.settings.goal_bias)
+
+
+def test_more_nodes_never_cost_more_and_paths_are_valid(wide, assert_collision_free, assert_ends):
+    planner = _star(wide, "riemannian")
+    costs = []
+    for nodes in (150, 400):
+        report = planner.solve(wide.start, wide.goal, seed=2, time_limit=120, max_nodes=nodes)
+        assert report.solved, report.message
+        assert report.nodes == nodes  # anytime: it went on after the first solution
+        assert_ends(wide, report.path)
+        assert_collision_free(wide, report.path)
+        costs.append(planner.space.metric.length(report.path))
+    # the same seed grows the same tree further: the best path can only get cheaper
+    assert costs[1] <= costs[0] + 1e-9
+
+
+def test_the_swept_volume_is_never_below_the_obstacle_free_d_prime(wide, assert_collision_free):
+    planner = _star(wide, "msv")
+    report = planner.solve(wide.start, wide.goal, seed=0, time_limit=120, max_nodes=120)
+    assert report.solved, report.message
+    assert_collision_free(wide, report.path)
+    floor = distance(wide.system, wide.start, wide.goal)
+    assert report.swept_volume >= floor * (1 - 1e-6)
+
+
+def test_progress_reports_the_best_cost_once_solved(wide):
+    planner = _star(wide, "riemannian")
+    seen = []
+    report = planner.solve(
+        wide.start,
+        wide.goal,
+        seed=2,
+        max_nodes=300,
+        progress=lambda nodes, elapsed, best: seen.append(best),
+        progress_period=0.0,
+    )
+    assert report.solved
+    assert seen[-1] == pytest.approx(planner.space.metric.length(report.path), rel=1e-6)
+    assert all(np.isfinite(seen))
+
+
+def test_bad_settings_are_refused(wide):
+    metric = planning_metric(wide.system, "riemannian")
+    with pytest.raises(ValueError, match="rewire_factor"):
+        RRTStar(wide.space(metric), wide.checker(), 0.5, rewire_factor=0.5)
+    with pytest.raises(ValueError, match="step_size"):
+        RRTStar(wide.space(metric), wide.checker(), 0.0)
+
+
+def test_a_scene_builds_each_planner_by_name(wide):
+    assert isinstance(wide.planner("riemannian", algorithm="rrt_star"), RRTStar)
+    assert wide.planner("riemannian", algorithm="rrt_connect").connect
+    assert not wide.planner("riemannian").connect
+    with pytest.raises(ValueError, match="unknown algorithm 'prm'"):
+        wide.planner("riemannian", algorithm="prm")
