@@ -1,13 +1,15 @@
-"""Validity checkers: bodies against box obstacles inside a box-shaped workspace.
+"""Validity checkers: bodies against obstacles inside a box-shaped workspace.
 
 Two back ends behind one interface (OMPL's ``StateValidityChecker`` plus a motion check):
 
-- :class:`PolygonChecker` (planar systems): shapely polygons of the bodies against the prepared
-  union of the obstacle boxes, vectorised over many configurations.
+- :class:`PolygonChecker` (planar systems): shapely polygons of the bodies against a
+  ``shapely.STRtree`` of the obstacle footprints (boxes, discs), vectorised over many
+  configurations.
 - :class:`CoalChecker` (arms, SE(3) bodies): the links of the system's Pinocchio
   ``GeometryModel`` (or an SE(3) body's convex hull) against one coal broad-phase structure of
-  ``coal.Box`` obstacles. Planar arms take 2D :class:`Box` obstacles, extruded along z; spatial
-  models (UR5, rod3d) take :class:`Box3D` obstacles, placed at their full 3D pose.
+  the obstacles (boxes, spheres, cylinders), and spatial arms against themselves (links on
+  non-adjacent joints, less the SRDF's disabled pairs). Planar arms take 2D obstacles, extruded
+  along z; spatial models (UR5, rod3d) take 3D ones (:class:`Box3D`, ...) at their full 3D pose.
 
 Both build their obstacle structure once, in time linear in the number of obstacles.
 

@@ -6,7 +6,9 @@ Pinocchio ``Model``, with the Finsler metric ``F(q, qdot) = sum_i G_{B_i}(J_i(q)
 Configurations are in *user coordinates* (SE(2) ``[x, y, theta]``; SE(3) ``[x, y, z, qx, qy, qz, qw]``;
 arms: joint angles in rad) and converted to Pinocchio's coordinates internally (a continuous joint is
 ``[cos, sin]`` there). Tangent vectors are Pinocchio velocities: body twists for free bodies (linear part
-first), joint rates for arms. All Lie group operations go through Pinocchio.
+first), joint rates for arms. Lie group operations have closed forms on SE(2) and on arms whose
+coordinates are their velocities (:mod:`msv_planner.systems.spaces`), and go through Pinocchio
+otherwise (SE(3), arms with continuous joints one by one).
 """
 
 from __future__ import annotations
