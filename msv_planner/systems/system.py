@@ -8,7 +8,7 @@ arms: joint angles in rad) and converted to Pinocchio's coordinates internally (
 ``[cos, sin]`` there). Tangent vectors are Pinocchio velocities: body twists for free bodies (linear part
 first), joint rates for arms. Lie group operations have closed forms on SE(2) and on arms whose
 coordinates are their velocities (:mod:`msv_planner.systems.spaces`), and go through Pinocchio
-otherwise (SE(3), arms with continuous joints one by one).
+otherwise (SE(3)).
 """
 
 from __future__ import annotations
