@@ -10,12 +10,14 @@ import importlib.metadata
 from msv_planner.geometry import Polygon, Polyhedron
 from msv_planner.metric import (
     GeodesicResult,
+    Metric,
     RiemannianMetric,
     SweptVolumeMetric,
     distance,
     distances,
     geodesic,
     geodesics,
+    make_metric,
     path_swept_volume,
 )
 from msv_planner.systems import (
@@ -34,6 +36,7 @@ except importlib.metadata.PackageNotFoundError:  # a source tree that was never 
 __all__ = [
     "GeodesicResult",
     "KinematicSystem",
+    "Metric",
     "Polygon",
     "Polyhedron",
     "RiemannianMetric",
@@ -45,6 +48,7 @@ __all__ = [
     "geodesic",
     "geodesics",
     "load_system",
+    "make_metric",
     "path_swept_volume",
     "planar_arm",
 ]

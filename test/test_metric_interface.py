@@ -75,3 +75,13 @@ def test_a_space_says_before_it_builds_a_table_or_refuses_to(tmp_path, monkeypat
     with caplog.at_level("WARNING"):
         make_estimator(system, make_metric(system, "msv", steps=12), TableGrid.coarse(), tmp_path)
     assert "building the d' table of arrowhead" in caplog.text
+
+
+def test_every_public_name_is_documented():
+    from pathlib import Path
+
+    design = (Path(__file__).parents[1] / "docs" / "design.md").read_text()
+    for name in msv.__all__:
+        value = getattr(msv, name)
+        assert (value.__doc__ or "").strip(), f"msv_planner.{name} has no docstring"
+        assert name in design, f"msv_planner.{name} is not in docs/design.md"
