@@ -329,7 +329,7 @@ def test_obstacles_and_bounds_must_fit_the_system(ur5, arm):
 
 # ----------------------------------------------------------------------------- issue 14
 def test_rod3d_is_checked_against_3d_boxes_with_coal():
-    from msv_planner.planning import CoalChecker
+    from msv_planner.planning.collision import CoalChecker
 
     rod3d = load_system("rod3d")  # 1 x 0.1 x 0.1 m along x
     bounds = np.array([[-3.0, -3.0, -3.0], [3.0, 3.0, 3.0]])

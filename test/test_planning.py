@@ -10,7 +10,6 @@ from msv_planner.experiments.goal_extensions import GoalExtensionLog
 from msv_planner.metric import path_swept_volume
 from msv_planner.planning import (
     RRT,
-    LineSweepEstimator,
     MotionSpace,
     PlanStatus,
     TableGrid,
@@ -19,6 +18,7 @@ from msv_planner.planning import (
     planning_metric,
 )
 from msv_planner.planning import rrt as rrt_module
+from msv_planner.planning.estimators import LineSweepEstimator
 
 
 @pytest.fixture(scope="module")

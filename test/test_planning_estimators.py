@@ -5,7 +5,6 @@ import pytest
 
 from msv_planner.metric import path_swept_volume
 from msv_planner.planning import (
-    ChartDistance,
     MotionSpace,
     TableGrid,
     load_scene,
@@ -13,7 +12,7 @@ from msv_planner.planning import (
     planning_metric,
 )
 from msv_planner.planning import estimators as estimators_module
-from msv_planner.planning.estimators import random_pair
+from msv_planner.planning.estimators import ChartDistance, random_pair
 from msv_planner.planning.relative import chart_line, relative_coordinates, table_pair
 from msv_planner.planning.table import GridTable, periodic_axis
 from msv_planner.systems import load_system, wrap_angle

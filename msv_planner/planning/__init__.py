@@ -1,55 +1,42 @@
-"""Planning layer: motion spaces over a metric, RRT / RRT-Connect, collision checking, scenes.
+"""Planning layer: motion spaces over a metric, RRT / RRT-Connect / RRT*, collision checking,
+scenes.
 
-The planner (:class:`RRT`) never knows which metric it uses: it works on a :class:`MotionSpace`
-(sampling, distance estimates, steering along the metric's geodesics, nearest neighbours) and a
-validity checker (:func:`make_checker`). Scenes are YAML files under ``config/scenes``.
+The planners (:class:`RRT`, :class:`RRTStar`) never know which metric they use: they work on a
+:class:`MotionSpace` (sampling, distance estimates, steering along the metric's geodesics, nearest
+neighbours), a validity checker (:func:`make_checker`) and a :class:`MotionValidator` (edge checks
+and near-miss repair). Scenes are YAML files under ``config/scenes``. The names below are the
+public ones; the modules hold the rest (estimators, tables, charts).
 """
 
-from msv_planner.planning.collision import (
-    Box,
-    Box3D,
-    CoalChecker,
-    CollisionChecker,
-    PolygonChecker,
-    make_checker,
-)
-from msv_planner.planning.estimators import (
-    ChartDistance,
-    LineSweepEstimator,
-    TableEstimator,
-    TableGrid,
-    make_estimator,
-)
-from msv_planner.planning.rrt import RRT, PlanReport, PlanStatus, Tree
-from msv_planner.planning.scenes import PlannerSettings, Scene, load_scene, scene_names
-from msv_planner.planning.space import (
-    PLANNING_METRIC_OPTIONS,
-    Edge,
-    MotionSpace,
-    NearestNeighbors,
-    planning_metric,
-)
+from msv_planner.planning.collision import Box, Box3D, CollisionChecker, make_checker
+from msv_planner.planning.estimators import TableGrid, make_estimator
+from msv_planner.planning.obstacles import Cylinder3D, Disc, Sphere3D
+from msv_planner.planning.rrt import RRT, PlanReport, PlanStatus
+from msv_planner.planning.rrt_star import RRTStar
+from msv_planner.planning.scenes import ALGORITHMS, PlannerSettings, Scene, load_scene, scene_names
+from msv_planner.planning.space import PLANNING_METRIC_OPTIONS, Edge, MotionSpace, planning_metric
+from msv_planner.planning.validator import MotionValidator
 
+# CollisionChecker and PlannerSettings: still imported from here by ros/planning_job.py
 __all__ = [
+    "ALGORITHMS",
     "PLANNING_METRIC_OPTIONS",
     "RRT",
     "Box",
     "Box3D",
-    "ChartDistance",
-    "CoalChecker",
     "CollisionChecker",
+    "Cylinder3D",
+    "Disc",
     "Edge",
-    "LineSweepEstimator",
     "MotionSpace",
-    "NearestNeighbors",
+    "MotionValidator",
     "PlanReport",
     "PlanStatus",
     "PlannerSettings",
-    "PolygonChecker",
+    "RRTStar",
     "Scene",
-    "TableEstimator",
+    "Sphere3D",
     "TableGrid",
-    "Tree",
     "load_scene",
     "make_checker",
     "make_estimator",
