@@ -1,8 +1,10 @@
 """The node's facade over the core library: loaded models, metrics, scenes, and request checks.
 
-No ROS types here: the node converts messages to the plain values these methods take. Invalid
-requests raise :class:`~msv_planner.ros.errors.RequestError` with an ErrorCodes value. Calls into
-one metric object are serialised by a lock (CasADi solver objects are not re-entrant).
+No ROS types here (nor in the modules it imports; test/ros/test_ros_free.py checks that importing
+it loads neither rclpy nor msv_planner_msgs): the node converts messages to the plain values these
+methods take. Invalid requests raise :class:`~msv_planner.ros.errors.RequestError` with an
+:class:`~msv_planner.ros.errors.ErrorCode` value. Calls into one metric object are serialised by a
+lock (CasADi solver objects are not re-entrant).
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import logging
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -27,17 +29,25 @@ from msv_planner.planning.trajectory import (
     motion_limits,
     time_parameterize,
 )
-from msv_planner.ros.conversions import as_vector
-from msv_planner.ros.errors import RequestError
+from msv_planner.ros.errors import ErrorCode, RequestError
 from msv_planner.ros.parameters import METRICS, PLANNERS, NodeParameters, ParameterError
 from msv_planner.ros.scene_edits import SceneEdits
 from msv_planner.ros.tables import TableBuilds, needs_table
 from msv_planner.systems import BUILTIN_SYSTEMS, KinematicSystem, load_system
-from msv_planner_msgs.msg import ErrorCodes
 
 
 def _log(level: str, message: str) -> None:
     getattr(logging.getLogger("msv_planner"), level)(message)
+
+
+def as_vector(values: Sequence[float], what: str = "configuration") -> np.ndarray:
+    """A request's ``float64[]`` as a 1-D float array; ValueError if it is empty or not finite."""
+    q = np.asarray(values, dtype=float).reshape(-1)
+    if q.size == 0:
+        raise ValueError(f"{what} is empty")
+    if not np.all(np.isfinite(q)):
+        raise ValueError(f"{what} contains NaN or inf: {q.tolist()}")
+    return q
 
 
 def one_line(error: BaseException) -> str:
@@ -198,7 +208,7 @@ class Backend:
         name = model or self.params.default_model
         if name not in self.models:
             raise RequestError(
-                ErrorCodes.INVALID_GROUP_NAME,
+                ErrorCode.INVALID_GROUP_NAME,
                 f"unknown model {name!r}: loaded models are {sorted(self.models)}",
             )
         return name, self.models[name]
@@ -213,7 +223,7 @@ class Backend:
         name = metric or self.params.default_metric
         if name not in METRICS:
             raise RequestError(
-                ErrorCodes.INVALID_METRIC, f"unknown metric {name!r}: expected one of {METRICS}"
+                ErrorCode.INVALID_METRIC, f"unknown metric {name!r}: expected one of {METRICS}"
             )
         return name
 
@@ -223,9 +233,7 @@ class Backend:
         malformed (shape, NaN, limits), START_STATE_INVALID / GOAL_STATE_INVALID when beyond the
         magnitude bounds of :mod:`msv_planner.planning.limits` (one rule for every model)."""
         code = (
-            ErrorCodes.INVALID_ROBOT_STATE
-            if what == "start"
-            else ErrorCodes.INVALID_GOAL_CONSTRAINTS
+            ErrorCode.INVALID_ROBOT_STATE if what == "start" else ErrorCode.INVALID_GOAL_CONSTRAINTS
         )
         try:
             q = as_vector(values, what)
@@ -234,7 +242,7 @@ class Backend:
         problem = configuration_problem(system, q) if q.shape == (system.nq,) else None
         if problem is not None:  # before the limits: one rule (and code) for every model
             huge = (
-                ErrorCodes.START_STATE_INVALID if what == "start" else ErrorCodes.GOAL_STATE_INVALID
+                ErrorCode.START_STATE_INVALID if what == "start" else ErrorCode.GOAL_STATE_INVALID
             )
             raise RequestError(huge, f"invalid {what}: {problem}")
         try:
@@ -247,7 +255,7 @@ class Backend:
         name = planner_id or self.params.planner_default_planner_id
         if name not in PLANNERS:
             raise RequestError(
-                ErrorCodes.INVALID_PLANNER_ID,
+                ErrorCode.INVALID_PLANNER_ID,
                 f"unknown planner_id {name!r}: valid planners are {list(PLANNERS)}",
             )
         return name
@@ -270,7 +278,7 @@ class Backend:
                 out.append(float(value))
             else:
                 raise RequestError(
-                    ErrorCodes.INVALID_PLANNER_LIMITS,
+                    ErrorCode.INVALID_PLANNER_LIMITS,
                     f"max_{name}_scaling_factor must be in (0, 1] (0: the default {default}), "
                     f"got {value}",
                 )
@@ -297,7 +305,7 @@ class Backend:
             return time_parameterize(system, path, limits, self.params.trajectory_time_step)
         except TrajectoryError as error:
             raise RequestError(
-                ErrorCodes.PLANNING_FAILED, f"time parameterisation failed: {error}"
+                ErrorCode.PLANNING_FAILED, f"time parameterisation failed: {error}"
             ) from error
 
     def steps(self, steps: int) -> int:
@@ -306,7 +314,7 @@ class Backend:
             return self.params.geodesic_steps
         if not 2 <= steps <= self.params.geodesic_max_steps:
             raise RequestError(
-                ErrorCodes.INVALID_PLANNER_LIMITS,
+                ErrorCode.INVALID_PLANNER_LIMITS,
                 f"steps must be 0 (default) or in [2, {self.params.geodesic_max_steps}], got {steps}",
             )
         return int(steps)
@@ -316,7 +324,7 @@ class Backend:
         limit = self.params.planner_max_timeout
         if not (math.isfinite(timeout) and 0 < timeout <= limit):
             raise RequestError(
-                ErrorCodes.INVALID_PLANNER_LIMITS,
+                ErrorCode.INVALID_PLANNER_LIMITS,
                 f"timeout must be in (0, {limit}] s, got {timeout}",
             )
         return float(timeout)
@@ -326,7 +334,7 @@ class Backend:
         limit = self.params.planner_max_nodes_limit
         if not 2 <= max_nodes <= limit:
             raise RequestError(
-                ErrorCodes.INVALID_PLANNER_LIMITS,
+                ErrorCode.INVALID_PLANNER_LIMITS,
                 f"max_nodes must be in [2, {limit}] (start node included), got {max_nodes}",
             )
         return int(max_nodes)
@@ -358,10 +366,10 @@ class Backend:
             try:
                 value = float(metric_object.dist(start, goal))
             except RuntimeError as error:
-                raise RequestError(ErrorCodes.PLANNING_FAILED, str(error)) from error
+                raise RequestError(ErrorCode.PLANNING_FAILED, str(error)) from error
             if not math.isfinite(value) or value < 0:
                 raise RequestError(
-                    ErrorCodes.PLANNING_FAILED, f"the solver returned a distance of {value}"
+                    ErrorCode.PLANNING_FAILED, f"the solver returned a distance of {value}"
                 )
             return DistanceOutcome(value, time.perf_counter() - started)
 

@@ -22,18 +22,9 @@ from trajectory_msgs.msg import (
 )
 
 from msv_planner.planning.trajectory import Trajectory
+from msv_planner.ros.primitives import pose_matrix
 
 FREE_BODY_KINDS = ("se2", "se3")
-
-
-def as_vector(values: Sequence[float], what: str = "configuration") -> np.ndarray:
-    """A request's ``float64[]`` as a 1-D float array; ValueError if it is empty or not finite."""
-    q = np.asarray(values, dtype=float).reshape(-1)
-    if q.size == 0:
-        raise ValueError(f"{what} is empty")
-    if not np.all(np.isfinite(q)):
-        raise ValueError(f"{what} contains NaN or inf: {q.tolist()}")
-    return q
 
 
 def duration_from_seconds(seconds: float) -> Duration:
@@ -96,24 +87,7 @@ def transform_to_configuration(transform: Transform, kind: str) -> np.ndarray:
 def pose_to_matrix(pose: Pose) -> np.ndarray:
     """The 4x4 homogeneous matrix of a pose; ValueError if not finite or not a unit quaternion."""
     p, o = pose.position, pose.orientation
-    values = np.array([p.x, p.y, p.z, o.x, o.y, o.z, o.w])
-    if not np.all(np.isfinite(values)):
-        raise ValueError(f"pose contains NaN or inf: {values.tolist()}")
-    norm = float(np.linalg.norm(values[3:]))
-    if abs(norm - 1.0) > 1e-3:
-        raise ValueError(f"pose orientation has norm {norm:.6g}, expected a unit quaternion")
-    x, y, z, w = values[3:] / norm
-    rotation = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-    matrix = np.eye(4)
-    matrix[:3, :3] = rotation
-    matrix[:3, 3] = values[:3]
-    return matrix
+    return pose_matrix((p.x, p.y, p.z, o.x, o.y, o.z, o.w))
 
 
 def waypoint_times(count: int, time_step: float) -> list[Duration]:

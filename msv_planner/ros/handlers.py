@@ -13,10 +13,14 @@ from typing import Any
 
 import numpy as np
 from std_msgs.msg import Header
+from visualization_msgs.msg import Marker, MarkerArray
 
 from msv_planner.ros.backend import Backend
 from msv_planner.ros.conversions import trajectories
 from msv_planner.ros.errors import RequestError
+from msv_planner.ros.markers import workspace_markers
+from msv_planner.ros.obstacles import pose_values, primitive_values
+from msv_planner.ros.scene_edits import objects_as_obstacles
 from msv_planner_msgs.msg import ErrorCodes
 from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic, EditScene
 
@@ -111,11 +115,27 @@ def edit_scene(
             request.scene,
             request.operation,
             list(request.ids),
-            list(request.primitives),
-            list(request.poses),
+            primitive_values(request.primitives),
+            pose_values(request.poses),
             backend.params.planner_max_obstacles,
         )
         response.success, response.error_code = True, ErrorCodes.SUCCESS
         response.message = f"scene {request.scene!r}: {len(response.ids)} objects"
 
     return guarded(response, work)
+
+
+def edited_scene_markers(backend, scene: str, header) -> MarkerArray:
+    """The markers of a scene after an edit (replacing the previous array): its workspace, its
+    own obstacles and its objects (a made scene: ``planner.workspace`` x ``workspace_z``)."""
+    objects = backend.edits.snapshot(scene)
+    if scene in backend.scenes:
+        loaded = backend.scenes[scene]
+        spatial, bounds, own = not loaded.system.planar, loaded.bounds, loaded.obstacles
+    else:
+        x0, y0, x1, y1 = backend.params.planner_workspace
+        z0, z1 = backend.params.planner_workspace_z
+        spatial, bounds, own = True, np.array([[x0, y0, z0], [x1, y1, z1]]), ()
+    obstacles = own + objects_as_obstacles(objects, spatial)
+    clear = Marker(header=header, action=Marker.DELETEALL)
+    return MarkerArray(markers=[clear, *workspace_markers(header, bounds, obstacles)])

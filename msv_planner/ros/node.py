@@ -35,7 +35,6 @@ from msv_planner.ros.parameters import (
     make_validator,
     unknown_overrides,
 )
-from msv_planner.ros.scene_edits import edited_scene_markers
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic, EditScene
 
@@ -148,7 +147,7 @@ class MsvPlannerNode(Node):
         if response.success:
             try:
                 self.markers_pub.publish(
-                    edited_scene_markers(self.backend, request.scene, self.header())
+                    handlers.edited_scene_markers(self.backend, request.scene, self.header())
                 )
             except Exception as error:  # noqa: BLE001 - the edit stands; say why none were sent
                 self.get_logger().warning(f"scene markers not published: {error}")

@@ -1,101 +1,37 @@
-"""Obstacle messages (``shape_msgs/SolidPrimitive`` + ``geometry_msgs/Pose``) as planning-layer
-obstacles, checked: INVALID_OBSTACLE with the reason for anything malformed.
-
-Supported primitives: BOX ``[x, y, z]``, SPHERE ``[radius]``, CYLINDER ``[height, radius]``
-(axis along the pose's z), all in m. Planar models take footprints in the x-y plane (a
-:class:`~msv_planner.planning.Box` or a :class:`~msv_planner.planning.obstacles.Disc`; the pose
-may only rotate about z, its z is ignored); spatial models take the shape at its full pose.
-"""
+"""Obstacle messages (``shape_msgs/SolidPrimitive`` + ``geometry_msgs/Pose``) as the plain values
+of :mod:`msv_planner.ros.primitives`, which checks them and makes planning-layer obstacles."""
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 
-import numpy as np
 from geometry_msgs.msg import Pose
 from shape_msgs.msg import SolidPrimitive
 
-from msv_planner.planning import Box, Box3D
-from msv_planner.planning.limits import MAX_POSITION, box_problem
-from msv_planner.planning.obstacles import Cylinder3D, Disc, Sphere3D
-from msv_planner.ros.conversions import pose_to_matrix
-from msv_planner.ros.errors import RequestError
-from msv_planner_msgs.msg import ErrorCodes
+from msv_planner.ros.primitives import Primitive, SetupStopped, obstacles_from_values
 
-CHUNK = 500  # obstacles converted between two checks of cancel / time limit
-#: primitive type -> (name, dimension names)
-SUPPORTED = {
-    SolidPrimitive.BOX: ("BOX", "[x, y, z]"),
-    SolidPrimitive.SPHERE: ("SPHERE", "[radius]"),
-    SolidPrimitive.CYLINDER: ("CYLINDER", "[height, radius]"),
-}
-DIMENSIONS = {SolidPrimitive.BOX: 3, SolidPrimitive.SPHERE: 1, SolidPrimitive.CYLINDER: 2}
+__all__ = ["SetupStopped", "obstacles_from_messages", "pose_values", "primitive_values"]
 
 
-class SetupStopped(Exception):  # noqa: N818 - an outcome, not an error
-    """The goal was cancelled, or its time limit passed, while its problem was being set up."""
+def primitive_values(primitives: Sequence[SolidPrimitive]) -> tuple[Primitive, ...]:
+    """The plain values (type code, dimensions) of primitive messages."""
+    return tuple(Primitive(int(p.type), tuple(float(d) for d in p.dimensions)) for p in primitives)
 
 
-def _refuse(what: str, reason: str) -> RequestError:
-    return RequestError(ErrorCodes.INVALID_OBSTACLE, f"{what}: {reason}")
-
-
-def _dimensions(primitive: SolidPrimitive, what: str) -> np.ndarray:
-    """The positive dimensions of a supported primitive; INVALID_OBSTACLE otherwise."""
-    if primitive.type not in SUPPORTED:
-        kinds = ", ".join(f"{name} ({kind})" for kind, (name, _) in SUPPORTED.items())
-        raise _refuse(what, f"supported primitives are {kinds}, got type {primitive.type}")
-    name, labels = SUPPORTED[primitive.type]
-    dims = np.asarray(primitive.dimensions, dtype=float)
-    count = DIMENSIONS[primitive.type]
-    if dims.shape != (count,) or not np.all(np.isfinite(dims)) or np.any(dims <= 0):
-        raise _refuse(
-            what, f"a {name} needs {count} positive finite dimensions {labels}, got {dims.tolist()}"
+def pose_values(poses: Sequence[Pose]) -> tuple[tuple[float, ...], ...]:
+    """Pose messages as ``(x, y, z, qx, qy, qz, qw)`` tuples."""
+    return tuple(
+        (
+            q.position.x,
+            q.position.y,
+            q.position.z,
+            q.orientation.x,
+            q.orientation.y,
+            q.orientation.z,
+            q.orientation.w,
         )
-    return dims
-
-
-def _extent(primitive_type: int, dims: np.ndarray) -> np.ndarray:
-    """Full sides (m) of the primitive's bounding box in its own frame."""
-    if primitive_type == SolidPrimitive.SPHERE:
-        return np.full(3, 2 * dims[0])
-    if primitive_type == SolidPrimitive.CYLINDER:
-        return np.array([2 * dims[1], 2 * dims[1], dims[0]])
-    return dims
-
-
-def obstacle_from_primitive(primitive: SolidPrimitive, pose: Pose, index, spatial: bool):
-    """One obstacle message as a planning-layer obstacle (``index`` names it in messages: an
-    int or an object id)."""
-    what = f"obstacle {index}" if isinstance(index, int) else str(index)
-    dims = _dimensions(primitive, what)
-    try:
-        matrix = pose_to_matrix(pose)
-    except ValueError as error:
-        raise _refuse(what, str(error)) from error
-    center = matrix[:3, 3]
-    problem = box_problem(center, _extent(primitive.type, dims))
-    if problem is not None:
-        raise _refuse(what, problem)
-    o = pose.orientation
-    quaternion = tuple(
-        float(c) for c in np.array([o.x, o.y, o.z, o.w]) / np.linalg.norm([o.x, o.y, o.z, o.w])
+        for q in poses
     )
-    if spatial:
-        if primitive.type == SolidPrimitive.SPHERE:
-            return Sphere3D(tuple(map(float, center)), float(dims[0]))
-        if primitive.type == SolidPrimitive.CYLINDER:
-            return Cylinder3D(tuple(map(float, center)), float(dims[1]), float(dims[0]), quaternion)
-        return Box3D(tuple(map(float, center)), tuple(map(float, dims)), quaternion)
-    if primitive.type != SolidPrimitive.SPHERE and not np.allclose(
-        matrix[2, :3], [0.0, 0.0, 1.0], atol=1e-6
-    ):
-        raise _refuse(what, "the pose may only rotate about z (the plane)")
-    xy = (float(center[0]), float(center[1]))
-    if primitive.type == SolidPrimitive.BOX:
-        yaw = float(np.arctan2(matrix[1, 0], matrix[0, 0]))
-        return Box(xy, (float(dims[0]), float(dims[1])), yaw)
-    return Disc(xy, float(dims[0] if primitive.type == SolidPrimitive.SPHERE else dims[1]))
 
 
 def obstacles_from_messages(
@@ -105,66 +41,7 @@ def obstacles_from_messages(
     stop: Callable[[], bool] | None = None,
     names: Sequence | None = None,
 ) -> tuple:
-    """The obstacles of a goal or a scene edit; INVALID_OBSTACLE when one is malformed or the two
-    lists differ in length. ``names`` (default the indices) name them in messages; ``stop()``
-    is checked every :data:`CHUNK` obstacles (SetupStopped when True)."""
-    if len(primitives) != len(poses):
-        raise RequestError(
-            ErrorCodes.INVALID_OBSTACLE,
-            f"{len(primitives)} obstacles but {len(poses)} poses: one pose per obstacle",
-        )
-    names = list(range(len(primitives))) if names is None else list(names)
-    out: list = []
-    for first in range(0, len(primitives), CHUNK):
-        if stop is not None and stop():
-            raise SetupStopped(f"after {first} of {len(primitives)} obstacles")
-        chunk = slice(first, first + CHUNK)
-        boxes = _boxes_at_once(primitives[chunk], poses[chunk], spatial)
-        if boxes is None:  # not all plain boxes: one by one, each with its precise reason
-            boxes = [
-                obstacle_from_primitive(p, q, name, spatial)
-                for p, q, name in zip(primitives[chunk], poses[chunk], names[chunk])
-            ]
-        out += boxes
-    return tuple(out)
-
-
-def _boxes_at_once(primitives, poses, spatial: bool) -> list | None:
-    """Well-formed BOX obstacles converted at once with NumPy (10^4 in milliseconds); None when
-    any of them is not one."""
-    count = len(primitives)
-    types = np.array([p.type for p in primitives], dtype=int)
-    sides = [p.dimensions for p in primitives]
-    ok = (types == SolidPrimitive.BOX) & np.array([len(d) == 3 for d in sides], dtype=bool)
-    dims = np.array([tuple(d) if len(d) == 3 else (np.nan,) * 3 for d in sides], dtype=float)
-    dims = dims.reshape(count, 3)
-    positions = np.array(
-        [(q.position.x, q.position.y, q.position.z) for q in poses], dtype=float
-    ).reshape(count, 3)
-    quaternions = np.array(
-        [(q.orientation.x, q.orientation.y, q.orientation.z, q.orientation.w) for q in poses],
-        dtype=float,
-    ).reshape(count, 4)
-    with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
-        ok &= np.all(np.isfinite(dims), axis=1) & np.all(dims > 0, axis=1)
-        ok &= np.all(np.isfinite(positions), axis=1) & np.all(np.isfinite(quaternions), axis=1)
-        norms = np.linalg.norm(quaternions, axis=1)
-        ok &= np.abs(norms - 1.0) <= 1e-3
-        ok &= np.all(np.abs(positions) <= MAX_POSITION, axis=1) & np.all(dims <= MAX_POSITION, 1)
-        x, y, z, w = (quaternions / norms[:, None]).T
-        if not spatial:  # the third row of the rotation must be [0, 0, 1]
-            row = np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], 1)
-            ok &= np.all(np.abs(row - [0.0, 0.0, 1.0]) <= 1e-6, axis=1)
-    if not ok.all():
-        return None
-    if spatial:
-        unit = np.stack([x, y, z, w], axis=1)
-        return [
-            Box3D(tuple(c), tuple(d), tuple(q))
-            for c, d, q in zip(positions.tolist(), dims.tolist(), unit.tolist())
-        ]
-    yaw = np.arctan2(2 * (x * y + z * w), 1 - 2 * (y * y + z * z))
-    return [
-        Box((c[0], c[1]), (d[0], d[1]), a)
-        for c, d, a in zip(positions.tolist(), dims.tolist(), yaw.tolist())
-    ]
+    """:func:`~msv_planner.ros.primitives.obstacles_from_values` of messages."""
+    return obstacles_from_values(
+        primitive_values(primitives), pose_values(poses), spatial, stop, names
+    )

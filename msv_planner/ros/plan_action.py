@@ -10,14 +10,18 @@ from __future__ import annotations
 import math
 import threading
 import time
+from dataclasses import dataclass
+
+from std_msgs.msg import Header
+from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 
 from msv_planner.planning import PlanReport, PlanStatus
-from msv_planner.planning.trajectory import Trajectory
 from msv_planner.ros import planning_job
 from msv_planner.ros.backend import one_line
 from msv_planner.ros.conversions import FREE_BODY_KINDS, path_to_nav_path, trajectories
 from msv_planner.ros.errors import RequestError
 from msv_planner.ros.markers import plan_markers
+from msv_planner.ros.obstacles import pose_values, primitive_values
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
 
@@ -27,6 +31,36 @@ STATUS_CODES = {
     PlanStatus.NODE_LIMIT: ErrorCodes.PLANNING_FAILED,
     PlanStatus.CANCELLED: ErrorCodes.PREEMPTED,
 }
+
+
+@dataclass(frozen=True)
+class PlanMessages:
+    """A solved goal's trajectory messages, converted once: the result carries them and the
+    topics publish them (same header)."""
+
+    header: Header
+    joint: JointTrajectory
+    multi_dof: MultiDOFJointTrajectory
+
+
+def plan_request(goal: Plan.Goal) -> planning_job.PlanRequest:
+    """A Plan goal message as the plain values of a :class:`~msv_planner.ros.planning_job.
+    PlanRequest`."""
+    return planning_job.PlanRequest(
+        model=goal.model,
+        scene=goal.scene,
+        metric=goal.metric,
+        planner_id=goal.planner_id,
+        start=tuple(goal.start),
+        goal=tuple(goal.goal),
+        timeout=goal.timeout,
+        max_nodes=goal.max_nodes,
+        seed=goal.seed,
+        max_velocity_scaling_factor=goal.max_velocity_scaling_factor,
+        max_acceleration_scaling_factor=goal.max_acceleration_scaling_factor,
+        obstacles=primitive_values(goal.obstacles),
+        obstacle_poses=pose_values(goal.obstacle_poses),
+    )
 
 
 def execute(node, goal_handle) -> Plan.Result:
@@ -45,7 +79,8 @@ def execute(node, goal_handle) -> Plan.Result:
             goal_handle.publish_feedback(feedback)
 
     try:
-        job = planning_job.prepare(node.backend, goal_handle.request, should_stop, started)
+        request = plan_request(goal_handle.request)
+        job = planning_job.prepare(node.backend, request, should_stop, started)
     except RequestError as error:
         result.error_code, result.message = error.code, str(error)
         node.get_logger().info(f"Plan goal refused: {error}")
@@ -83,7 +118,7 @@ def execute(node, goal_handle) -> Plan.Result:
         goal_handle.abort()
         return result
     try:
-        timed = fill_result(node, job, report, result)
+        messages = fill_result(node, job, report, result)
     except RequestError as error:  # the path could not be time-parameterised
         node.get_logger().error(f"Plan goal failed: {error}")
         result.success, result.error_code, result.message = False, error.code, str(error)
@@ -94,7 +129,7 @@ def execute(node, goal_handle) -> Plan.Result:
         # and serialise): a background thread, so the client is answered first
         threading.Thread(
             target=publish_quietly,
-            args=(node, job, report, timed),
+            args=(node, job, report, messages),
             name="publish plan",
             daemon=True,
         ).start()
@@ -128,9 +163,9 @@ def stopped_result(node, goal_handle, result: Plan.Result, when: str, elapsed: f
 
 def fill_result(
     node, job: planning_job.PlanJob, report: PlanReport, result: Plan.Result
-) -> Trajectory | None:
+) -> PlanMessages | None:
     """Copy a planning report into a Plan.Result (trajectories only when a path was found, time-
-    parameterised under the goal's scaled limits); returns the timed path, if any."""
+    parameterised under the goal's scaled limits); returns the trajectory messages, if any."""
     result.success = report.solved
     result.error_code = STATUS_CODES[report.status]
     result.status = report.status.value
@@ -151,33 +186,35 @@ def fill_result(
         return None
     system = job.scene.system
     timed = node.backend.timed(system, report.path, job.scaling)
-    result.joint_trajectory, result.multi_dof_joint_trajectory = trajectories(
-        timed, system.kind, system.joint_names, job.model, node.header()
-    )
+    header = node.header()
+    joint, multi_dof = trajectories(timed, system.kind, system.joint_names, job.model, header)
+    result.joint_trajectory, result.multi_dof_joint_trajectory = joint, multi_dof
     result.message += f" ({about}; trajectory {timed.duration:.2f} s)"
-    return timed
+    return PlanMessages(header, joint, multi_dof)
 
 
-def publish_quietly(node, job: planning_job.PlanJob, report: PlanReport, timed: Trajectory) -> None:
+def publish_quietly(
+    node, job: planning_job.PlanJob, report: PlanReport, messages: PlanMessages
+) -> None:
     """:func:`publish`, logging a failure (e.g. the node shutting down) instead of raising."""
     try:
-        publish(node, job, report, timed)
+        publish(node, job, report, messages)
     except Exception as error:  # noqa: BLE001 - a background thread must not die loudly
         if not node.stopping.is_set():
             node.get_logger().warning(f"plan not published: {type(error).__name__}: {error}")
 
 
-def publish(node, job: planning_job.PlanJob, report: PlanReport, timed: Trajectory) -> None:
+def publish(node, job: planning_job.PlanJob, report: PlanReport, messages: PlanMessages) -> None:
     """Latest plan on ``~/trajectory`` (arms) or ``~/path`` + ``~/multi_dof_trajectory``
-    (free bodies), time-parameterised, and its markers on ``~/markers``."""
-    header = node.header()
+    (free bodies), the result's time-parameterised messages, and its markers on ``~/markers``,
+    all under the result's header."""
+    header = messages.header
     system = job.scene.system
-    joint, multi = trajectories(timed, system.kind, system.joint_names, job.model, header)
     if system.kind in FREE_BODY_KINDS:
         node.path_pub.publish(path_to_nav_path(report.path, system.kind, header))
-        node.multi_dof_pub.publish(multi)
+        node.multi_dof_pub.publish(messages.multi_dof)
     else:
-        node.trajectory_pub.publish(joint)
+        node.trajectory_pub.publish(messages.joint)
     params = node.params
     node.markers_pub.publish(
         plan_markers(

@@ -1,6 +1,7 @@
 """A Plan goal as a planning-layer problem: scene, obstacles, checks, then ``RRT.solve``.
 
-``prepare`` turns the goal's plain values into a :class:`PlanJob` or raises
+No ROS types here: the action (:mod:`~msv_planner.ros.plan_action`) turns a Plan goal into a
+:class:`PlanRequest` of plain values; ``prepare`` checks it into a :class:`PlanJob` or raises
 :class:`~msv_planner.ros.errors.RequestError`; ``run`` builds the planner exactly as the planning
 layer does for its own experiments (``Scene.space`` / ``Scene.planner`` with
 ``PLANNING_METRIC_OPTIONS``) and returns the layer's :class:`~msv_planner.planning.PlanReport`.
@@ -10,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -27,10 +28,29 @@ from msv_planner.planning import (
 from msv_planner.planning.collision import SetupCancelled
 from msv_planner.ros import tables
 from msv_planner.ros.backend import Backend
-from msv_planner.ros.errors import RequestError
-from msv_planner.ros.obstacles import SetupStopped, obstacles_from_messages
+from msv_planner.ros.errors import ErrorCode, RequestError
+from msv_planner.ros.primitives import Pose, Primitive, SetupStopped, obstacles_from_values
 from msv_planner.ros.scene_edits import objects_as_obstacles
-from msv_planner_msgs.msg import ErrorCodes
+
+
+@dataclasses.dataclass(frozen=True)
+class PlanRequest:
+    """A Plan goal as plain values (fields as in ``msv_planner_msgs/action/Plan``; empty strings,
+    empty configurations and zeros mean the defaults the action documents)."""
+
+    model: str = ""
+    scene: str = ""
+    metric: str = ""
+    planner_id: str = ""
+    start: Sequence[float] = ()
+    goal: Sequence[float] = ()
+    timeout: float = 0.0
+    max_nodes: int = 0
+    seed: int = 0
+    max_velocity_scaling_factor: float = 0.0
+    max_acceleration_scaling_factor: float = 0.0
+    obstacles: Sequence[Primitive] = ()
+    obstacle_poses: Sequence[Pose] = ()
 
 
 @dataclasses.dataclass
@@ -75,11 +95,11 @@ def request_scene(backend: Backend, model: str, obstacles: tuple = ()) -> Scene:
 
 def prepare(
     backend: Backend,
-    goal,
+    goal: PlanRequest,
     should_stop: Callable[[], bool] | None = None,
     started: float | None = None,
 ) -> PlanJob:
-    """Check a Plan goal (message) and build its problem; RequestError with the code if bad.
+    """Check a Plan goal and build its problem; RequestError with the code if bad.
 
     The set-up counts in the goal's time limit (from ``started``, a ``time.perf_counter()``,
     default now) and stops with SetupStopped when ``should_stop()`` or the limit passes.
@@ -99,7 +119,7 @@ def prepare(
 
     if goal.scene and not backend.edits.known(goal.scene):
         raise RequestError(
-            ErrorCodes.INVALID_SCENE,
+            ErrorCode.INVALID_SCENE,
             f"unknown scene {goal.scene!r}: scenes are {backend.edits.names()}",
         )
     objects = backend.edits.snapshot(goal.scene) if goal.scene else ()  # fixed from here on
@@ -108,12 +128,12 @@ def prepare(
         model = scene.system.name
         if goal.model and goal.model != model:
             raise RequestError(
-                ErrorCodes.INVALID_GROUP_NAME,
+                ErrorCode.INVALID_GROUP_NAME,
                 f"scene {goal.scene!r} plans for model {model!r}, not {goal.model!r}",
             )
         if model not in backend.models:
             raise RequestError(
-                ErrorCodes.INVALID_GROUP_NAME,
+                ErrorCode.INVALID_GROUP_NAME,
                 f"scene {goal.scene!r} needs model {model!r}, "
                 f"which is not loaded (models: {sorted(backend.models)})",
             )
@@ -125,7 +145,7 @@ def prepare(
     count = len(scene.obstacles) + len(objects) + len(goal.obstacles)
     if count > limit:
         raise RequestError(
-            ErrorCodes.INVALID_OBSTACLE,
+            ErrorCode.INVALID_OBSTACLE,
             f"the goal brings {count} obstacles (scene included), more than "
             f"planner.max_obstacles = {limit}",
         )
@@ -136,7 +156,7 @@ def prepare(
     target = backend.configuration(system, target, "goal")
     edited = objects_as_obstacles(objects, not system.planar, stop)
     first = len(scene.obstacles) + len(edited)  # the goal's obstacles are numbered from here
-    obstacles = obstacles_from_messages(
+    obstacles = obstacles_from_values(
         goal.obstacles,
         goal.obstacle_poses,
         spatial=not system.planar,
@@ -155,7 +175,7 @@ def prepare(
         raise SetupStopped(f"while the collision structure was built, {cancelled}") from None
     except ValueError as error:
         raise RequestError(
-            ErrorCodes.INVALID_GROUP_NAME, f"model {model!r} cannot be planned for: {error}"
+            ErrorCode.INVALID_GROUP_NAME, f"model {model!r} cannot be planned for: {error}"
         ) from error
     check_endpoint(checker, start, "start", labels)
     check_endpoint(checker, target, "goal", labels)
@@ -185,7 +205,7 @@ def check_endpoint(
         return
     start = what == "start"
     if hits or checker.self_collisions(q):
-        code = ErrorCodes.START_STATE_IN_COLLISION if start else ErrorCodes.GOAL_IN_COLLISION
+        code = ErrorCode.START_STATE_IN_COLLISION if start else ErrorCode.GOAL_IN_COLLISION
         if hits:
             label = labels[hits[0]] if labels else f"obstacle {hits[0]}"
             reason = (
@@ -194,9 +214,9 @@ def check_endpoint(
             )
     else:
         code = (
-            ErrorCodes.START_STATE_VIOLATES_PATH_CONSTRAINTS
+            ErrorCode.START_STATE_VIOLATES_PATH_CONSTRAINTS
             if start
-            else ErrorCodes.GOAL_VIOLATES_PATH_CONSTRAINTS
+            else ErrorCode.GOAL_VIOLATES_PATH_CONSTRAINTS
         )
     raise RequestError(code, f"{what} {q.tolist()} {reason}")
 
@@ -269,7 +289,7 @@ def run(
         )
         return PlanReport(status, 0, 0, elapsed, None, float("nan"), float("nan"))
     except tables.BuildFailed as failed:
-        raise RequestError(ErrorCodes.FAILURE, str(failed)) from failed
+        raise RequestError(ErrorCode.FAILURE, str(failed)) from failed
     space = job.scene.space(
         metric, estimator=estimate, edge_deviation=backend.params.planner_edge_deviation
     )

@@ -1,6 +1,7 @@
 """Persistent planning scenes: named sets of objects edited through ``~/edit_scene``.
 
-A scene here is a name and its objects, ``{id: (SolidPrimitive, Pose)}``: either one of the loaded
+A scene here is a name and its objects, ``{id: (Primitive, pose)}`` (the plain values of
+:mod:`msv_planner.ros.primitives`; no ROS types here): either one of the loaded
 YAML scenes (whose own obstacles stay; edits add objects to them) or a scene made by its first ADD,
 planned in the node's default workspace. A goal takes a :meth:`SceneEdits.snapshot` when it starts,
 so later edits never reach a running goal. Edits are checked whole before any is applied.
@@ -11,24 +12,14 @@ from __future__ import annotations
 import threading
 from collections.abc import Callable, Sequence
 
-import numpy as np
-from geometry_msgs.msg import Pose
-from shape_msgs.msg import SolidPrimitive
-from visualization_msgs.msg import Marker, MarkerArray
+from msv_planner.ros.errors import ErrorCode, RequestError
+from msv_planner.ros.primitives import Pose, Primitive, obstacles_from_values
 
-from msv_planner.ros.errors import RequestError
-from msv_planner.ros.markers import workspace_markers
-from msv_planner.ros.obstacles import obstacles_from_messages
-from msv_planner_msgs.msg import ErrorCodes
-from msv_planner_msgs.srv import EditScene
+#: ``msv_planner_msgs/EditScene`` operation codes (test/ros/test_ros_free.py checks them)
+ADD, REMOVE, CLEAR = 0, 1, 2
+OPERATIONS = {ADD: "ADD", REMOVE: "REMOVE", CLEAR: "CLEAR"}
 
-OPERATIONS = {
-    EditScene.Request.ADD: "ADD",
-    EditScene.Request.REMOVE: "REMOVE",
-    EditScene.Request.CLEAR: "CLEAR",
-}
-
-Objects = tuple[tuple[str, SolidPrimitive, Pose], ...]
+Objects = tuple[tuple[str, Primitive, Pose], ...]
 
 
 class SceneEdits:
@@ -37,7 +28,7 @@ class SceneEdits:
 
     def __init__(self, loaded: dict[str, tuple[bool, int]]) -> None:
         self.loaded = dict(loaded)
-        self._objects: dict[str, dict[str, tuple[SolidPrimitive, Pose]]] = {}
+        self._objects: dict[str, dict[str, tuple[Primitive, Pose]]] = {}
         self._lock = threading.Lock()
 
     def known(self, scene: str) -> bool:
@@ -61,17 +52,17 @@ class SceneEdits:
         scene: str,
         operation: int,
         ids: Sequence[str],
-        primitives: Sequence[SolidPrimitive],
+        primitives: Sequence[Primitive],
         poses: Sequence[Pose],
         max_obstacles: int,
     ) -> list[str]:
         """Apply one edit; the scene's object ids after it. RequestError (nothing changed) when
         the edit is refused."""
         if not scene:
-            raise RequestError(ErrorCodes.INVALID_SCENE, "scene must be named (empty name)")
+            raise RequestError(ErrorCode.INVALID_SCENE, "scene must be named (empty name)")
         if operation not in OPERATIONS:
             raise RequestError(
-                ErrorCodes.FAILURE,
+                ErrorCode.FAILURE,
                 f"operation must be ADD (0), REMOVE (1) or CLEAR (2), got {operation}",
             )
         name = OPERATIONS[operation]
@@ -79,7 +70,7 @@ class SceneEdits:
             exists = scene in self.loaded or scene in self._objects
             if name != "ADD" and not exists:
                 raise RequestError(
-                    ErrorCodes.INVALID_SCENE,
+                    ErrorCode.INVALID_SCENE,
                     f"{name}: unknown scene {scene!r}: scenes are "
                     f"{sorted(set(self.loaded) | set(self._objects))} (ADD makes a new one)",
                 )
@@ -90,17 +81,17 @@ class SceneEdits:
             else:
                 if len(primitives) or len(poses):
                     raise RequestError(
-                        ErrorCodes.INVALID_OBSTACLE, f"{name} takes no primitives or poses"
+                        ErrorCode.INVALID_OBSTACLE, f"{name} takes no primitives or poses"
                     )
                 if name == "CLEAR":
                     if len(ids):
-                        raise RequestError(ErrorCodes.INVALID_OBJECT_NAME, "CLEAR takes no ids")
+                        raise RequestError(ErrorCode.INVALID_OBJECT_NAME, "CLEAR takes no ids")
                     objects = {}
                 else:
                     unknown = sorted({i for i in ids if i not in objects})
                     if unknown or not ids:
                         raise RequestError(
-                            ErrorCodes.INVALID_OBJECT_NAME,
+                            ErrorCode.INVALID_OBJECT_NAME,
                             f"REMOVE: no object {unknown or ids!r} in scene {scene!r} (objects: "
                             f"{sorted(objects)})"
                             if ids
@@ -114,7 +105,7 @@ class SceneEdits:
     def _check_add(self, scene, objects, ids, primitives, poses, max_obstacles) -> None:
         if not (len(ids) == len(primitives) == len(poses)) or not ids:
             raise RequestError(
-                ErrorCodes.INVALID_OBSTACLE,
+                ErrorCode.INVALID_OBSTACLE,
                 f"ADD needs one primitive and one pose per id, at least one: got {len(ids)} ids, "
                 f"{len(primitives)} primitives, {len(poses)} poses",
             )
@@ -122,16 +113,16 @@ class SceneEdits:
         repeated = sorted({key for key in ids if list(ids).count(key) > 1})
         if bad or repeated:
             raise RequestError(
-                ErrorCodes.INVALID_OBJECT_NAME,
+                ErrorCode.INVALID_OBJECT_NAME,
                 f"ADD: ids must be non-empty and distinct, got {list(ids)}",
             )
         spatial, own = self.loaded.get(scene, (True, 0))
         # a made scene's objects are checked as spatial shapes; planar goals check the plane
-        obstacles_from_messages(primitives, poses, spatial, names=[f"object {k!r}" for k in ids])
+        obstacles_from_values(primitives, poses, spatial, names=[f"object {k!r}" for k in ids])
         count = own + len(set(objects) | set(ids))
         if count > max_obstacles:
             raise RequestError(
-                ErrorCodes.INVALID_OBSTACLE,
+                ErrorCode.INVALID_OBSTACLE,
                 f"scene {scene!r} would hold {count} obstacles, more than "
                 f"planner.max_obstacles = {max_obstacles}",
             )
@@ -145,20 +136,4 @@ def objects_as_obstacles(
         return ()
     ids, primitives, poses = zip(*objects)
     names = [f"object {key!r} of the scene" for key in ids]
-    return obstacles_from_messages(list(primitives), list(poses), spatial, stop, names)
-
-
-def edited_scene_markers(backend, scene: str, header) -> MarkerArray:
-    """The markers of a scene after an edit (replacing the previous array): its workspace, its
-    own obstacles and its objects (a made scene: ``planner.workspace`` x ``workspace_z``)."""
-    objects = backend.edits.snapshot(scene)
-    if scene in backend.scenes:
-        loaded = backend.scenes[scene]
-        spatial, bounds, own = not loaded.system.planar, loaded.bounds, loaded.obstacles
-    else:
-        x0, y0, x1, y1 = backend.params.planner_workspace
-        z0, z1 = backend.params.planner_workspace_z
-        spatial, bounds, own = True, np.array([[x0, y0, z0], [x1, y1, z1]]), ()
-    obstacles = own + objects_as_obstacles(objects, spatial)
-    clear = Marker(header=header, action=Marker.DELETEALL)
-    return MarkerArray(markers=[clear, *workspace_markers(header, bounds, obstacles)])
+    return obstacles_from_values(list(primitives), list(poses), spatial, stop, names)

@@ -10,8 +10,8 @@ from geometry_msgs.msg import Pose
 from std_msgs.msg import Header
 
 from msv_planner.planning.trajectory import Trajectory, motion_limits, time_parameterize
+from msv_planner.ros.backend import as_vector
 from msv_planner.ros.conversions import (
-    as_vector,
     configuration_to_pose,
     duration_from_seconds,
     joint_trajectory_arrays,
