@@ -30,9 +30,11 @@ from msv_planner.ros.backend import Backend, one_line
 from msv_planner.ros.parameters import (
     NodeParameters,
     ParameterError,
+    as_declared_types,
     current_values,
     declare_parameters,
     make_validator,
+    type_refusal,
     unknown_overrides,
 )
 from msv_planner_msgs.action import Plan
@@ -56,6 +58,7 @@ class MsvPlannerNode(Node):
         for warning in unknown_overrides(self):
             self.get_logger().warning(warning)
         self.backend = Backend(params, log=self._log)
+        self.add_pre_set_parameters_callback(as_declared_types)  # 10 for a float: 10.0
         self.add_on_set_parameters_callback(make_validator(self, self.backend.check_parameters))
         self.add_post_set_parameters_callback(self._parameters_set)
         self.stopping = threading.Event()
@@ -131,6 +134,17 @@ class MsvPlannerNode(Node):
     def header(self) -> Header:
         """A header in the configured frame, stamped now."""
         return Header(frame_id=self.params.frame_id, stamp=self.get_clock().now().to_msg())
+
+    # ------------------------------------------------------------------ parameters
+    def set_parameters(self, parameter_list: list) -> list:
+        """rclpy's, each parameter through :meth:`set_parameters_atomically`."""
+        return [self.set_parameters_atomically([parameter]) for parameter in parameter_list]
+
+    def set_parameters_atomically(self, parameter_list: list):
+        """rclpy's (the parameter services call it), after a refusal of wrongly typed values in
+        our words (:func:`~msv_planner.ros.parameters.type_refusal`)."""
+        refusal = type_refusal(parameter_list)
+        return refusal if refusal is not None else super().set_parameters_atomically(parameter_list)
 
     # ------------------------------------------------------------------ callbacks
     def _parameters_set(self, _parameters: list) -> None:

@@ -1,9 +1,13 @@
 """The node's parameters: one table of specs, validated into a frozen dataclass.
 
-Every parameter is declared from :data:`SPECS` with a ``ParameterDescriptor`` (description,
-read-only flag); values are checked by :meth:`NodeParameters.from_values`, which the node calls on
-start-up (a bad value stops the node with the reason) and before every set (a bad value is rejected
-with the reason). Integers are accepted where floats are expected (``timeout: 10`` in YAML).
+Each parameter's type, default and range are declared once, in :data:`SPECS`: the
+:class:`NodeParameters` dataclass is made from them, and so is each ``ParameterDescriptor`` given
+to rclpy (description, type, integer or floating-point range, read-only flag). Values are checked
+by :meth:`NodeParameters.from_values`, which the node calls on start-up (a bad value stops the node
+with the reason) and before every set (a bad value is rejected with the reason). Integers are
+accepted where floats are expected (``timeout: 10`` in YAML, ``-p planner.max_timeout:=10``, a set
+to 10): they are declared or set as floats (:func:`declare_parameters`,
+:func:`as_declared_types`).
 """
 
 from __future__ import annotations
@@ -12,7 +16,7 @@ import array
 import difflib
 import math
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, make_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -441,51 +445,19 @@ SPECS: tuple[Spec, ...] = (
 SPEC_BY_NAME = {spec.name: spec for spec in SPECS}
 
 
-@dataclass(frozen=True)
-class NodeParameters:
-    """Validated parameter values (field = parameter name with dots as underscores)."""
+#: the Python type of each spec type (the :class:`NodeParameters` field annotations)
+PYTHON_TYPES: dict[str, Any] = {
+    "bool": bool,
+    "int": int,
+    "float": float,
+    "str": str,
+    "str_list": tuple[str, ...],
+    "float_list": tuple[float, ...],
+}
 
-    models: tuple[str, ...]
-    default_model: str
-    default_metric: str
-    frame_id: str
-    geodesic_steps: int
-    geodesic_max_steps: int
-    geodesic_perturbations: int
-    geodesic_refine: int
-    geodesic_seed: int
-    planner_max_timeout: float
-    planner_max_nodes_limit: int
-    planner_step_size_msv: float
-    planner_step_size_msv_spatial: float
-    planner_step_size_riemannian: float
-    planner_goal_bias: float
-    planner_resolution: float
-    planner_shortcut_attempts: int
-    planner_goal_memory: bool
-    planner_edge_deviation: float
-    planner_workspace: tuple[float, ...]
-    planner_workspace_z: tuple[float, ...]
-    planner_estimator_grid: str
-    planner_prepare_tables: bool
-    planner_max_obstacles: int
-    planner_feedback_period: float
-    planner_max_concurrent_goals: int
-    scenes: tuple[str, ...]
-    planner_default_planner_id: str
-    self_collision_srdf: tuple[str, ...]
-    trajectory_time_step: float
-    trajectory_max_acceleration: tuple[float, ...]
-    trajectory_default_max_velocity: float
-    trajectory_max_linear_velocity: float
-    trajectory_max_angular_velocity: float
-    trajectory_max_linear_acceleration: float
-    trajectory_max_angular_acceleration: float
-    trajectory_default_velocity_scaling_factor: float
-    trajectory_default_acceleration_scaling_factor: float
-    markers_snapshots: int
-    markers_tree: bool
-    threads: int
+
+class _NodeParametersMethods:
+    """The methods of :class:`NodeParameters` (its fields come from :data:`SPECS`)."""
 
     @classmethod
     def defaults(cls) -> NodeParameters:
@@ -527,6 +499,21 @@ class NodeParameters:
             value = getattr(self, spec.field)
             out[spec.name] = list(value) if spec.type.endswith("_list") else value
         return out
+
+
+#: Validated parameter values, frozen: one field per spec (the parameter name with dots as
+#: underscores, typed by :data:`PYTHON_TYPES`), made from :data:`SPECS` so the two cannot differ.
+NodeParameters = make_dataclass(
+    "NodeParameters",
+    [(spec.field, PYTHON_TYPES[spec.type]) for spec in SPECS],
+    bases=(_NodeParametersMethods,),
+    frozen=True,
+)
+NodeParameters.__module__ = __name__  # make_dataclass(module=) needs Python 3.12
+NodeParameters.__doc__ = (
+    "Validated parameter values (field = parameter name with dots as underscores), one field "
+    "per :data:`SPECS` entry."
+)
 
 
 def _cross_checks(v: dict[str, Any]) -> list[str]:
@@ -572,18 +559,18 @@ def coerce(spec: Spec, value: Any) -> Any:
     raise ValueError(f"expected {kind}, got {type(value).__name__} {shown}")
 
 
-assert {s.field for s in SPECS} == {f.name for f in fields(NodeParameters)}
-
-
 # --------------------------------------------------------------------------- rclpy side
+#: rcl_interfaces/ParameterType of each spec type (the descriptors' ``type``)
+ROS_TYPES = {"bool": 1, "int": 2, "float": 3, "str": 4, "float_list": 8, "str_list": 9}
+
+
 def descriptor(spec: Spec):
-    """The ``ParameterDescriptor`` of a spec: description, read-only flag, numeric range."""
+    """The ``ParameterDescriptor`` of a spec: description, type, read-only flag, numeric range
+    (the spec's :class:`Between`)."""
     from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 
     result = ParameterDescriptor(
-        description=spec.description,
-        read_only=spec.read_only,
-        dynamic_typing=True,  # accept 10 for 10.0; our own check reports wrong types
+        description=spec.description, type=ROS_TYPES[spec.type], read_only=spec.read_only
     )
     if isinstance(spec.check, Between):
         if spec.type == "int":
@@ -606,25 +593,71 @@ STANDARD_PARAMETERS = ("use_sim_time", "start_type_description_service")
 def declare_parameters(node) -> NodeParameters:
     """Declare every spec on ``node`` (overrides from ``--params-file``/``-p`` apply) and validate.
 
-    Raises ParameterError with every reason when a start-up value is invalid.
+    Each value (override, else default) is checked by the spec first, then declared as the spec's
+    type with its typed descriptor: an integer given for a float (``timeout: 10`` in YAML) is
+    declared as 10.0, which rclpy's typed declaration would refuse. Raises ParameterError with
+    every reason when a start-up value is invalid.
     """
-    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-
     reasons = []
+    declare = []
     for spec in SPECS:
+        given = node._parameter_overrides.get(spec.name)  # noqa: SLF001 - what was given
         try:
-            node.declare_parameter(spec.name, spec.default, descriptor(spec))
-        except (InvalidParameterValueException, InvalidParameterTypeException) as error:
-            value = node._parameter_overrides.get(spec.name)  # noqa: SLF001 - what was given
-            given = value.value if value is not None else spec.default
-            try:
-                reason = (spec.check(coerce(spec, given)) if spec.check else None) or str(error)
-            except ValueError as coerce_error:
-                reason = str(coerce_error)
+            value = coerce(spec, spec.default if given is None else given.value)
+        except ValueError as error:
+            reasons.append(f"{spec.name}: {error}")
+            continue
+        reason = spec.check(value) if spec.check else None
+        if reason:
             reasons.append(f"{spec.name}: {reason}")
+        declare.append((spec, value))
     if reasons:
         raise ParameterError("; ".join(reasons))
+    for spec, value in declare:
+        ros_value = list(value) if spec.type.endswith("_list") else value
+        described = descriptor(spec)
+        if ros_value == []:  # rclpy types an empty list as a byte array: no type to declare
+            described.type, described.dynamic_typing = 0, True
+        node.declare_parameter(spec.name, ros_value, described, ignore_override=True)
     return NodeParameters.from_values(current_values(node))
+
+
+def as_declared_types(parameters: list) -> list:
+    """A pre-set-parameters callback: integers set for float parameters (and integer lists for
+    float lists) become floats, so the typed descriptors take them as before."""
+    from rclpy.parameter import Parameter
+
+    out = []
+    for parameter in parameters:
+        spec = SPEC_BY_NAME.get(parameter.name)
+        kind = parameter.type_
+        if spec is not None and spec.type == "float" and kind == Parameter.Type.INTEGER:
+            parameter = Parameter(parameter.name, Parameter.Type.DOUBLE, float(parameter.value))
+        elif (
+            spec is not None and spec.type == "float_list" and kind == Parameter.Type.INTEGER_ARRAY
+        ):
+            values = [float(v) for v in parameter.value]
+            parameter = Parameter(parameter.name, Parameter.Type.DOUBLE_ARRAY, values)
+        out.append(parameter)
+    return out
+
+
+def type_refusal(parameters: list):
+    """The refusal (a ``SetParametersResult``) of a set that gives a writable parameter a value of
+    the wrong type, with the reason of :func:`coerce` (``geodesic.steps: expected int, got str
+    'twenty'``); None otherwise. The node calls it before rclpy's own checks (read-only, type,
+    range), whose type refusal would not say what is expected in these words."""
+    from rcl_interfaces.msg import SetParametersResult
+
+    for parameter in parameters:
+        spec = SPEC_BY_NAME.get(parameter.name)
+        if spec is None or spec.read_only:
+            continue  # rclpy refuses these itself (undeclared, read-only)
+        try:
+            coerce(spec, parameter.value)
+        except ValueError as error:
+            return SetParametersResult(successful=False, reason=f"{spec.name}: {error}")
+    return None
 
 
 def unknown_overrides(node) -> list[str]:

@@ -25,6 +25,26 @@ def test_integers_are_accepted_for_floats():
     assert NodeParameters.from_values({"planner.max_timeout": 10}).planner_max_timeout == 10.0
 
 
+def test_the_dataclass_and_the_descriptor_types_come_from_the_specs():
+    from dataclasses import fields
+
+    from rcl_interfaces.msg import ParameterType
+
+    from msv_planner.ros.parameters import PYTHON_TYPES, ROS_TYPES
+
+    assert [f.name for f in fields(NodeParameters)] == [spec.field for spec in SPECS]
+    assert set(PYTHON_TYPES) == set(ROS_TYPES) == {spec.type for spec in SPECS}
+    expected = {
+        "bool": ParameterType.PARAMETER_BOOL,
+        "int": ParameterType.PARAMETER_INTEGER,
+        "float": ParameterType.PARAMETER_DOUBLE,
+        "str": ParameterType.PARAMETER_STRING,
+        "float_list": ParameterType.PARAMETER_DOUBLE_ARRAY,
+        "str_list": ParameterType.PARAMETER_STRING_ARRAY,
+    }
+    assert expected == ROS_TYPES
+
+
 @pytest.mark.parametrize(
     ("name", "value", "words"),
     [
@@ -198,15 +218,54 @@ def test_numeric_parameters_declare_their_ranges(client):
 
     service = client.node.create_client(DescribeParameters, "/msv_planner/describe_parameters")
     assert service.wait_for_service(timeout_sec=30)
-    names = ["trajectory.time_step", "planner.max_obstacles", "planner.workspace"]
+    names = ["trajectory.time_step", "planner.max_obstacles", "planner.workspace", "models"]
     request = DescribeParameters.Request(names=names)
     response = client.spin_until(service.call_async(request), 30.0)
     client.node.destroy_client(service)
-    step, obstacles, workspace = response.descriptors
+    step, obstacles, workspace, models = response.descriptors
     assert step.floating_point_range[0].from_value == 0.001
     assert step.floating_point_range[0].to_value == 3600.0
     assert obstacles.integer_range[0].to_value == 1_000_000
     assert not workspace.floating_point_range and "1e6" in workspace.description
+    # typed descriptors (not dynamic typing): the type and read-only flag of each spec
+    assert (step.type, obstacles.type, workspace.type) == (3, 2, 8)  # double, integer, double[]
+    assert models.type == 9 and models.read_only  # string[]
+    assert not any(d.dynamic_typing for d in response.descriptors)
+
+
+def test_integers_are_taken_for_floats_at_run_time(client):
+    from rcl_interfaces.srv import GetParameters
+
+    (result,) = set_parameters(client, Parameter("planner.feedback_period", value=1))
+    assert result.successful, result.reason
+    (result,) = set_parameters(client, Parameter("planner.workspace_z", value=[-2, 2]))
+    assert result.successful, result.reason
+    try:
+        service = client.node.create_client(GetParameters, "/msv_planner/get_parameters")
+        assert service.wait_for_service(timeout_sec=30)
+        request = GetParameters.Request(names=["planner.feedback_period", "planner.workspace_z"])
+        response = client.spin_until(service.call_async(request), 30.0)
+        client.node.destroy_client(service)
+        period, height = response.values
+        assert (period.type, period.double_value) == (3, 1.0)  # stored as the double 1.0
+        assert height.type == 8 and list(height.double_array_value) == [-2.0, 2.0]
+    finally:
+        (result,) = set_parameters(client, Parameter("planner.feedback_period", value=0.1))
+        assert result.successful
+        (result,) = set_parameters(client, Parameter("planner.workspace_z", value=[-5.0, 5.0]))
+        assert result.successful
+
+
+def test_integers_are_taken_for_floats_at_start_up(ros_context, tmp_path):
+    overrides = {"models": ["rod"], "scenes": ["narrow_passage"], "planner.max_timeout": 10}
+    process = NodeProcess(overrides=overrides, log_path=tmp_path / "node.log").start()
+    try:
+        deadline = time.monotonic() + 60
+        while "ready" not in process.output() and time.monotonic() < deadline:
+            time.sleep(0.2)
+    finally:
+        code = process.stop()
+    assert code == 0 and "ready" in process.output(), process.output()
 
 
 def run_node_until_exit(tmp_path, overrides=None, params_file=None, wait=60.0):
