@@ -15,14 +15,15 @@ def wide():
     return load_scene("narrow_passage", tunnel_width=1.2)
 
 
-def _star(scene, metric_name):
+def _star(scene, metric_name, **options):
     metric = planning_metric(scene.system, metric_name)
     space = scene.space(metric)
-    return RRTStar(space, scene.checker(), scene.step_size(metric), scene.settings.goal_bias)
+    step = scene.step_size(metric)
+    return RRTStar(space, scene.checker(), step, scene.settings.goal_bias, **options)
 
 
 def test_more_nodes_never_cost_more_and_paths_are_valid(wide, assert_collision_free, assert_ends):
-    planner = _star(wide, "riemannian")
+    planner = _star(wide, "riemannian", shortcut_attempts=0)  # the tree's own best path
     costs = []
     for nodes in (150, 400):
         report = planner.solve(wide.start, wide.goal, seed=2, time_limit=120, max_nodes=nodes)
@@ -45,7 +46,7 @@ def test_the_swept_volume_is_never_below_the_obstacle_free_d_prime(wide, assert_
 
 
 def test_progress_reports_the_best_cost_once_solved(wide):
-    planner = _star(wide, "riemannian")
+    planner = _star(wide, "riemannian", warm_start=False, shortcut_attempts=0)
     seen = []
     report = planner.solve(
         wide.start,
@@ -72,5 +73,16 @@ def test_a_scene_builds_each_planner_by_name(wide):
     assert isinstance(wide.planner("riemannian", algorithm="rrt_star"), RRTStar)
     assert wide.planner("riemannian", algorithm="rrt_connect").connect
     assert not wide.planner("riemannian").connect
-    with pytest.raises(ValueError, match="unknown algorithm 'prm'"):
-        wide.planner("riemannian", algorithm="prm")
+    with pytest.raises(ValueError, match="unknown algorithm 'bit_star'"):
+        wide.planner("riemannian", algorithm="bit_star")
+
+
+def test_the_warm_start_is_never_beaten_by_its_own_rrt_connect_path(wide):
+    # the RRT-Connect path (shortcut) is the tree's first chain: the result is at most as long
+    planner = _star(wide, "msv", shortcut_attempts=20)
+    report = planner.solve(wide.start, wide.goal, seed=1, time_limit=120, max_nodes=60)
+    connect = wide.planner("msv", connect=True, shortcut_attempts=20, space=planner.space)
+    first = connect.solve(wide.start, wide.goal, seed=1, time_limit=120)
+    assert report.solved and first.solved
+    assert report.raw_swept_volume <= first.swept_volume * (1 + 1e-9)
+    assert report.swept_volume <= report.raw_swept_volume * (1 + 1e-9)

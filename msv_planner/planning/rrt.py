@@ -195,6 +195,7 @@ class RRT:
         self.connect = bool(connect)
         self.shortcut_attempts = int(shortcut_attempts)
         self.goal_memory = bool(goal_memory)
+        self.last_motions: list[np.ndarray] | None = None  # of the last query (see _report)
 
     def solve(
         self,
@@ -325,12 +326,14 @@ class RRT:
     def _shortcut(self, motions: list[np.ndarray]) -> tuple[list[np.ndarray], int]:
         """Shortcut the found motions within the query's time limit and cancellation."""
 
-        def stop() -> bool:
-            clock = self._clock
-            cancelled = clock.should_stop is not None and clock.should_stop()
-            return cancelled or clock.elapsed() >= clock.time_limit
-
-        return shortcut(self.space, self.checker, motions, self._rng, self.shortcut_attempts, stop)
+        return shortcut(
+            self.space,
+            self.checker,
+            motions,
+            self._rng,
+            self.shortcut_attempts,
+            self._clock.expired,
+        )
 
     def _report(self, status, trees, iterations, motions) -> PlanReport:
         path, swept, raw, taken, spent = None, float("nan"), float("nan"), 0, 0.0
@@ -345,6 +348,7 @@ class RRT:
                 path = self._join(motions)
                 swept = float(path_swept_volume(self.space.system, path))
             self._best = 0.0
+        self.last_motions = motions  # the returned path as edge motions (None without one)
         report = PlanReport(
             status=status,
             nodes=self._size(trees),
@@ -391,6 +395,11 @@ class _Clock:
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.started
+
+    def expired(self) -> bool:
+        """True once cancelled or past the time limit."""
+        cancelled = self.should_stop is not None and self.should_stop()
+        return cancelled or self.elapsed() >= self.time_limit
 
     def check(self, nodes: int, best: float) -> PlanStatus | None:
         self.report(nodes, best)

@@ -10,7 +10,14 @@ asymptotic optimality.
 
 Anytime: the search runs to the time or node limit even after the goal is reached and returns
 the best path found so far; the progress callback's third value is the best path's cost once
-there is one (the estimated distance to the goal before). As :class:`~msv_planner.planning.rrt.RRT`
+there is one (the estimated distance to the goal before).
+
+Warm start (``warm_start=True``, the default): RRT* alone needs many nodes before its first
+solution, each node costing ``k`` edge evaluations, so the query first runs RRT-Connect (and its
+shortcutting) for a feasible path, inserts that path's waypoints into the tree as a chain, and
+spends the rest of the budget rewiring and growing around it; the returned path is then
+shortcut (``shortcut_attempts``) as OMPL's simplifier does after RRT*. The result is never worse
+than the warm start's path: the chain stays in the tree until cheaper parents replace its edges. As :class:`~msv_planner.planning.rrt.RRT`
 it only calls the space, the state checker and a
 :class:`~msv_planner.planning.validator.MotionValidator`, so it never knows which metric it uses.
 """
@@ -23,9 +30,20 @@ from collections.abc import Callable
 import numpy as np
 
 from msv_planner.metric import path_swept_volume
-from msv_planner.planning.rrt import PlanReport, PlanStatus, ProgressFn, Tree, _Clock, join_motions
+from msv_planner.planning.rrt import (
+    RRT,
+    PlanReport,
+    PlanStatus,
+    ProgressFn,
+    Tree,
+    _Clock,
+    join_motions,
+)
+from msv_planner.planning.simplify import shortcut
 from msv_planner.planning.space import MotionSpace
 from msv_planner.planning.validator import MotionValidator
+
+SHORTCUT_SHARE = 0.1  # of the time limit, kept for shortcutting the returned path
 
 
 class RRTStar:
@@ -43,6 +61,10 @@ class RRTStar:
         Probability of steering toward the goal.
     rewire_factor : float
         Scales ``k_rrt`` (OMPL's ``rewire_factor``, default 1.1).
+    warm_start : bool
+        Start from an RRT-Connect solution (see the module docstring).
+    shortcut_attempts : int
+        Shortcut attempts on the warm start's path and on the returned path.
     """
 
     def __init__(
@@ -52,6 +74,8 @@ class RRTStar:
         step_size: float,
         goal_bias: float = 0.05,
         rewire_factor: float = 1.1,
+        warm_start: bool = True,
+        shortcut_attempts: int = 100,
     ) -> None:
         if not step_size > 0:
             raise ValueError(f"step_size must be positive (metric units), got {step_size}")
@@ -59,6 +83,10 @@ class RRTStar:
             raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
         if not rewire_factor >= 1.0:
             raise ValueError(f"rewire_factor must be >= 1, got {rewire_factor}")
+        if int(shortcut_attempts) != shortcut_attempts or shortcut_attempts < 0:
+            raise ValueError(f"shortcut_attempts must be an integer >= 0, got {shortcut_attempts}")
+        self.warm_start = bool(warm_start)
+        self.shortcut_attempts = int(shortcut_attempts)
         self.space = space
         self.checker = checker
         self.validator = MotionValidator(space, checker)
@@ -86,15 +114,22 @@ class RRTStar:
         system = self.space.system
         start = self._checked(system.validate_configuration(start, "start"), "start")
         goal = self._checked(system.validate_configuration(goal, "goal"), "goal")
-        self.space.clear()
         clock = _Clock(time_limit, max_nodes, should_stop, progress, progress_period)
         rng = np.random.default_rng(seed)
+        self.space.clear()  # a query never reuses edges solved for an earlier one
+        initial = self._warm_path(start, goal, seed, clock) if self.warm_start else None
         tree = _CostTree(self.space, start)
+        if initial:
+            tree.add_chain(initial, self.space)
         best_estimate = float(self.space.estimate(start[None], goal)[0])
         iterations, status = 0, None
+        # the last SHORTCUT_SHARE of the time is kept for shortcutting the returned path
+        search_limit = clock.time_limit * (1.0 - SHORTCUT_SHARE * bool(self.shortcut_attempts))
         while status is None:
             best = tree.best_goal_cost()
             status = clock.check(len(tree), best if np.isfinite(best) else best_estimate)
+            if status is None and clock.elapsed() >= search_limit:
+                status = PlanStatus.TIMEOUT
             if status is not None:
                 break
             iterations += 1
@@ -105,7 +140,30 @@ class RRTStar:
                 best_estimate = min(best_estimate, estimate)
         if tree.goal_nodes:
             status = PlanStatus.EXACT
-        return self._report(tree, status, iterations, clock, goal)
+        return self._report(tree, status, iterations, clock, goal, rng)
+
+    def _warm_path(self, start, goal, seed, clock: _Clock) -> list[np.ndarray] | None:
+        """RRT-Connect's shortcut path from ``start`` to ``goal`` within the query's limits (its
+        motions), or None when it found none."""
+        connect = RRT(
+            self.space,
+            self.checker,
+            self.step_size,
+            connect=True,
+            shortcut_attempts=self.shortcut_attempts,
+        )
+        remaining = clock.time_limit - clock.elapsed()
+        if remaining <= 0:
+            return None
+        report = connect.solve(
+            start,
+            goal,
+            seed=seed,
+            time_limit=remaining,
+            max_nodes=clock.max_nodes,
+            should_stop=clock.should_stop,
+        )
+        return connect.last_motions if report.solved else None
 
     # ------------------------------------------------------------------ one iteration
     def _extend(self, tree: _CostTree, target: np.ndarray, goal: np.ndarray) -> int | None:
@@ -158,13 +216,22 @@ class RRTStar:
             raise ValueError(f"{name} {q.tolist()} {reason}")
         return q
 
-    def _report(self, tree, status, iterations, clock, goal) -> PlanReport:
-        path, swept = None, float("nan")
+    def _report(self, tree, status, iterations, clock, goal, rng) -> PlanReport:
+        path, swept, raw, taken = None, float("nan"), float("nan"), 0
+        best_cost = tree.best_goal_cost()
         if tree.goal_nodes:
             best = min(tree.goal_nodes, key=lambda i: tree.cost[i])
-            path = join_motions(self.space.system.circular, tree.path_to(best), goal)
-            swept = float(path_swept_volume(self.space.system, path))
-        best_cost = tree.best_goal_cost()
+            motions = tree.path_to(best)
+            path = join_motions(self.space.system.circular, motions, goal)
+            raw = swept = float(path_swept_volume(self.space.system, path))
+            if self.shortcut_attempts:
+                motions, taken = shortcut(
+                    self.space, self.checker, motions, rng, self.shortcut_attempts, clock.expired
+                )
+            if taken:
+                path = join_motions(self.space.system.circular, motions, goal)
+                swept = float(path_swept_volume(self.space.system, path))
+                best_cost = float(self.space.cumulative_length(path)[-1])
         report = PlanReport(
             status=status,
             nodes=len(tree),
@@ -175,7 +242,8 @@ class RRTStar:
             best_distance_to_goal=0.0 if path is not None else float("nan"),
             trees=[tree.frozen()],
             metric=self.space.metric_name,
-            raw_swept_volume=swept,
+            raw_swept_volume=raw,
+            shortcuts=taken,
         )
         clock.report(report.nodes, best_cost if path is not None else np.nan, force=True)
         return report
@@ -214,6 +282,14 @@ class _CostTree:
         if goal:
             self.goal_nodes.append(new)
         return new
+
+    def add_chain(self, motions: list[np.ndarray], space: MotionSpace) -> None:
+        """Append a path from the root (its motions, the last ending at the goal) as a chain of
+        nodes, each motion the edge to its end, costs accumulated in the metric's units."""
+        parent = 0
+        for k, motion in enumerate(motions):
+            cost = self.cost[parent] + float(space.cumulative_length(motion)[-1])
+            parent = self.add(motion[-1], parent, motion, cost, k == len(motions) - 1)
 
     def neighbours(self, q: np.ndarray, k: int) -> tuple[list[int], list[float]]:
         """The ``k`` nodes nearest to ``q`` by the space's estimate, nearest first, and their
