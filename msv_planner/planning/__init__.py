@@ -1,8 +1,8 @@
-"""Planning layer: motion spaces over a metric, RRT / RRT-Connect / RRT*, collision checking,
-scenes.
+"""Planning layer: motion spaces over a metric, RRT / RRT-Connect / RRT* / lazy PRM, collision
+checking, scenes.
 
-The planners (:class:`RRT`, :class:`RRTStar`) never know which metric they use: they work on a
-:class:`MotionSpace` (sampling, distance estimates, steering along the metric's geodesics, nearest
+The planners (:class:`RRT`, :class:`RRTStar`, :class:`PRM`) never know which metric they use: they
+work on a :class:`MotionSpace` (sampling, distance estimates, steering along the metric's geodesics, nearest
 neighbours), a validity checker (:func:`make_checker`) and a :class:`MotionValidator` (edge checks
 and near-miss repair). Scenes are YAML files under ``config/scenes``. The names below are the
 public ones; the modules hold the rest (estimators, tables, charts).
@@ -11,6 +11,7 @@ public ones; the modules hold the rest (estimators, tables, charts).
 from msv_planner.planning.collision import Box, Box3D, CollisionChecker, make_checker
 from msv_planner.planning.estimators import TableGrid, make_estimator
 from msv_planner.planning.obstacles import Cylinder3D, Disc, Sphere3D
+from msv_planner.planning.prm import PRM
 from msv_planner.planning.rrt import RRT, PlanReport, PlanStatus
 from msv_planner.planning.rrt_star import RRTStar
 from msv_planner.planning.scenes import ALGORITHMS, PlannerSettings, Scene, load_scene, scene_names
@@ -21,6 +22,7 @@ from msv_planner.planning.validator import MotionValidator
 __all__ = [
     "ALGORITHMS",
     "PLANNING_METRIC_OPTIONS",
+    "PRM",
     "RRT",
     "Box",
     "Box3D",

@@ -28,13 +28,14 @@ from msv_planner.planning.collision import (
     make_checker,
     workspace_dimension,
 )
+from msv_planner.planning.prm import PRM
 from msv_planner.planning.rrt import RRT
 from msv_planner.planning.rrt_star import RRTStar
 from msv_planner.planning.space import MotionSpace
 from msv_planner.systems import KinematicSystem, load_system
 
 SCENES_ENV = "MSV_PLANNER_SCENES"
-ALGORITHMS = ("rrt", "rrt_connect", "rrt_star")  # scene.planner(algorithm=...)
+ALGORITHMS = ("rrt", "rrt_connect", "rrt_star", "prm")  # scene.planner(algorithm=...)
 TOP_KEYS = {
     "name",
     "description",
@@ -141,6 +142,8 @@ class Scene:
         checker = kw.pop("checker", None) or self.checker()
         if algorithm == "rrt_star":
             return RRTStar(space, checker, step, goal_bias=goal_bias, **kw)
+        if algorithm == "prm":  # no step size nor goal bias: a roadmap joins k nearest vertices
+            return PRM(space, checker, **kw)
         return RRT(
             space, checker, step, goal_bias=goal_bias, connect=algorithm == "rrt_connect", **kw
         )
