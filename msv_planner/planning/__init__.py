@@ -2,9 +2,9 @@
 checking, scenes.
 
 The planners (:class:`RRT`, :class:`RRTStar`, :class:`PRM`) never know which metric they use: they
-work on a :class:`MotionSpace` (sampling, distance estimates, steering along the metric's geodesics, nearest
-neighbours), a validity checker (:func:`make_checker`) and a :class:`MotionValidator` (edge checks
-and near-miss repair). Scenes are YAML files under ``config/scenes``. The names below are the
+work on a :class:`MotionSpace` (sampling, distance estimates, steering along the metric's
+geodesics, nearest neighbours), a validity checker (:func:`make_checker`) and a
+:class:`MotionValidator` (edge checks and near-miss repair). Scenes are YAML files under ``config/scenes``. The names below are the
 public ones; the modules hold the rest (estimators, tables, charts).
 """
 

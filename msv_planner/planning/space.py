@@ -24,6 +24,7 @@ from msv_planner.metric import Metric, make_metric
 from msv_planner.metric.riemannian import coordinate_difference, straight_line
 from msv_planner.planning.estimators import make_estimator
 from msv_planner.planning.motion import interpolate_many
+from msv_planner.planning.sampling import SAMPLERS, make_sampler
 from msv_planner.systems import KinematicSystem
 
 MEMO_SIZE = 16  # geodesics kept for reuse between the nearest-neighbour refine and the steer
@@ -115,6 +116,9 @@ class MotionSpace:
     build_tables : bool
         Without an ``estimator``, whether a missing d' table may be built here (minutes, with a
         warning first); False raises :class:`~msv_planner.planning.estimators.TableNotBuilt`.
+    sampler : {"uniform", "metric_volume"}
+        How :meth:`sample` draws: uniformly in the box, or with the density of the metric's
+        volume (:mod:`msv_planner.planning.sampling`; the same as uniform for free bodies).
 
     Attributes
     ----------
@@ -138,7 +142,12 @@ class MotionSpace:
         edge_deviation: float = EDGE_DEVIATION,
         solved_edges: bool = False,
         build_tables: bool = True,
+        sampler: str = "uniform",
     ) -> None:
+        if sampler not in SAMPLERS:
+            raise ValueError(f"unknown sampler {sampler!r}: expected one of {SAMPLERS}")
+        self.sampler = sampler
+        self._sampler = None  # built on the first sample
         if not edge_deviation >= 0:
             raise ValueError(f"edge_deviation must be >= 0 (m), got {edge_deviation}")
         self.edge_deviation = float(edge_deviation)
@@ -172,8 +181,14 @@ class MotionSpace:
 
     # ------------------------------------------------------------------ sampling and distances
     def sample(self, rng: np.random.Generator) -> np.ndarray:
-        """A uniform random configuration in the sampling box."""
-        return self.system.random_configuration(rng, self.lower, self.upper)
+        """A random configuration in the sampling box, drawn by :attr:`sampler`."""
+        if self.sampler == "uniform":
+            return self.system.random_configuration(rng, self.lower, self.upper)
+        if self._sampler is None:
+            self._sampler = make_sampler(
+                self.sampler, self.system, self.metric, self.lower, self.upper
+            )
+        return self._sampler(rng)
 
     def distance(self, a: np.ndarray, b: np.ndarray) -> float:
         """The length of :meth:`edge` (tabulated, solved or a segment): what the planner steers
