@@ -110,6 +110,27 @@ def test_plans_are_published(client):
     assert markers.markers[0].action == markers.markers[0].DELETEALL
 
 
+def test_the_published_trajectory_is_the_results(client):
+    # converted once: the topic carries the result's message, header (stamp) included
+    status, result = plan(
+        client,
+        model="double_pendulum",
+        metric="riemannian",
+        start=[0.0, 0.0],
+        goal=[1.0, -0.5],
+        seed=5,
+    )
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.message
+    deadline = time.monotonic() + 20
+    while True:  # the topic follows the result (a background thread publishes it)
+        published = latched(client, JointTrajectory, "/msv_planner/trajectory")
+        if published.header.stamp == result.joint_trajectory.header.stamp:
+            break
+        assert time.monotonic() < deadline, "the result's trajectory was not published"
+        time.sleep(0.2)
+    assert published == result.joint_trajectory
+
+
 def box(x: float, y: float, sx: float, sy: float, yaw: float = 0.0):
     primitive = SolidPrimitive(type=SolidPrimitive.BOX, dimensions=[sx, sy, 1.0])
     pose = Pose()
