@@ -1,0 +1,74 @@
+"""Uniform vs metric-volume sampling in MSV RRT: nodes, success and time per scene.
+
+``python -m msv_planner.experiments.samplers --seeds 50 [--scenes ...] [--widths 0.7 0.8 1.0]``
+runs RRT under the MSV metric with ``MotionSpace(sampler="uniform")`` and
+``sampler="metric_volume"`` (:mod:`msv_planner.planning.sampling`) on each scene and on the
+narrow passage at each tunnel width, the same seeds for both, and prints the median nodes, the
+success rate and the median time. On free bodies the two samplers draw the very same
+configurations (the metric-volume density is constant there), so their rows coincide.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+from msv_planner.planning import load_scene, planning_metric
+
+SCENES = ("random_boxes", "narrow_passage", "crossroad", "arm_cluttered", "arm_tight")
+WIDTHS = (0.7, 0.8, 1.0)
+SAMPLER_NAMES = ("uniform", "metric_volume")
+
+
+def run(scene, sampler: str, seeds: int, time_limit: float, max_nodes: int) -> dict:
+    metric = planning_metric(scene.system, "msv")
+    space = scene.space(metric, sampler=sampler)
+    planner = scene.planner(metric, space=space)
+    nodes, times, solved = [], [], 0
+    for seed in range(seeds):
+        began = time.perf_counter()
+        report = planner.solve(
+            scene.start, scene.goal, seed=seed, time_limit=time_limit, max_nodes=max_nodes
+        )
+        times.append(time.perf_counter() - began)
+        nodes.append(report.nodes)
+        solved += report.solved
+    return {
+        "nodes": float(np.median(nodes)),
+        "mean_nodes": float(np.mean(nodes)),
+        "success": solved / seeds,
+        "time": float(np.median(times)),
+    }
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=50)
+    parser.add_argument("--scenes", nargs="*", default=list(SCENES))
+    parser.add_argument("--widths", nargs="*", type=float, default=list(WIDTHS))
+    parser.add_argument("--time-limit", type=float, default=60.0)
+    parser.add_argument("--max-nodes", type=int, default=20_000)
+    args = parser.parse_args(argv)
+    problems = [(name, {}) for name in args.scenes]
+    problems += [("narrow_passage", {"tunnel_width": w}) for w in args.widths]
+    print(f"# {args.seeds} seeds, time limit {args.time_limit} s, max nodes {args.max_nodes}")
+    print(
+        f"{'problem':24} {'sampler':14} {'median nodes':>12} {'mean nodes':>10} "
+        f"{'success':>7} {'median s':>8}"
+    )
+    for name, overrides in problems:
+        scene = load_scene(name, **overrides)
+        label = name + (f" w={overrides['tunnel_width']}" if overrides else "")
+        for sampler in SAMPLER_NAMES:
+            row = run(scene, sampler, args.seeds, args.time_limit, args.max_nodes)
+            print(
+                f"{label:24} {sampler:14} {row['nodes']:12.0f} {row['mean_nodes']:10.1f} "
+                f"{row['success']:7.2f} {row['time']:8.2f}",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
