@@ -66,3 +66,19 @@ def test_every_system_holds_its_space(name, cls, circular):
     assert list(system.circular) == circular
     q = system.random_configuration(np.random.default_rng(2))
     assert np.allclose(system.from_pinocchio(system.to_pinocchio(q)), q)
+
+
+@pytest.mark.parametrize("name", ["double_pendulum", "ur5"])
+def test_batched_joint_placements_match_pinocchio(name):
+    from msv_planner.systems.batched import joint_placements_many
+
+    system = load_system(name)
+    rng = np.random.default_rng(4)
+    q = np.array([system.random_configuration(rng) for _ in range(20)])
+    rotations, translations = joint_placements_many(system, q)
+    data = system.model.createData()
+    for k, row in enumerate(q):
+        pin.forwardKinematics(system.model, data, system.to_pinocchio(row))
+        for j in range(system.model.njoints):
+            assert np.allclose(rotations[k, j], data.oMi[j].rotation, atol=1e-12)
+            assert np.allclose(translations[k, j], data.oMi[j].translation, atol=1e-12)

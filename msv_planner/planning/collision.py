@@ -44,6 +44,7 @@ import shapely
 from msv_planner.planning.motion import subdivide, world_vertices
 from msv_planner.planning.obstacles import Cylinder3D, Disc, Sphere3D
 from msv_planner.systems import KinematicSystem
+from msv_planner.systems.batched import joint_placements_many
 from msv_planner.systems.urdf import link_name, self_collision_pairs, shipped_srdf
 
 DEFAULT_RESOLUTION = 0.01  # m of vertex motion between two checks
@@ -435,17 +436,41 @@ class CoalChecker(CollisionChecker):
         self._self_request = coal.CollisionRequest()
         self._self_request.security_margin = 2 * self.margin
 
-    def _place(self, q: np.ndarray) -> None:
-        pin.forwardKinematics(self.system.model, self._data, self.system.to_pinocchio(q))
-        for joint_id, placement, link in self._links:
-            world = self._data.oMi[joint_id] * placement
-            link.setTransform(coal.Transform3s(world.rotation, world.translation))
+    def _placements(self, configurations: np.ndarray) -> list:
+        """Per configuration, the world transform of every link (``[(R, t), ...]``): arms by the
+        batched recursion over all rows at once, SE(3) bodies by Pinocchio row by row."""
+        if self.system.kind == "arm":
+            rotations, translations = joint_placements_many(self.system, configurations)
+            out = []
+            for rotation, translation in zip(rotations, translations):
+                links = []
+                for joint_id, placement, _ in self._links:
+                    r = rotation[joint_id]
+                    links.append(
+                        (r @ placement.rotation, translation[joint_id] + r @ placement.translation)
+                    )
+                out.append(links)
+            return out
+        out = []
+        for q in configurations:
+            pin.forwardKinematics(self.system.model, self._data, self.system.to_pinocchio(q))
+            links = []
+            for joint_id, placement, _ in self._links:
+                world = self._data.oMi[joint_id] * placement
+                links.append((world.rotation, world.translation))
+            out.append(links)
+        return out
+
+    def _place(self, q: np.ndarray, links: list | None = None) -> None:
+        links = self._placements(np.atleast_2d(q))[0] if links is None else links
+        for (rotation, translation), (_, _, link) in zip(links, self._links):
+            link.setTransform(coal.Transform3s(rotation, translation))
             link.computeAABB()
 
-    def _collide_one(self, q: np.ndarray) -> bool:
+    def _collide_one(self, q: np.ndarray, links: list | None = None) -> bool:
         if not self._objects and not self._pairs:
             return False
-        self._place(q)
+        self._place(q, links)
         for _, _, link in self._links if self._objects else ():
             callback = coal.CollisionCallBackDefault()
             self._manager.collide(link, callback)
@@ -468,7 +493,13 @@ class CoalChecker(CollisionChecker):
         ]
 
     def _collides(self, configurations: np.ndarray) -> np.ndarray:
-        return np.array([self._collide_one(q) for q in configurations], dtype=bool)
+        if not self._objects and not self._pairs:
+            return np.zeros(len(configurations), dtype=bool)
+        placements = self._placements(configurations)
+        return np.array(
+            [self._collide_one(q, links) for q, links in zip(configurations, placements)],
+            dtype=bool,
+        )
 
     def colliding_obstacles(self, q: np.ndarray) -> list[int]:
         if not self._objects:

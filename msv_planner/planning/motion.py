@@ -12,6 +12,7 @@ import numpy as np
 import pinocchio as pin
 
 from msv_planner.systems import KinematicSystem, SE2Space
+from msv_planner.systems.batched import joint_placements_many
 
 MAX_REFINEMENTS = 8  # passes of "split every step that still moves a vertex too far"
 
@@ -34,10 +35,19 @@ def world_vertices(system: KinematicSystem, configurations: np.ndarray) -> np.nd
     q = np.atleast_2d(np.asarray(configurations, dtype=float))
     if system.kind == "se2":
         return SE2Space.place(q, system.bodies[0].shape.vertices)
-    data = system.model.createData()
     dim = 2 if system.planar else 3
     local = _homogeneous_vertices(system)
     out = np.empty((len(q), sum(len(v) for _, v in local), dim))
+    if system.kind == "arm":  # every row at once (msv_planner.systems.batched)
+        rotations, translations = joint_placements_many(system, q)
+        start = 0
+        for joint_id, vertices in local:
+            world = np.einsum("nij,vj->nvi", rotations[:, joint_id], vertices[:, :3])
+            world += translations[:, joint_id, None, :]
+            out[:, start : start + len(vertices)] = world[..., :dim]
+            start += len(vertices)
+        return out
+    data = system.model.createData()
     for k, row in enumerate(q):
         pin.forwardKinematics(system.model, data, system.to_pinocchio(row))
         start = 0

@@ -26,6 +26,44 @@ def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
     return np.eye(3) + s * k + (1.0 - c) * (k @ k)
 
 
+def _joint_transform(model, j: int, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``pMi = M_j X_J(q_j)`` of joint ``j`` for each joint value: rotations ``(N, 3, 3)`` and
+    translations ``(N, 3)`` (the joint's frame in its parent's)."""
+    placement = model.jointPlacements[j]
+    kind, axis = joint_motion(model.joints[j])
+    n = len(values)
+    translation = np.broadcast_to(placement.translation, (n, 3))
+    if kind == "revolute":
+        rotation = placement.rotation @ _rotations(axis, values)
+    else:
+        rotation = np.broadcast_to(placement.rotation, (n, 3, 3))
+        translation = translation + np.outer(values, placement.rotation @ axis)
+    return rotation, translation
+
+
+def joint_placements_many(system: KinematicSystem, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """World placements ``oMi`` of every joint of an arm for many configurations ``q (N, nq)``:
+    rotations ``(N, njoints, 3, 3)`` and translations ``(N, njoints, 3)`` (m; joint 0, the
+    universe, is the identity). The recursion ``oMi = oMparent pMi`` over all rows at once, as
+    Pinocchio's ``forwardKinematics`` row by row (a test checks one against the other)."""
+    if system.kind != "arm":
+        raise ValueError(f"joint_placements_many needs an arm, {system.name!r} is a {system.kind}")
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    model = system.model
+    n = len(q)
+    rotations = np.empty((n, model.njoints, 3, 3))
+    translations = np.empty((n, model.njoints, 3))
+    rotations[:, 0], translations[:, 0] = np.eye(3), 0.0
+    for j in range(1, model.njoints):
+        rotation, translation = _joint_transform(model, j, q[:, j - 1])
+        parent = model.parents[j]
+        rotations[:, j] = rotations[:, parent] @ rotation
+        translations[:, j] = translations[:, parent] + np.einsum(
+            "nij,nj->ni", rotations[:, parent], translation
+        )
+    return rotations, translations
+
+
 def link_twists_many(system: KinematicSystem, q: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Body twists of every body of an arm, ``(N, n_bodies, 6)`` (linear first, joint frames).
 
@@ -50,14 +88,8 @@ def link_twists_many(system: KinematicSystem, q: np.ndarray, v: np.ndarray) -> n
     zeros = np.zeros((n, 3))
     velocity: list[tuple[np.ndarray, np.ndarray]] = [(zeros, zeros)]
     for j in range(1, model.njoints):
-        placement = model.jointPlacements[j]
         kind, axis = joint_motion(model.joints[j])
-        translation = np.broadcast_to(placement.translation, (n, 3))
-        if kind == "revolute":
-            rotation = placement.rotation @ _rotations(axis, q[:, j - 1])
-        else:
-            rotation = np.broadcast_to(placement.rotation, (n, 3, 3))
-            translation = translation + np.outer(q[:, j - 1], placement.rotation @ axis)
+        rotation, translation = _joint_transform(model, j, q[:, j - 1])
         v_parent, w_parent = velocity[model.parents[j]]
         w = np.einsum("nji,nj->ni", rotation, w_parent)
         lin = np.einsum("nji,nj->ni", rotation, v_parent + np.cross(w_parent, translation))
