@@ -65,6 +65,12 @@ class RRTStar:
         Start from an RRT-Connect solution (see the module docstring).
     shortcut_attempts : int
         Shortcut attempts on the warm start's path and on the returned path.
+
+    Attributes
+    ----------
+    history : list of (float, float)
+        The last query's anytime curve: ``(elapsed s, cost of the best path)`` at each improvement
+        (metric units; under MSV the swept volume).
     """
 
     def __init__(
@@ -119,8 +125,10 @@ class RRTStar:
         self.space.clear()  # a query never reuses edges solved for an earlier one
         initial = self._warm_path(start, goal, seed, clock) if self.warm_start else None
         tree = _CostTree(self.space, start)
+        self.history: list[tuple[float, float]] = []  # (elapsed s, best path cost) improvements
         if initial:
             tree.add_chain(initial, self.space)
+            self.history.append((clock.elapsed(), tree.best_goal_cost()))
         best_estimate = float(self.space.estimate(start[None], goal)[0])
         iterations, status = 0, None
         # the last SHORTCUT_SHARE of the time is kept for shortcutting the returned path
@@ -135,6 +143,8 @@ class RRTStar:
             iterations += 1
             target = goal if rng.random() < self.goal_bias else self.space.sample(rng)
             new = self._extend(tree, target, goal)
+            if tree.best_goal_cost() < (self.history[-1][1] if self.history else np.inf):
+                self.history.append((clock.elapsed(), tree.best_goal_cost()))
             if new is not None and not tree.reaches_goal[new]:
                 estimate = float(self.space.estimate(tree.nodes[new][None], goal)[0])
                 best_estimate = min(best_estimate, estimate)
@@ -232,6 +242,7 @@ class RRTStar:
                 path = join_motions(self.space.system.circular, motions, goal)
                 swept = float(path_swept_volume(self.space.system, path))
                 best_cost = float(self.space.cumulative_length(path)[-1])
+                self.history.append((clock.elapsed(), best_cost))
         report = PlanReport(
             status=status,
             nodes=len(tree),
