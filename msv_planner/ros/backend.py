@@ -13,6 +13,7 @@ import logging
 import math
 import threading
 import time
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -150,6 +151,9 @@ class Backend:
         )
         self.estimator_locks: dict[tuple, threading.Lock] = {}
         self.estimators: dict[tuple, object] = {}
+        # PRM roadmaps kept across goals, per (model, metric, obstacles): (PRM, its lock)
+        self.roadmaps: OrderedDict[tuple, tuple[object, threading.Lock]] = OrderedDict()
+        self.roadmaps_guard = threading.Lock()
         self._params = params
         self.check_parameters(params)
         self._locks: dict[tuple[str, str], threading.Lock] = {}

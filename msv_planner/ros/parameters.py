@@ -25,8 +25,8 @@ import numpy as np
 from msv_planner.metric.base import metric_names
 
 METRICS = metric_names()  # the metric registry's names
-#: planner_id values of Plan goals (the next planners join later)
-PLANNERS = ("rrt", "rrt_connect")
+#: planner_id values of Plan goals: the planning layer's algorithms
+PLANNERS = ("rrt", "rrt_connect", "rrt_star", "prm")
 #: the SRDF shipped with the built-in UR5 (disable_collisions of its box links)
 UR5_SRDF = str(Path(__file__).resolve().parents[1] / "systems" / "data" / "ur5.srdf")
 DEFAULT_MODELS = (

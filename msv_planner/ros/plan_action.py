@@ -181,6 +181,8 @@ def fill_result(
     if job.note and not report.solved:
         result.message += f" {job.note}"
     about = f"{job.planner_id}, {len(job.scene.obstacles)} obstacles"
+    if job.reused:
+        about += f", {job.reused}"
     if not report.solved:
         result.message += f" ({about})"
         return None

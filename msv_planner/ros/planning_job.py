@@ -10,6 +10,7 @@ layer does for its own experiments (``Scene.space`` / ``Scene.planner`` with
 from __future__ import annotations
 
 import dataclasses
+import threading
 import time
 from collections.abc import Callable, Sequence
 
@@ -69,6 +70,7 @@ class PlanJob:
     planner_id: str = "rrt"
     scaling: tuple[float, float] = (1.0, 1.0)  # velocity, acceleration scaling factors
     note: str = ""  # what the goal waited for, when it ended before planning
+    reused: str = ""  # what it reused from earlier goals (a PRM roadmap)
 
 
 def request_scene(backend: Backend, model: str, obstacles: tuple = ()) -> Scene:
@@ -293,14 +295,25 @@ def run(
     space = job.scene.space(
         metric, estimator=estimate, edge_deviation=backend.params.planner_edge_deviation
     )
+    if job.planner_id == "prm":
+        planner, lock = roadmap_planner(backend, job, space)
+        with lock:  # one goal at a time on a roadmap
+            kept = planner.roadmap is not None
+            outcome = _solve(planner, backend, job, should_stop, progress, started, deadline)
+            if kept:
+                job.reused = f"roadmap of {outcome.nodes} vertices kept from earlier goals"
+            return outcome
+    options = {"shortcut_attempts": backend.params.planner_shortcut_attempts}
+    if job.planner_id != "rrt_star":
+        options["goal_memory"] = backend.params.planner_goal_memory
     planner = job.scene.planner(
-        metric,
-        connect=job.planner_id == "rrt_connect",
-        space=space,
-        checker=job.checker,
-        shortcut_attempts=backend.params.planner_shortcut_attempts,
-        goal_memory=backend.params.planner_goal_memory,
+        metric, algorithm=job.planner_id, space=space, checker=job.checker, **options
     )
+    return _solve(planner, backend, job, should_stop, progress, started, deadline)
+
+
+def _solve(planner, backend, job, should_stop, progress, started, deadline) -> PlanReport:
+    """Run ``planner`` for the job within what is left of its time limit."""
     remaining = deadline - time.perf_counter()
     if remaining <= 0:
         job.note = "during set-up"
@@ -320,3 +333,29 @@ def run(
     # the goal's planning time is the job's, set-up included (what its timeout bounds)
     outcome.planning_time = time.perf_counter() - started
     return outcome
+
+
+MAX_ROADMAPS = 4  # PRM roadmaps kept by the node (least recently used dropped)
+
+
+def roadmap_planner(backend: Backend, job: PlanJob, space) -> tuple[object, threading.Lock]:
+    """The node's PRM for the goal's model, metric and obstacles (their set is the key: an edited
+    scene makes another key, so it never reuses the old scene's roadmap), and the lock a goal
+    holds while it queries it; a new one is built on the goal's space and checker."""
+    checker = job.checker
+    key = (
+        job.model,
+        job.metric,
+        repr(tuple(checker.obstacles)),
+        np.asarray(checker.bounds).tobytes(),
+        checker.resolution,
+    )
+    with backend.roadmaps_guard:
+        entry = backend.roadmaps.get(key)
+        if entry is None:
+            prm = job.scene.planner(space.metric, algorithm="prm", space=space, checker=checker)
+            entry = backend.roadmaps[key] = (prm, threading.Lock())
+            while len(backend.roadmaps) > MAX_ROADMAPS:
+                backend.roadmaps.popitem(last=False)
+        backend.roadmaps.move_to_end(key)
+    return entry

@@ -180,3 +180,19 @@ def test_an_unknown_scene_in_a_goal_lists_the_scenes(client):
     status, result = plan(client, scene="nowhere")
     assert result.error_code == ErrorCodes.INVALID_SCENE and "narrow_passage" in result.message
     assert math.isfinite(result.planning_time)
+
+
+def test_an_edit_makes_prm_plan_on_a_new_roadmap(client):
+    client.edit_scene(scene="roadmaps", operation=CLEAR)
+    post = shape(SolidPrimitive.BOX, (0.3, 0.3, 0.3), 1.0, 1.5)
+    assert add(client, "roadmaps", post=post).success
+    goal = GOAL | {"scene": "roadmaps", "planner_id": "prm"}
+    status, first = plan(client, seed=1, **goal)
+    assert status == GoalStatus.STATUS_SUCCEEDED, first.message
+    status, again = plan(client, seed=2, **goal)
+    assert status == GoalStatus.STATUS_SUCCEEDED and "kept from earlier goals" in again.message
+    crate = shape(SolidPrimitive.BOX, (0.3, 0.3, 0.3), 1.0, -1.5)
+    assert add(client, "roadmaps", crate=crate).success  # the scene changed: a new roadmap
+    status, edited = plan(client, seed=3, **goal)
+    assert status == GoalStatus.STATUS_SUCCEEDED, edited.message
+    assert "kept from earlier goals" not in edited.message

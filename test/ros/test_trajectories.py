@@ -155,11 +155,22 @@ def test_geodesic_service_is_time_parameterised(client):
 ROD = {"model": "rod", "metric": "riemannian", "start": [0.0, 0.0, 0.0], "goal": [2.0, 1.0, 0.5]}
 
 
-@pytest.mark.parametrize("planner_id", ["", "rrt", "rrt_connect"])
+@pytest.mark.parametrize("planner_id", ["", "rrt", "rrt_connect", "rrt_star", "prm"])
 def test_planner_ids(client, planner_id):
-    status, result = plan(client, planner_id=planner_id, seed=1, **ROD)
+    fields = {"timeout": 8.0} if planner_id == "rrt_star" else {}  # anytime: it uses the timeout
+    status, result = plan(client, planner_id=planner_id, seed=1, **(ROD | fields))
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
     assert f"({planner_id or 'rrt'}," in result.message
+
+
+def test_a_prm_roadmap_is_kept_for_the_next_goal_on_the_same_obstacles(client):
+    first_status, first = plan(client, planner_id="prm", seed=4, **ROD)
+    assert first_status == GoalStatus.STATUS_SUCCEEDED, first.message
+    other = ROD | {"goal": [-1.5, 1.0, 2.0]}
+    status, second = plan(client, planner_id="prm", seed=5, **other)
+    assert status == GoalStatus.STATUS_SUCCEEDED, second.message
+    assert "vertices kept from earlier goals" in second.message
+    assert second.nodes >= first.nodes  # the same roadmap, grown by the new ends at most
 
 
 def test_rrt_connect_is_the_planning_layers_rrt_connect(client):
@@ -180,9 +191,9 @@ def test_rrt_connect_is_the_planning_layers_rrt_connect(client):
     ("fields", "code", "words"),
     [
         (
-            {"planner_id": "prm"},
+            {"planner_id": "bit_star"},
             ErrorCodes.INVALID_PLANNER_ID,
-            "valid planners are ['rrt', 'rrt_connect']",
+            "valid planners are ['rrt', 'rrt_connect', 'rrt_star', 'prm']",
         ),
         ({"max_velocity_scaling_factor": 1.5}, ErrorCodes.INVALID_PLANNER_LIMITS, "(0, 1]"),
         ({"max_acceleration_scaling_factor": -0.1}, ErrorCodes.INVALID_PLANNER_LIMITS, "(0, 1]"),
