@@ -172,6 +172,8 @@ class RRTStar:
             time_limit=remaining,
             max_nodes=clock.max_nodes,
             should_stop=clock.should_stop,
+            progress=clock.progress,  # the warm start reports as RRT does (distance to the goal)
+            progress_period=clock.period,
         )
         return connect.last_motions if report.solved else None
 
