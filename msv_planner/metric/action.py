@@ -35,8 +35,8 @@ def step_swept_volumes(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
     A step is the geodesic of the chart between consecutive nodes: ``q_k(t) = Exp_{q_k}(t w_k)``.
     Free bodies: F is left invariant, so constant along the step and the value is exact. Arms: the
     joint segment is integrated with the :data:`ARM_QUADRATURE`-point Gauss-Legendre rule (the
-    midpoint rule, second order too, understates the action of arm paths by up to 4 % at M = 20
-    and the optimiser exploits it; the Gauss rule is within 0.1 % of the exact action of the path).
+    midpoint rule understates the action of arm paths and the optimiser exploits it;
+    docs/measurements.md).
     """
     path = np.asarray(path, dtype=float)
     if path.ndim != 2 or len(path) < 2:

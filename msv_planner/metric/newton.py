@@ -7,7 +7,7 @@ Hessian is block tridiagonal and a Newton step costs ``O(M nq^3)``. ``L_k`` is t
 volume with |.| smoothed by ``eps``: ``F_eps(w_k)`` with ``w_k = Log(q_k^-1 q_{k+1})`` for free
 bodies (exact: F is constant along the step), and the ``action.ARM_QUADRATURE``-point Gauss-Legendre rule
 of ``F_eps(q(t), q_{k+1} - q_k)`` along the joint segment for arms (the midpoint rule understates
-the action of the returned path by up to 4 % at M = 20, and the optimiser exploits it). ``s`` is 1
+the action of the returned path, and the optimiser exploits it). ``s`` is 1
 for planar systems and the volume scale of :func:`shooting_se3._volume_scale` in 3D.
 
 Why C: the solve is dominated by fixed per-call costs, not arithmetic (a rigid step term and its
@@ -194,7 +194,7 @@ def _library(system: KinematicSystem) -> Path:
                 c_file = Path(work) / "geodesic.c"
                 c_file.write_text(source)
                 out = Path(work) / "geodesic.so"
-                # -O1: as fast as -O2 here and compiles 2.7x faster (UR5: 6 MB of C, 126 s)
+                # -O1: as fast as -O2 here and compiles faster (docs/measurements.md)
                 cmd = [compiler, "-O1", "-shared", "-fPIC", "-o", str(out), str(c_file), "-lm"]
                 done = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
                 if done.returncode != 0:

@@ -19,7 +19,7 @@ Two solvers (``solver=``):
 
 Defaults and why:
 - ``steps = 20``: a few milliseconds per rigid geodesic; rigid d' settles by M = 20, arm path
-  actions converge like O(h^1.5) (the triple pendulum's are 1-4 % above d' at M = 20), so
+  actions converge like O(h^1.5) (docs/measurements.md), so
   ``steps="auto"`` doubles M until d' moves by less than 0.1 %.
 - continuation (IPOPT: ``eps = (1e-1, 1e-2, 1e-3) x s_ref``, ``reg = (1e-2, 1e-4, 0)``; Newton:
   down to ``1e-6 s_ref``, :data:`NEWTON_REFINE`): G is piecewise linear on large cones of twists,
@@ -31,8 +31,7 @@ Defaults and why:
   intervals with a single lift, since q + 2 pi is another joint state. Newton, planar systems:
   a lift whose turning lower bound (:func:`bounds.turning_rates`) exceeds the pair's best
   straight-line action is not screened, and one that exceeds its best screened action is not
-  refined (exact: such a lift cannot hold the geodesic; 35-50 % of random pairs' lifts go, d'
-  unchanged). IPOPT: every (lift, guess)
+  refined (exact: such a lift cannot hold the geodesic). IPOPT: every (lift, guess)
   pair is screened by the first continuation stage on a coarse problem (``SCREENING_STEPS``); only
   the ``refine`` best are resampled to M and solved in full. With more than ``MAX_SCREENED_LIFTS``
   lifts (an arm of 4+ continuous joints) only those whose straight line sweeps least are
@@ -74,17 +73,16 @@ SOLVERS = ("newton", "ipopt")
 NEWTON_SCREEN = ((1e-1, 1e-2, 30, 1e-6), (1e-2, 1e-4, 30, 1e-6))
 NEWTON_REFINE = (
     (1e-2, 1e-4, 60, 1e-6),
-    (1e-3, 0.0, 150, 1e-7),  # long valleys of the nearly non-smooth problem (rod3d: ~120)
+    (1e-3, 0.0, 150, 1e-7),  # long valleys of the nearly non-smooth problem (rod3d)
     (1e-4, 0.0, 60, 1e-8),
     (1e-6, 0.0, 80, 1e-10),
 )
 NEWTON_WARM = NEWTON_REFINE[1:]  # from a supplied guess (or a coarser M of steps="auto")
 NEWTON_SCREENING_STEPS = 8  # free bodies
-NEWTON_ARM_SCREENING_STEPS = 12  # planar arms: at M = 8 a triple-pendulum straight line fell into
-# another basin than at M = 20 (+0.49 % over IPOPT on one of 20 bench pairs), from M = 12 on it did
-# not; on the UR5 M = 12 was worse (max +2.9 % against +0.88 % on the same 20 pairs), so 3D arms keep 8
-# refine a lift when its best screened action is within this factor of the best: every lift (1.5
-# saved time but left 16 and 27 of 500 rod / arrowhead translation triplets flagged not converged)
+NEWTON_ARM_SCREENING_STEPS = 12  # planar arms: at M = 8 a straight line can fall into another
+# basin than at M = 20; 3D arms keep 8 (docs/measurements.md)
+# refine a lift when its best screened action is within this factor of the best: every lift (a
+# finite margin left translation triplets flagged not converged; docs/measurements.md)
 LIFT_MARGIN = np.inf
 # a lift whose turning lower bound exceeds an action already found, times this, is skipped (the
 # slack covers the Gauss-Legendre error of arm actions, well under 0.1 %)

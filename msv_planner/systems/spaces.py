@@ -111,8 +111,8 @@ class SE2Space(ConfigurationSpace):
         return np.stack([x, y], axis=-1)
 
     def difference_many(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
-        """The SE(2) logarithm of ``q0^-1 q1`` row by row (rotation in ``[-pi, pi)``; accurate to
-        about 1e-15 where Pinocchio's SE(2) log is off by up to 1e-8)."""
+        """The SE(2) logarithm of ``q0^-1 q1`` row by row (rotation in ``[-pi, pi)``; no cancellation
+        near theta = 0, where Pinocchio's is less accurate; docs/measurements.md)."""
         x, y, theta = self.relative(q0, q1).T
         a, b = se2_v_entries(theta)  # V(theta) = [[a, -b], [b, a]]
         scale = 1.0 / (a * a + b * b)

@@ -222,7 +222,8 @@ class KinematicSystem:
         """:meth:`difference` row by row: ``q0, q1 (N, nq) -> (N, nv)``.
 
         Closed forms for SE(2) (the SE(2) logarithm in ``q0``'s body frame, rotation in
-        ``[-pi, pi)``; accurate to about 1e-15 where Pinocchio's SE(2) log is off by up to 1e-8)
+        ``[-pi, pi)``; no cancellation near theta = 0,
+        where Pinocchio's is less accurate; docs/measurements.md)
         and for arms whose coordinates are their velocities (circular joints the short way, in
         ``[-pi, pi)``); Pinocchio row by row otherwise. A single row broadcasts against many.
         """
