@@ -335,7 +335,7 @@ def make_estimator(
     arms (spatial, planar with three or more joints, or with a bounded base joint) a
     :class:`LineSweepEstimator`, on SE(3) bodies an :class:`SE3LineSweepEstimator`. A cached
     table that fails :func:`load_table` is rebuilt (and overwritten); ``on_invalid(reason)`` is
-    told why, once. A table that must be built is announced with a warning first (minutes with
+    told why, once. A table that must be built is announced with a warning first (up to a minute with
     the default grid); with ``build=False`` a missing table raises :class:`TableNotBuilt`
     instead (the ROS node builds tables in its own processes and never waits in a constructor).
     """
@@ -359,7 +359,7 @@ def make_estimator(
             f"with make_estimator(system, metric) (minutes once, then cached)"
         )
     _LOG.warning(
-        "building the d' table of %s on %d workers (minutes with the default grid, once: "
+        "building the d' table of %s on %d workers (up to a minute with the default grid, once: "
         "cached as %s)",
         system.name,
         workers,
