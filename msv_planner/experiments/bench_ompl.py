@@ -19,9 +19,9 @@ import argparse
 import time
 from pathlib import Path
 
-import numpy as np
 from tqdm import tqdm
 
+from msv_planner.experiments.bench_optimal import ompl_setup
 from msv_planner.experiments.fanout import write_rows
 from msv_planner.experiments.planning import (
     CsvLog,
@@ -29,7 +29,6 @@ from msv_planner.experiments.planning import (
     print_table,
     summarise_rows,
 )
-from msv_planner.metric import RiemannianMetric
 from msv_planner.planning import Scene, load_scene
 
 
@@ -38,34 +37,7 @@ def ompl_trial(scene: Scene, planner_name: str, time_limit: float, step: float |
     from ompl import base as ob
     from ompl import geometric as og
 
-    checker = scene.checker()
-    line = RiemannianMetric(scene.system, steps=2)
-    space = ob.SE2StateSpace()
-    bounds = ob.RealVectorBounds(2)
-    for axis in range(2):
-        bounds.setLow(axis, float(scene.bounds[0, axis]))
-        bounds.setHigh(axis, float(scene.bounds[1, axis]))
-    space.setBounds(bounds)
-    info = ob.SpaceInformation(space)
-
-    def as_q(state) -> np.ndarray:
-        return np.array([state.getX(), state.getY(), state.getYaw()])
-
-    class MotionValidator(ob.MotionValidator):
-        def checkMotion(self, a, b) -> bool:  # noqa: N802 (OMPL's name)
-            return checker.motion_valid(line.geodesic(as_q(a), as_q(b)).path)
-
-    info.setStateValidityChecker(lambda state: checker.is_valid(as_q(state)))
-    validator = MotionValidator(info)
-    info.setMotionValidator(validator)
-    info.setup()
-    start, goal = info.allocState(), info.allocState()
-    for state, q in ((start, scene.start), (goal, scene.goal)):
-        state.setX(float(q[0]))
-        state.setY(float(q[1]))
-        state.setYaw(float(q[2]))
-    setup = og.SimpleSetup(info)
-    setup.setStartAndGoalStates(start, goal)
+    setup, info, _, _validator = ompl_setup(scene)  # SE(2), the scene's checker
     planner = og.RRT(info) if planner_name == "RRT" else og.RRTConnect(info)
     if step is not None:
         planner.setRange(step)

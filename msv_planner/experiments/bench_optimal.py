@@ -91,8 +91,11 @@ def _ompl_space(scene: Scene):
     return space, to_q, set_q
 
 
-def ompl_run(scene: Scene, name: str, budget: float, interval: float) -> tuple[dict, list]:
-    """One OMPL query: the final row and the anytime curve ``[(t, swept volume)]``."""
+def ompl_setup(scene: Scene):
+    """OMPL's ``SimpleSetup`` of a scene's query: its state space, the scene's checker as the state
+    validity checker, ``checker.motion_valid`` on the straight chart segment as the motion
+    validator, start and goal; returns ``(setup, space information, state -> q, the motion
+    validator)`` (hold the validator while the setup is used: OMPL keeps only a pointer to it)."""
     from ompl import base as ob
     from ompl import geometric as og
 
@@ -106,14 +109,23 @@ def ompl_run(scene: Scene, name: str, budget: float, interval: float) -> tuple[d
             return checker.motion_valid(line.geodesic(to_q(a), to_q(b)).path)
 
     info.setStateValidityChecker(lambda state: checker.is_valid(to_q(state)))
-    motions = Motions(info)
-    info.setMotionValidator(motions)
+    validator = Motions(info)
+    info.setMotionValidator(validator)
     info.setup()
     start, goal = info.allocState(), info.allocState()
     set_q(start, scene.start)
     set_q(goal, scene.goal)
     setup = og.SimpleSetup(info)
     setup.setStartAndGoalStates(start, goal)
+    return setup, info, to_q, validator
+
+
+def ompl_run(scene: Scene, name: str, budget: float, interval: float) -> tuple[dict, list]:
+    """One OMPL query: the final row and the anytime curve ``[(t, swept volume)]``."""
+    from ompl import base as ob
+    from ompl import geometric as og
+
+    setup, info, to_q, _validator = ompl_setup(scene)
     setup.setOptimizationObjective(ob.PathLengthOptimizationObjective(info))
     planner = {
         "ompl RRTConnect + simplify": og.RRTConnect,
