@@ -35,7 +35,15 @@ from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from msv_planner.metric import path_swept_volume
-from msv_planner.planning.rrt import PlanReport, PlanStatus, ProgressFn, Tree, _Clock, join_motions
+from msv_planner.planning.rrt import (
+    PlanReport,
+    PlanStatus,
+    ProgressFn,
+    Tree,
+    _Clock,
+    checked_endpoints,
+    join_motions,
+)
 from msv_planner.planning.space import MotionSpace
 from msv_planner.planning.validator import MotionValidator
 
@@ -204,7 +212,7 @@ class PRM:
         Returns a :class:`~msv_planner.planning.rrt.PlanReport` whose ``trees`` holds the search
         tree of the last Dijkstra run over the roadmap.
         """
-        start, goal = self._checked(start, "start"), self._checked(goal, "goal")
+        start, goal = checked_endpoints(self.space.system, self.checker, start, goal)
         if isinstance(max_nodes, bool) or int(max_nodes) != max_nodes or max_nodes < 1:
             raise ValueError(f"max_nodes must be an integer >= 1, got {max_nodes!r}")
         clock = _Clock(time_limit, sys.maxsize, should_stop, progress, progress_period)
@@ -331,13 +339,6 @@ class PRM:
     def _count(self, key: str, n: int = 1) -> None:
         self.stats[key] += n
         self.query_stats[key] += n
-
-    def _checked(self, q, name: str) -> np.ndarray:
-        q = self.space.system.validate_configuration(q, name)
-        reason = self.checker.explain(q)
-        if reason is not None:
-            raise ValueError(f"{name} {q.tolist()} {reason}")
-        return q
 
     def _report(self, roadmap, status, iterations, clock, vertices, predecessors, s, goal):
         path, swept = None, float("nan")

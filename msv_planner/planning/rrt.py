@@ -216,7 +216,7 @@ class RRT:
         cancellation takes effect within one geodesic solve. ``progress(nodes, elapsed,
         best_distance_to_goal)`` is called at most every ``progress_period`` seconds.
         """
-        start, goal = self._check_endpoints(start, goal)
+        start, goal = checked_endpoints(self.space.system, self.checker, start, goal)
         self.space.clear()  # a query never reuses edges solved for an earlier one
         self._clock = _Clock(time_limit, max_nodes, should_stop, progress, progress_period)
         self._rng = np.random.default_rng(seed)
@@ -308,17 +308,6 @@ class RRT:
         return join_motions(self.space.system.circular, motions, self._goal)
 
     # ------------------------------------------------------------------ bookkeeping
-    def _check_endpoints(self, start, goal) -> tuple[np.ndarray, np.ndarray]:
-        system = self.space.system
-        ends = []
-        for name, q in (("start", start), ("goal", goal)):
-            q = system.validate_configuration(q, name)
-            reason = self.checker.explain(q)
-            if reason is not None:
-                raise ValueError(f"{name} {q.tolist()} {reason}")
-            ends.append(q)
-        return ends[0], ends[1]
-
     @staticmethod
     def _size(trees: list[_GrowingTree]) -> int:
         return sum(len(t.index) for t in trees)
@@ -365,6 +354,19 @@ class RRT:
         )
         self._clock.report(report.nodes, report.best_distance_to_goal, force=True)
         return report
+
+
+def checked_endpoints(system, checker, start, goal) -> tuple[np.ndarray, np.ndarray]:
+    """``start`` and ``goal`` as validated configurations; ValueError naming the end and why the
+    checker refuses it (every planner's misuse check)."""
+    ends = []
+    for name, q in (("start", start), ("goal", goal)):
+        q = system.validate_configuration(q, name)
+        reason = checker.explain(q)
+        if reason is not None:
+            raise ValueError(f"{name} {q.tolist()} {reason}")
+        ends.append(q)
+    return ends[0], ends[1]
 
 
 def join_motions(circular: np.ndarray, motions: list[np.ndarray], goal: np.ndarray) -> np.ndarray:

@@ -37,6 +37,7 @@ from msv_planner.planning.rrt import (
     ProgressFn,
     Tree,
     _Clock,
+    checked_endpoints,
     join_motions,
 )
 from msv_planner.planning.simplify import shortcut
@@ -118,8 +119,7 @@ class RRTStar:
         path was found, else how the search ended.
         """
         system = self.space.system
-        start = self._checked(system.validate_configuration(start, "start"), "start")
-        goal = self._checked(system.validate_configuration(goal, "goal"), "goal")
+        start, goal = checked_endpoints(system, self.checker, start, goal)
         clock = _Clock(time_limit, max_nodes, should_stop, progress, progress_period)
         rng = np.random.default_rng(seed)
         self.space.clear()  # a query never reuses edges solved for an earlier one
@@ -222,12 +222,6 @@ class RRTStar:
         return max(1, math.ceil(self.k_rrt * math.log(size + 1)))
 
     # ------------------------------------------------------------------ bookkeeping
-    def _checked(self, q: np.ndarray, name: str) -> np.ndarray:
-        reason = self.checker.explain(q)
-        if reason is not None:
-            raise ValueError(f"{name} {q.tolist()} {reason}")
-        return q
-
     def _report(self, tree, status, iterations, clock, goal, rng) -> PlanReport:
         path, swept, raw, taken = None, float("nan"), float("nan"), 0
         best_cost = tree.best_goal_cost()
