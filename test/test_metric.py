@@ -59,6 +59,19 @@ def test_length_is_the_exact_action_of_the_returned_path(pairs):
         assert forward.length == pytest.approx(_fine_action(system, forward.path), rel=1e-3)
 
 
+def test_arm_lengths_are_exact_actions_on_many_triple_pendulum_pairs():
+    """The Gauss-Legendre rule is in the objective too, so the optimiser may place nodes where it
+    errs low; on the triple pendulum (three links, kinks of |.| along most steps) a 3-point rule was
+    0.2 % below the fine action on one of 21 pairs, the 4-point rule stays within 0.1 %."""
+    system = load_system("triple_pendulum")
+    rng = np.random.default_rng(11)
+    msv = SweptVolumeMetric(system)
+    for _ in range(8):
+        a, b = system.random_configuration(rng), system.random_configuration(rng)
+        result = msv.geodesic(a, b)
+        assert result.length == pytest.approx(_fine_action(system, result.path), rel=1e-3)
+
+
 def test_distance_is_symmetric_within_one_percent(pairs):
     _, results = pairs
     for _, _, forward, backward in results:

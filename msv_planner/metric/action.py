@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -20,13 +21,17 @@ def step_twists(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
 
 
 #: Gauss-Legendre points per arm step: F varies along a joint segment (free bodies: constant).
-ARM_QUADRATURE = 3
+ARM_QUADRATURE = 4
 
 
+@lru_cache(maxsize=8)
 def gauss_legendre(points: int = ARM_QUADRATURE) -> tuple[np.ndarray, np.ndarray]:
-    """Nodes in ``[0, 1]`` and weights (summing to 1) of the ``points``-point Gauss-Legendre rule."""
+    """Nodes in ``[0, 1]`` and weights (summing to 1) of the ``points``-point Gauss-Legendre rule
+    (read-only arrays, computed once per rule)."""
     nodes, weights = np.polynomial.legendre.leggauss(points)
-    return (nodes + 1.0) / 2.0, weights / 2.0
+    nodes, weights = (nodes + 1.0) / 2.0, weights / 2.0
+    nodes.flags.writeable = weights.flags.writeable = False
+    return nodes, weights
 
 
 def step_swept_volumes(system: KinematicSystem, path: np.ndarray) -> np.ndarray:

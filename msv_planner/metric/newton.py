@@ -143,12 +143,13 @@ def solver_folder() -> Path:
 def system_fingerprint(system: KinematicSystem) -> str:
     """A digest of everything the generated code depends on: the kinematic model (joint types,
     placements, parents, limits), the bodies (vertices, faces, joints), the planar flag, and the
-    code that generates it (this module, the driver, the geometry kernels, CasADi's version).
+    code that generates it (this module, the driver, the geometry kernels, the arm quadrature of
+    :mod:`action`, CasADi's version).
 
     Lets a process find the compiled library without generating the code first (seconds for a
     6-joint arm)."""
     from msv_planner.geometry import _kernels, _operator
-    from msv_planner.metric import shooting, shooting_se3
+    from msv_planner.metric import action, shooting, shooting_se3
     from msv_planner.systems import symbolic
 
     digest = hashlib.sha256()
@@ -164,7 +165,7 @@ def system_fingerprint(system: KinematicSystem) -> str:
         digest.update(str(body.joint_id).encode())
         digest.update(np.asarray(body.shape.vertices, dtype=float).tobytes())
         digest.update(repr(getattr(body.shape, "faces", None)).encode())
-    for module in (_kernels, _operator, shooting, shooting_se3, symbolic):
+    for module in (_kernels, _operator, action, shooting, shooting_se3, symbolic):
         digest.update(Path(module.__file__).read_bytes())
     digest.update(Path(__file__).read_bytes())
     digest.update(_DRIVER.read_bytes())
@@ -225,14 +226,7 @@ class NewtonSolver:
         self.volume_scale = 1.0 if system.planar else _volume_scale(system)
         self._actions = library.msv_actions
         self._actions.restype = ctypes.c_int
-        self._actions.argtypes = [
-            ctypes.c_int,
-            ctypes.c_int,
-            ctypes.c_int,
-            _DOUBLE_P,
-            _DOUBLE_P,
-            _DOUBLE_P,
-        ]
+        self._actions.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, _DOUBLE_P, _DOUBLE_P]
         self._solve = library.msv_solve
         self._solve.restype = ctypes.c_int
         self._solve.argtypes = [
@@ -253,14 +247,13 @@ class NewtonSolver:
             _DOUBLE_P,
         ]
 
-    def actions(self, paths: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    def actions(self, paths: np.ndarray) -> np.ndarray:
         """The action (m^2 or m^3) of each chart path of ``paths (B, K, n)``, ``(B,)``: the step terms
-        with the smoothing at ``1e-12 * scale`` (relative error about 1e-12)."""
+        with the smoothing at ``eps = 1e-150`` (exact to round-off)."""
         paths = np.ascontiguousarray(paths, dtype=np.float64)
         batch, nodes, _ = paths.shape
         out = np.zeros(batch)
-        scale = np.ascontiguousarray(np.broadcast_to(scale, (batch,)), dtype=np.float64)
-        if batch and self._actions(batch, nodes - 1, paths.shape[2], paths, scale, out) != 0:
+        if batch and self._actions(batch, nodes - 1, paths.shape[2], paths, out) != 0:
             raise ValueError(f"the Newton solver refused the problem shape {paths.shape}")
         return out * self.volume_scale
 

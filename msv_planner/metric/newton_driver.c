@@ -302,9 +302,10 @@ int msv_solve(int B, int M, int n, double* paths, const double* scale, int nstag
 }
 
 /* The action sum_k L_k / s of each path (B, M+1, n): the step values with the smoothing at
- * 1e-12 of the reference speed (within about 1e-12 of the exact |.|) and no regulariser, where
- * phi = (L / s)^2. */
-int msv_actions(int B, int M, int n, const double* paths, const double* scale, double* actions) {
+ * eps = 1e-150 (eps^2 is still a normal double, so no 0/0; the error is about eps per edge, so a
+ * path that does not move has action 0 to round-off) and no regulariser, where phi = (L / s)^2.
+ */
+int msv_actions(int B, int M, int n, const double* paths, double* actions) {
   msv_work k;
   double z[2 * MSV_NMAX], val;
   int b, s;
@@ -312,7 +313,7 @@ int msv_actions(int B, int M, int n, const double* paths, const double* scale, d
   msv_work_init(&k);
   for (b = 0; b < B; ++b) {
     const double* x = paths + (size_t)b * (M + 1) * n;
-    double p[3] = {1e-12 * scale[b], 0.0, 1.0}, total = 0.0;
+    double p[3] = {1e-150, 0.0, 1.0}, total = 0.0;
     for (s = 0; s < M; ++s) {
       memcpy(z, x + s * n, sizeof(double) * 2 * n);
       k.arg[0] = z;

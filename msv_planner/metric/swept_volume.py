@@ -12,9 +12,10 @@ Two solvers (``solver=``):
   and random perturbations. Every (lift, guess) candidate of every pair of a batch is screened in
   one call on a coarse problem (``NEWTON_SCREENING_STEPS``, planar arms
   ``NEWTON_ARM_SCREENING_STEPS``)
-  with the first two continuation stages; then
+  with the first, strongly smoothed continuation stage (3D systems: the first two); then
   the best candidate *of each lift* and the ``refine`` best overall are resampled to M and solved
-  through the continuation down to ``eps = 1e-6 s_ref`` (no smoothing floor), in a second call.
+  through the continuation down to ``eps = 1e-3 s_ref``, and those within ``REFINE_MARGIN`` of
+  their pair's best on down to ``eps = 1e-6 s_ref`` (no smoothing floor).
 - ``"ipopt"``: the reference backend (``shooting.py``, ``shooting_se3.py``), described below.
 
 Defaults and why:
@@ -70,14 +71,24 @@ SCREENING_STEPS = 6  # M of the coarse problem on which every (lift, guess) pair
 WARM_START_STAGES = 2  # continuation stages run from a supplied guess (the sharper ones)
 SOLVERS = ("newton", "ipopt")
 # Newton continuation stages: (eps / s_ref, reg, max iterations, tolerance on the Newton decrement / J)
-NEWTON_SCREEN = ((1e-1, 1e-2, 30, 1e-6), (1e-2, 1e-4, 30, 1e-6))
+# screening ranks candidates: for planar systems one strongly smoothed stage is enough (a second
+# one changed no d' on the bench pairs and cost a third of the time); 3D systems keep two (with
+# one, 3 of 12 rod3d pairs ended 0.3-3.7 % higher; docs/measurements.md)
+NEWTON_SCREEN = ((1e-1, 1e-2, 15, 1e-5),)
+NEWTON_SPATIAL_SCREEN = ((1e-1, 1e-2, 30, 1e-6), (1e-2, 1e-4, 30, 1e-6))
 NEWTON_REFINE = (
     (1e-2, 1e-4, 60, 1e-6),
     (1e-3, 0.0, 150, 1e-7),  # long valleys of the nearly non-smooth problem (rod3d)
     (1e-4, 0.0, 60, 1e-8),
     (1e-6, 0.0, 80, 1e-10),
 )
-NEWTON_WARM = NEWTON_REFINE[1:]  # from a supplied guess (or a coarser M of steps="auto")
+NEWTON_WARM = NEWTON_REFINE[1:]
+# after the first REFINE_SPLIT refinement stages (smoothing down to 1e-3 s_ref, actions within a
+# fraction of a per cent of their final values) only candidates within REFINE_MARGIN of their
+# pair's best go on through the sharper stages
+# (measured: final / after-split actions >= 0.992 on rod3d, >= 0.9988 on the planar systems)
+REFINE_SPLIT = 2
+REFINE_MARGIN = 1.02  # from a supplied guess (or a coarser M of steps="auto")
 NEWTON_SCREENING_STEPS = 8  # free bodies
 NEWTON_ARM_SCREENING_STEPS = 12  # planar arms: at M = 8 a straight line can fall into another
 # basin than at M = 20; 3D arms keep 8 (docs/measurements.md)
@@ -311,13 +322,15 @@ class SweptVolumeMetric:
                 screen.append(path)
                 owners.append((i, li, name, lifted, scale))
         scales = np.array([o[4] for o in owners])
-        paths, _, iters, _ = self._newton.solve(np.array(screen), scales, NEWTON_SCREEN)
+        stages = NEWTON_SCREEN if self.system.planar else NEWTON_SPATIAL_SCREEN
+        paths, _, iters, _ = self._newton.solve(np.array(screen), scales, stages)
         actions = self._chart_actions(paths)
         lift_floors = np.array([floors[o[0], o[1]] for o in owners])
         chosen = _refined_candidates(owners, actions, self.refine, floors=lift_floors)
         fine = np.array([_resample(paths[c], steps) for c in chosen])
-        fine, converged, more, _ = self._newton.solve(fine, scales[chosen], NEWTON_REFINE)
-        fine_actions = self._chart_actions(fine)
+        fine, converged, more, fine_actions = self._refine(
+            fine, scales[chosen], [owners[c][0] for c in chosen]
+        )
         elapsed = (time.perf_counter() - started) / len(pairs)
         screened_by_pair: list[list[int]] = [[] for _ in pairs]
         for k, owner in enumerate(owners):
@@ -337,6 +350,7 @@ class SweptVolumeMetric:
                     a,
                     b,
                     fine[best],
+                    float(fine_actions[best]),
                     any(converged[k] for k in mine),
                     owners[chosen[best]][2],
                     steps,
@@ -347,6 +361,29 @@ class SweptVolumeMetric:
             )
         return results
 
+    def _refine(self, paths: np.ndarray, scales: np.ndarray, pair_of: list[int]):
+        """The refinement continuation of candidates ``paths (R, M+1, n)`` of pairs ``pair_of``:
+        every candidate through the first :data:`REFINE_SPLIT` stages, then only those within
+        :data:`REFINE_MARGIN` of their pair's best action through the sharper ones (the others
+        keep their paths and count as not converged). Returns ``(paths, converged, iterations,
+        actions)``."""
+        paths, converged, iterations, _ = self._newton.solve(
+            paths, scales, NEWTON_REFINE[:REFINE_SPLIT]
+        )
+        actions = self._chart_actions(paths)
+        pair_of = np.asarray(pair_of)
+        best = np.full(pair_of.max() + 1, np.inf)
+        np.minimum.at(best, pair_of, actions)
+        going = np.flatnonzero(actions <= REFINE_MARGIN * best[pair_of])
+        sharp, done, more, _ = self._newton.solve(
+            paths[going], scales[going], NEWTON_REFINE[REFINE_SPLIT:]
+        )
+        paths[going], iterations[going] = sharp, iterations[going] + more
+        converged[:] = False
+        converged[going] = done
+        actions[going] = self._chart_actions(sharp)
+        return paths, converged, iterations, actions
+
     def _newton_warm(self, a: np.ndarray, b: np.ndarray, steps: int, guess) -> GeodesicResult:
         """A geodesic from a supplied path (its lift kept): the sharper continuation stages only."""
         started = time.perf_counter()
@@ -354,16 +391,18 @@ class SweptVolumeMetric:
         candidate = self._warm_start(a, start, goal, guess, min(SCREENING_STEPS, steps))
         path, scale = _resample(candidate.path, steps), candidate.scale
         fine, converged, iters, _ = self._newton.solve(path[None], np.array([scale]), NEWTON_WARM)
+        action = float(self._chart_actions(fine)[0])
         return self._newton_result(
             a,
             b,
             fine[0],
+            action,
             bool(converged[0]),
             "warm start",
             steps,
             int(iters[0]),
             time.perf_counter() - started,
-            [("warm start", float(self._chart_actions(fine)[0]))],
+            [("warm start", action)],
         )
 
     def _auto_steps(self, a: np.ndarray, b: np.ndarray, guess) -> GeodesicResult:
@@ -386,8 +425,12 @@ class SweptVolumeMetric:
         return result
 
     def _newton_result(
-        self, a, b, chart_path, success, name, steps, iterations, elapsed, candidates
+        self, a, b, chart_path, length, success, name, steps, iterations, elapsed, candidates
     ) -> GeodesicResult:
+        """The result of a solved chart path; ``length`` is its action computed by the solver's
+        own quadrature (:meth:`NewtonSolver.actions`: the same rule as
+        :func:`action.path_swept_volume`, to about 1e-12 relative, without a second pass in
+        numpy)."""
         system = self.system
         path = self._from_chart(a, chart_path, b)
         circular = system.circular
@@ -395,7 +438,7 @@ class SweptVolumeMetric:
         path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
         return GeodesicResult(
             path=path,
-            length=path_swept_volume(system, path),
+            length=length,
             success=success,
             status="converged" if success else "not converged",
             lift=lift,
@@ -408,7 +451,7 @@ class SweptVolumeMetric:
 
     def _chart_actions(self, paths: np.ndarray) -> np.ndarray:
         """Action of each chart path of ``paths (B, K, n)``, ``(B,)`` (one call into the solver)."""
-        return self._newton.actions(paths, 1.0)
+        return self._newton.actions(paths)
 
     def _reference_speeds(self, line_actions: np.ndarray, steps: int) -> np.ndarray:
         """:meth:`_reference_speed` of straight lines of ``steps`` steps from their actions."""
