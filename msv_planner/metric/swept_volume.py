@@ -79,8 +79,11 @@ NEWTON_SPATIAL_SCREEN = ((1e-1, 1e-2, 30, 1e-6), (1e-2, 1e-4, 30, 1e-6))
 NEWTON_REFINE = (
     (1e-2, 1e-4, 60, 1e-6),
     (1e-3, 0.0, 150, 1e-7),  # long valleys of the nearly non-smooth problem (rod3d)
-    (1e-4, 0.0, 60, 1e-8),
-    (1e-6, 0.0, 80, 1e-10),
+    # the sharp stages may need hundreds of iterations in a long valley; a converged problem stops
+    # long before (with 60 and 80, 4 of 150 rod translations and 5 of 20 rod3d pairs stopped
+    # 0.1-0.3 % above their optimum, flagged not converged; with these 2 and 0, same mean time)
+    (1e-4, 0.0, 200, 1e-8),
+    (1e-6, 0.0, 400, 1e-10),
 )
 NEWTON_WARM = NEWTON_REFINE[1:]
 # after the first REFINE_SPLIT refinement stages (smoothing down to 1e-3 s_ref, actions within a
