@@ -403,7 +403,8 @@ class CoalChecker(CollisionChecker):
         stop=None,
         srdf=None,
     ) -> None:
-        if system.geometry_model is None and system.kind != "se3":
+        spatial_body = system.is_rigid_body and not system.planar  # its polyhedron's hull
+        if system.geometry_model is None and not spatial_body:
             raise ValueError(f"system {system.name!r} has no geometry_model (a URDF arm is needed)")
         super().__init__(system, obstacles, bounds, resolution, margin)
         self._options = {"height": height}
@@ -439,7 +440,7 @@ class CoalChecker(CollisionChecker):
     def _placements(self, configurations: np.ndarray) -> list:
         """Per configuration, the world transform of every link (``[(R, t), ...]``): arms by the
         batched recursion over all rows at once, SE(3) bodies by Pinocchio row by row."""
-        if self.system.kind == "arm":
+        if not self.system.is_rigid_body:
             rotations, translations = joint_placements_many(self.system, configurations)
             out = []
             for rotation, translation in zip(rotations, translations):
@@ -583,9 +584,8 @@ def make_checker(
     SRDF shipped with a built-in model of the same name; "": none).
     """
     if backend is None:
-        coal_ok = system.kind == "se3" or (
-            system.kind == "arm" and system.geometry_model is not None
-        )
+        # coal: free bodies in space (their polyhedra's hulls) and arms with a geometry model
+        coal_ok = not system.planar if system.is_rigid_body else system.geometry_model is not None
         backend = "coal" if coal_ok else "shapely"
     if backend == "coal":
         return CoalChecker(system, obstacles, bounds, resolution, margin, stop=stop, srdf=srdf)

@@ -80,7 +80,7 @@ class ChartDistance:
     relative_error = 0.0
 
     def __init__(self, system: KinematicSystem) -> None:
-        if system.kind == "se3":
+        if not system.space.closed_form:
             raise ValueError("ChartDistance handles SE(2) and arms (SE(3) is not vectorised)")
         self.system = system
 
@@ -164,8 +164,8 @@ class LineSweepEstimator:
         steps: int = LINE_ESTIMATE_STEPS,
         validation_pairs: int = 32,
     ) -> None:
-        if system.kind != "arm":
-            raise ValueError(f"LineSweepEstimator needs an arm, {system.name!r} is a {system.kind}")
+        if system.is_rigid_body:
+            raise ValueError(f"LineSweepEstimator needs an arm, {system.name!r} is a free body")
         errors = _validated_segments(self, system, steps, validation_pairs)
         self.info = {"median_relative_error": float(np.median(errors)) if errors else np.nan}
 
@@ -221,7 +221,7 @@ class SE3ChartDistance:
     relative_error = 0.0
 
     def __init__(self, system: KinematicSystem) -> None:
-        if system.kind != "se3":
+        if not _spatial_body(system):
             raise ValueError(f"SE3ChartDistance needs an SE(3) body, {system.name!r} is not")
         self.system = system
 
@@ -247,7 +247,7 @@ class SE3LineSweepEstimator:
     steering = "line"
 
     def __init__(self, system: KinematicSystem, steps: int = 4, validation_pairs: int = 32) -> None:
-        if system.kind != "se3" or len(system.bodies) != 1:
+        if not _spatial_body(system) or len(system.bodies) != 1:
             raise ValueError(f"SE3LineSweepEstimator needs an SE(3) body, {system.name!r} is not")
         _validated_segments(self, system, steps, validation_pairs)
 
@@ -304,9 +304,14 @@ def _segment_errors(estimator, pairs: int) -> list[float]:
 
 def supports_table(system: KinematicSystem) -> bool:
     """True when d' of the system reduces to a 3-D table (SE(2) bodies, planar 2-joint arms)."""
-    if system.kind == "se2":
-        return True
-    return system.kind == "arm" and system.planar and system.nq == 2 and bool(system.circular[0])
+    if system.is_rigid_body:  # left invariant: a table over a^-1 b, in the plane
+        return system.planar
+    return system.planar and system.nq == 2 and bool(system.circular[0])
+
+
+def _spatial_body(system: KinematicSystem) -> bool:
+    """True for a free body in space (SE(3))."""
+    return system.is_rigid_body and not system.planar
 
 
 class TableNotBuilt(LookupError):  # noqa: N818 - reads as "the table is not built"
@@ -340,10 +345,10 @@ def make_estimator(
     instead (the ROS node builds tables in its own processes and never waits in a constructor).
     """
     if metric.name != "msv":
-        return SE3ChartDistance(system) if system.kind == "se3" else ChartDistance(system)
-    if system.kind == "arm" and not supports_table(system):  # spatial arms, planar 3+ joints
+        return SE3ChartDistance(system) if _spatial_body(system) else ChartDistance(system)
+    if not system.is_rigid_body and not supports_table(system):  # spatial arms, planar 3+ joints
         return LineSweepEstimator(system)
-    if system.kind == "se3":
+    if _spatial_body(system):
         return SE3LineSweepEstimator(system)
     grid = grid or TableGrid()
     path = table_path(system, metric, grid, directory)
@@ -388,10 +393,17 @@ def _metric_settings(metric) -> list:
 
 
 def table_shape(system: KinematicSystem, grid: TableGrid) -> tuple[int, ...]:
-    """Shape of the values of a table of ``system`` on ``grid``."""
-    if system.kind == "se2":
-        return (len(grid.radii), grid.angles, grid.angles)
-    return (grid.angles, grid.angles, grid.angles)
+    """Shape of the values of a table of ``system`` on ``grid`` (its space's table axes: radial or
+    angles)."""
+    return tuple(grid.angles if periodic else len(grid.radii) for periodic in _periodic(system))
+
+
+def _periodic(system: KinematicSystem) -> tuple[bool, ...]:
+    """Per table axis, whether it is an angle (else the radial axis, m)."""
+    periodic = system.space.table_periodic
+    if periodic is None:
+        raise ValueError(f"system {system.name!r} has no d' table chart")
+    return periodic
 
 
 def load_table(path: Path, system: KinematicSystem, metric, grid: TableGrid) -> GridTable:
@@ -461,13 +473,9 @@ def build_table(
     solves finish (grid nodes, then the validation pairs).
     """
     started = time.perf_counter()
-    angles = periodic_axis(grid.angles)
-    if system.kind == "se2":
-        axes = (np.asarray(grid.radii, dtype=float), angles, angles)
-        periodic = (False, True, True)
-    else:
-        axes = (angles, angles, angles)
-        periodic = (True, True, True)
+    angles, radii = periodic_axis(grid.angles), np.asarray(grid.radii, dtype=float)
+    periodic = _periodic(system)
+    axes = tuple(angles if p else radii for p in periodic)
     shape = tuple(len(a) for a in axes)
     roots, steps, copies = orbits(system, shape)
     table = GridTable(axes, periodic, np.zeros(shape))
@@ -559,7 +567,7 @@ def random_pair(
     """Random configurations ``(a, b)``; SE(2) positions within ``radius`` (m) of each other."""
     a = system.random_configuration(rng)
     b = system.random_configuration(rng)
-    if system.kind == "se2":
+    if system.is_rigid_body and system.planar:  # SE(2): within the radial grid
         a[:2] = rng.uniform(-5, 5, size=2)
         r, phi = radius * np.sqrt(rng.uniform()), rng.uniform(-np.pi, np.pi)
         b[:2] = a[:2] + r * np.array([np.cos(phi), np.sin(phi)])

@@ -21,10 +21,7 @@ MAX_ANGLE = 1e6  # rad
 def position_coordinates(system: KinematicSystem) -> np.ndarray:
     """Boolean mask ``(nq,)`` of the coordinates that are positions (m) of a free body."""
     mask = np.zeros(system.nq, dtype=bool)
-    if system.kind == "se2":
-        mask[:2] = True
-    elif system.kind == "se3":
-        mask[:3] = True
+    mask[: system.space.position_dims] = True
     return mask
 
 

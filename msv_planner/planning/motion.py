@@ -33,12 +33,12 @@ def world_vertices(system: KinematicSystem, configurations: np.ndarray) -> np.nd
         order of ``system.bodies``.
     """
     q = np.atleast_2d(np.asarray(configurations, dtype=float))
-    if system.kind == "se2":
+    if system.is_rigid_body and system.planar:  # SE(2): one body, placed in closed form
         return SE2Space.place(q, system.bodies[0].shape.vertices)
     dim = 2 if system.planar else 3
     local = _homogeneous_vertices(system)
     out = np.empty((len(q), sum(len(v) for _, v in local), dim))
-    if system.kind == "arm":  # every row at once (msv_planner.systems.batched)
+    if not system.is_rigid_body:  # arms: every row at once (msv_planner.systems.batched)
         rotations, translations = joint_placements_many(system, q)
         start = 0
         for joint_id, vertices in local:

@@ -25,7 +25,7 @@ def reference_points(system: KinematicSystem, configurations: np.ndarray) -> np.
     """Explored positions ``(K, 2)`` (``(K, 3)`` for spatial arms): the body origin (free bodies)
     or the end effector (arms), taken as the centre of the far edge (face) of the last link."""
     configurations = np.atleast_2d(configurations)
-    if system.kind == "se2":
+    if system.is_rigid_body and system.planar:  # SE(2): the body origin
         return configurations[:, :2]
     last = system.bodies[-1].shape.vertices
     far = np.isclose(last[:, 0], last[:, 0].max())
@@ -42,7 +42,7 @@ def draw_scene(ax, scene: Scene) -> None:
     ax.plot([lo[0], hi[0], hi[0], lo[0], lo[0]], [lo[1], lo[1], hi[1], hi[1], lo[1]], "k-", lw=0.8)
     for box in scene.obstacles:
         ax.add_patch(Patch(box.corners(), closed=True, color="0.55", lw=0))
-    if scene.system.kind == "arm":
+    if not scene.system.is_rigid_body:  # an arm's fixed base
         ax.plot(0, 0, "ko", ms=3)
     draw_body(ax, scene.system, scene.start, "red", alpha=0.8)
     draw_body(ax, scene.system, scene.goal, "green", alpha=0.8)

@@ -104,7 +104,7 @@ class Scene:
         if self.joint_range is not None:
             return self.joint_range[0].copy(), self.joint_range[1].copy()
         lower, upper = self.system.lower, self.system.upper
-        if self.system.kind in ("se2", "se3"):  # a free body's position: the workspace
+        if self.system.is_rigid_body:  # a free body's position: the workspace
             dim = self.bounds.shape[1]
             lower[:dim], upper[:dim] = self.bounds[0], self.bounds[1]
         lower = np.where(np.isfinite(lower), lower, -np.pi)
@@ -265,10 +265,8 @@ def _joint_range(value: Any, system, name: str) -> np.ndarray | None:
     (as MoveIt's planning joint limits: e.g. +-pi on a UR5 whose joints allow +-2 pi)."""
     if value is None:
         return None
-    if system.kind != "arm":
-        raise ValueError(
-            f"scene {name}: joint_range is for arms, {system.name!r} is a {system.kind}"
-        )
+    if system.is_rigid_body:
+        raise ValueError(f"scene {name}: joint_range is for arms, {system.name!r} is a free body")
     joint_range = _array(value, (2, system.nq), "joint_range")
     lower, upper = joint_range
     if np.any(upper <= lower):

@@ -15,42 +15,17 @@ other nodes of that radius copy it.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 from msv_planner.systems import KinematicSystem
-
-IndexMap = Callable[[np.ndarray], np.ndarray]  # (K, 3) grid indices -> (K, 3)
-PathMap = Callable[[np.ndarray], np.ndarray]  # chart path (M+1, nq) -> chart path
+from msv_planner.systems.spaces import IndexMap, PathMap
 
 
 def generators(system: KinematicSystem, shape: tuple[int, ...]) -> list[tuple[IndexMap, PathMap]]:
-    """The symmetries of the system's table grid as (index map, path map) pairs."""
-    n = shape[-1]
-    if system.kind == "se2":
-        out = [(lambda i: np.c_[i[:, 0], (i[:, 1] - i[:, 2]) % n, (n - i[:, 2]) % n], _se2_inverse)]
-        if mirror_symmetric(system, axis=1):
-            out.append(
-                (
-                    lambda i: np.c_[i[:, 0], (n - i[:, 1]) % n, (n - i[:, 2]) % n],
-                    lambda p: p * np.array([1.0, -1.0, -1.0]),
-                )
-            )
-        if mirror_symmetric(system, axis=0):
-            out.append(
-                (
-                    lambda i: np.c_[i[:, 0], (n // 2 - i[:, 1]) % n, (n - i[:, 2]) % n],
-                    lambda p: p * np.array([-1.0, 1.0, -1.0]),
-                )
-            )
-        return [(_collapse_origin(index_map), path_map) for index_map, path_map in out]
-    out = [
-        (lambda i: np.c_[(n - i[:, 0]) % n, i[:, 2], i[:, 1]], lambda p: p[::-1] - [p[-1, 0], 0.0])
-    ]
-    if mirror_symmetric(system, axis=1):
-        out.append((lambda i: (n - i) % n, lambda p: -p))
-    return out
+    """The symmetries of the system's table grid as (index map, path map) pairs: those its space
+    has (:meth:`~msv_planner.systems.SE2Space.table_symmetries`), with the mirrors its bodies have."""
+    mirrors = [axis for axis in system.space.mirror_axes if mirror_symmetric(system, axis)]
+    return system.space.table_symmetries(shape[-1], mirrors)
 
 
 def orbits(system: KinematicSystem, shape: tuple[int, ...]):
@@ -70,12 +45,10 @@ def orbits(system: KinematicSystem, shape: tuple[int, ...]):
     maps = [
         (np.ravel_multi_index(tuple(f(index).T), shape), g) for f, g in generators(system, shape)
     ]
-    copies = []
+    copies = system.space.table_copies(index, shape)  # SE(2), r = 0: solve phi = 0 only
     seen = np.zeros(size, dtype=bool)
-    if system.kind == "se2":  # r = 0: solve phi = 0 only
-        for node in np.flatnonzero((index[:, 0] == 0) & (index[:, 1] != 0)):
-            copies.append((int(node), int(np.ravel_multi_index((0, 0, index[node, 2]), shape))))
-            seen[node] = True
+    for node, _ in copies:
+        seen[node] = True
     roots, steps = [], []
     for start in range(size):
         if seen[start]:
@@ -104,7 +77,7 @@ def mirror_symmetric(system: KinematicSystem, axis: int) -> bool:
         distance = np.linalg.norm(vertices[:, None, :] - (vertices * flip)[None], axis=-1)
         if not np.all(distance.min(axis=1) < 1e-9):
             return False
-    if system.kind == "arm":
+    if not system.is_rigid_body:  # an arm's joints: their placements are part of the bodies
         for j in range(1, system.model.njoints):
             placement = system.model.jointPlacements[j]
             if abs(placement.translation[1]) > 1e-9 or not np.allclose(
@@ -112,23 +85,3 @@ def mirror_symmetric(system: KinematicSystem, axis: int) -> bool:
             ):
                 return False
     return True
-
-
-def _collapse_origin(index_map: IndexMap) -> IndexMap:
-    """Compose an SE(2) index map with "phi = 0 at r = 0"."""
-
-    def mapped(i: np.ndarray) -> np.ndarray:
-        out = index_map(i)
-        out[out[:, 0] == 0, 1] = 0
-        return out
-
-    return mapped
-
-
-def _se2_inverse(path: np.ndarray) -> np.ndarray:
-    """Chart path of ``e -> g^-1`` from the chart path of ``e -> g``: ``g^-1 * reverse(path)``."""
-    x_g, y_g, theta_g = path[-1]
-    c, s = np.cos(theta_g), np.sin(theta_g)
-    reverse = path[::-1]
-    dx, dy = reverse[:, 0] - x_g, reverse[:, 1] - y_g
-    return np.c_[c * dx + s * dy, -s * dx + c * dy, reverse[:, 2] - theta_g]

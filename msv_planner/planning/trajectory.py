@@ -31,8 +31,6 @@ from msv_planner.systems import KinematicSystem
 LIMIT_SLACK = 1e-9  # relative excess of a limit tolerated in the returned samples (rounding)
 GRID_POINTS = 2000  # path-parameter grid points of TOPP-RA, spread over the segments
 MIN_SEGMENT_POINTS, MAX_SEGMENT_POINTS = 8, 40  # grid points per segment
-#: linear and angular coordinates of the free bodies' twists
-TWIST_PARTS = {"se2": (slice(0, 2), slice(2, 3)), "se3": (slice(0, 3), slice(3, 6))}
 
 
 class TrajectoryError(ValueError):
@@ -82,7 +80,7 @@ def motion_limits(
     """The limits of ``system``: arms take their URDF velocity limits (``default_velocity`` where
     the URDF gives none or 0) and ``max_acceleration`` (one value, or one per joint); free bodies
     take ``linear = (m/s, m/s^2)`` and ``angular = (rad/s, rad/s^2)``."""
-    if system.kind in TWIST_PARTS:
+    if system.space.twist_parts is not None:  # a free body
         velocity, acceleration = zip(linear, angular)
         return MotionLimits(("linear", "angular"), np.array(velocity), np.array(acceleration))
     urdf = np.asarray(system.model.velocityLimit, dtype=float)
@@ -123,12 +121,10 @@ def limited_quantities(system: KinematicSystem, tangents: np.ndarray) -> np.ndar
     """What the limits bound, per tangent vector ``(..., nv)``: ``|joint rates|`` for arms,
     ``[|linear|, |angular|]`` for free bodies."""
     tangents = np.asarray(tangents, dtype=float)
-    if system.kind not in TWIST_PARTS:
+    parts = system.space.twist_parts  # linear and angular entries of a free body's twist
+    if parts is None:
         return np.abs(tangents)
-    linear, angular = TWIST_PARTS[system.kind]
-    return np.stack(
-        [np.linalg.norm(tangents[..., part], axis=-1) for part in (linear, angular)], axis=-1
-    )
+    return np.stack([np.linalg.norm(tangents[..., part], axis=-1) for part in parts], axis=-1)
 
 
 def smoothstep(u: np.ndarray, order: int = 0) -> np.ndarray:
@@ -250,7 +246,7 @@ def time_parameterize(
         return Trajectory(np.zeros(1), waypoints, zero, zero, np.zeros(1, int), limits)
     segments = len(tangents)
     extents = limited_quantities(system, tangents)
-    if system.kind not in TWIST_PARTS:
+    if system.space.twist_parts is None:
         extents = tangents  # signed joint displacements
     per_segment = int(np.clip(GRID_POINTS // segments, MIN_SEGMENT_POINTS, MAX_SEGMENT_POINTS))
     grid = np.unique(

@@ -8,9 +8,17 @@ the frame changes of free bodies. A :class:`~msv_planner.systems.KinematicSystem
 
 Free bodies are left invariant, so the metric works on ``a^-1 b``: :meth:`SE2Space.relative` and
 :meth:`SE2Space.compose` are the one place where the SE(2) frame change is written.
+
+The spaces with a d' table (SE(2) bodies, planar two-joint arms) also define its *chart*: the
+table coordinates of a pair (:meth:`~SE2Space.table_coordinates`), the straight chart line of a
+table point, the map of chart paths back to the world, and the symmetries of the grid
+(:mod:`msv_planner.planning.relative`, :mod:`msv_planner.planning.symmetry`).
 """
 
 from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pinocchio as pin
@@ -18,6 +26,10 @@ import pinocchio as pin
 _UNBOUNDED_REVOLUTE = ("JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRUBU")
 _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
 _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
+
+IndexMap = Callable[[np.ndarray], np.ndarray]  # (K, 3) table grid indices -> (K, 3)
+PathMap = Callable[[np.ndarray], np.ndarray]  # chart path (M+1, nq) -> chart path
+Symmetry = tuple[IndexMap, PathMap]
 
 
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray:
@@ -34,6 +46,16 @@ class ConfigurationSpace:
 
     kind = ""
     closed_form = False
+    #: a free body: configurations are poses and F is left invariant (depends on the body twist)
+    rigid_body = False
+    #: how many leading coordinates are a free body's position (m): 2 in SE(2), 3 in SE(3)
+    position_dims = 0
+    #: the linear (m/s) and angular (rad/s) entries of a free body's twist; None for joint rates
+    twist_parts: tuple[slice, slice] | None = None
+    #: per axis of the d' table grid, whether it is periodic (an angle); None: no table chart
+    table_periodic: tuple[bool, ...] | None = None
+    #: body axes whose mirror symmetry is a symmetry of the d' table grid (checked in this order)
+    mirror_axes: tuple[int, ...] = ()
 
     def __init__(self, lower: np.ndarray, upper: np.ndarray, circular: np.ndarray) -> None:
         self.lower, self.upper = np.asarray(lower, float), np.asarray(upper, float)
@@ -63,12 +85,65 @@ class ConfigurationSpace:
     def integrate_many(self, q: np.ndarray, v: np.ndarray) -> np.ndarray:
         raise NotImplementedError(f"{type(self).__name__} has no closed-form exponential")
 
+    # ------------------------------------------------------------------ free-body poses
+    def pose(self, q: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """A free body's world position ``(x, y, z)`` (m) and orientation quaternion
+        ``(x, y, z, w)`` at ``q``."""
+        raise ValueError(f"kind {self.kind!r} is not a free body (expected 'se2' or 'se3')")
+
+    def from_pose(self, position: Sequence[float], quaternion: Sequence[float]) -> np.ndarray:
+        """Inverse of :meth:`pose`: the configuration of a world position and quaternion."""
+        raise ValueError(f"kind {self.kind!r} is not a free body (expected 'se2' or 'se3')")
+
+    def spatial_twist(self, v: np.ndarray) -> tuple[list[float], list[float]]:
+        """A free body's body twist ``v`` as 3-D linear (m/s) and angular (rad/s) parts."""
+        raise ValueError(f"kind {self.kind!r} is not a free body (expected 'se2' or 'se3')")
+
+    def from_spatial_twist(self, linear: Sequence[float], angular: Sequence[float]) -> np.ndarray:
+        """Inverse of :meth:`spatial_twist`: the body twist ``(nv,)``."""
+        raise ValueError(f"kind {self.kind!r} is not a free body (expected 'se2' or 'se3')")
+
+    # ------------------------------------------------------------------ the d' table chart
+    def table_coordinates(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Table coordinates ``(N, 3)`` of the pairs ``(node, q)``, ``nodes (N, nq)``."""
+        raise NotImplementedError(f"{type(self).__name__} has no d' table chart")
+
+    def chart_line(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Chart start ``(N, nq)`` and nominal displacement ``(N, nq)`` (no 2 pi lift) of table
+        points ``(N, 3)``; periodic coordinates are used as given (unwrapped is fine)."""
+        raise NotImplementedError(f"{type(self).__name__} has no d' table chart")
+
+    @property
+    def chart_circular(self) -> np.ndarray:
+        """Mask of the chart coordinates that are angles (2 pi lifts)."""
+        raise NotImplementedError(f"{type(self).__name__} has no d' table chart")
+
+    def from_chart(self, a: np.ndarray, chart_path: np.ndarray) -> np.ndarray:
+        """A chart path ``(K, nq)`` starting at the chart start of ``(a, .)`` as a path from ``a``."""
+        raise NotImplementedError(f"{type(self).__name__} has no d' table chart")
+
+    def table_symmetries(self, n: int, mirrors: Sequence[int]) -> list[Symmetry]:
+        """The grid symmetries of d' (``n`` nodes per angle axis): reversal ``d'(a, b) = d'(b,
+        a)``, then one per body axis in ``mirrors`` (of :attr:`mirror_axes`) the bodies are
+        symmetric under, as (index map, chart path map) pairs."""
+        raise NotImplementedError(f"{type(self).__name__} has no d' table chart")
+
+    def table_copies(self, index: np.ndarray, shape: tuple[int, ...]) -> list[tuple[int, int]]:
+        """``(node, source)`` flat indices of the grid nodes ``index (K, 3)`` that stand for the
+        same pair as another node and copy it (none unless the chart is singular there)."""
+        return []
+
 
 class SE2Space(ConfigurationSpace):
     """A free body in the plane, ``[x, y, theta]``; closed-form log and exp (no Pinocchio)."""
 
     kind = "se2"
     closed_form = True
+    rigid_body = True
+    position_dims = 2
+    twist_parts = (slice(0, 2), slice(2, 3))
+    table_periodic = (False, True, True)  # r (m) on a radial grid; phi, theta (rad)
+    mirror_axes = (1, 0)
 
     def __init__(self) -> None:
         inf = np.full(3, np.inf)
@@ -124,15 +199,95 @@ class SE2Space(ConfigurationSpace):
         local = np.stack([a * v[:, 0] - b * v[:, 1], b * v[:, 0] + a * v[:, 1], v[:, 2]], axis=1)
         return self.compose(q, local)
 
+    def pose(self, q: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """Position ``(x, y, 0)`` (m) and the quaternion of the turn by theta about z."""
+        return (float(q[0]), float(q[1]), 0.0), yaw_quaternion(float(q[2]))
+
+    def from_pose(self, position: Sequence[float], quaternion: Sequence[float]) -> np.ndarray:
+        """``[x, y, theta]`` (theta in ``(-pi, pi]``), assuming a rotation about z only."""
+        return np.array([position[0], position[1], quaternion_yaw(quaternion)])
+
+    def spatial_twist(self, v: np.ndarray) -> tuple[list[float], list[float]]:
+        """``[vx, vy, omega]`` as ``[vx, vy, 0]``, ``[0, 0, omega]``."""
+        vx, vy, omega = (float(x) for x in v)
+        return [vx, vy, 0.0], [0.0, 0.0, omega]
+
+    def from_spatial_twist(self, linear: Sequence[float], angular: Sequence[float]) -> np.ndarray:
+        return np.array([linear[0], linear[1], angular[2]])
+
+    def table_coordinates(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``(r, phi, theta)`` (m, rad, rad) of ``a^-1 b``: its translation in ``a``'s frame in
+        polar form, and the turn."""
+        x, y, theta = self.relative(np.atleast_2d(nodes), np.asarray(q, dtype=float)).T
+        return np.stack([np.hypot(x, y), np.arctan2(y, x), theta], axis=1)
+
+    def chart_line(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """From the identity to ``(r cos phi, r sin phi, theta)``."""
+        r, phi, theta = np.atleast_2d(points).T
+        start = np.zeros((len(r), 3))
+        return start, np.c_[r * np.cos(phi), r * np.sin(phi), theta]
+
+    @property
+    def chart_circular(self) -> np.ndarray:
+        return np.array([False, False, True])
+
+    def from_chart(self, a: np.ndarray, chart_path: np.ndarray) -> np.ndarray:
+        """``a * g`` for each chart pose ``g`` (theta continued from ``a``)."""
+        return self.compose(a, chart_path)
+
+    def table_symmetries(self, n: int, mirrors: Sequence[int]) -> list[Symmetry]:
+        """Reversal ``g -> g^-1``; mirrors ``y -> -y``: ``(x, y, theta) -> (x, -y, -theta)``,
+        ``x -> -x``: ``(-x, y, -theta)``; every index map with "phi = 0 at r = 0"."""
+        out = [(lambda i: np.c_[i[:, 0], (i[:, 1] - i[:, 2]) % n, (n - i[:, 2]) % n], _se2_inverse)]
+        for axis in mirrors:
+            if axis == 1:
+                out.append(
+                    (
+                        lambda i: np.c_[i[:, 0], (n - i[:, 1]) % n, (n - i[:, 2]) % n],
+                        lambda p: p * np.array([1.0, -1.0, -1.0]),
+                    )
+                )
+            else:
+                out.append(
+                    (
+                        lambda i: np.c_[i[:, 0], (n // 2 - i[:, 1]) % n, (n - i[:, 2]) % n],
+                        lambda p: p * np.array([-1.0, 1.0, -1.0]),
+                    )
+                )
+        return [(_collapse_origin(index_map), path_map) for index_map, path_map in out]
+
+    def table_copies(self, index: np.ndarray, shape: tuple[int, ...]) -> list[tuple[int, int]]:
+        """The polar angle is meaningless at ``r = 0``: those nodes copy ``phi = 0``."""
+        nodes = np.flatnonzero((index[:, 0] == 0) & (index[:, 1] != 0))
+        return [(int(k), int(np.ravel_multi_index((0, 0, index[k, 2]), shape))) for k in nodes]
+
 
 class SE3Space(ConfigurationSpace):
     """A free body in space, ``[x, y, z, qx, qy, qz, qw]`` (Pinocchio's coordinates)."""
 
     kind = "se3"
+    rigid_body = True
+    position_dims = 3
+    twist_parts = (slice(0, 3), slice(3, 6))
 
     def __init__(self) -> None:
         inf = np.full(7, np.inf)
         super().__init__(-inf, inf, np.zeros(7, dtype=bool))
+
+    def pose(self, q: np.ndarray) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """``q`` itself: position (m) and quaternion ``(x, y, z, w)``."""
+        return tuple(float(v) for v in q[:3]), tuple(float(v) for v in q[3:7])
+
+    def from_pose(self, position: Sequence[float], quaternion: Sequence[float]) -> np.ndarray:
+        return np.array([*position, *quaternion])
+
+    def spatial_twist(self, v: np.ndarray) -> tuple[list[float], list[float]]:
+        """``[v, omega]`` split in two."""
+        v = [float(x) for x in v]
+        return v[:3], v[3:6]
+
+    def from_spatial_twist(self, linear: Sequence[float], angular: Sequence[float]) -> np.ndarray:
+        return np.array([*linear, *angular])
 
 
 class JointSpace(ConfigurationSpace):
@@ -140,6 +295,10 @@ class JointSpace(ConfigurationSpace):
     prismatic joints; a continuous joint is ``[cos, sin]`` in Pinocchio, one angle here)."""
 
     kind = "arm"
+    # the table chart of planar two-joint arms (continuous base joint): F does not depend on the
+    # base angle, so d' is a function of (q1_b - q1_a, q_a[1:], q_b[1:]) (rad)
+    table_periodic = (True, True, True)
+    mirror_axes = (1,)
 
     def __init__(self, model: pin.Model) -> None:
         lower, upper, circular, joints = [], [], [], []
@@ -188,6 +347,46 @@ class JointSpace(ConfigurationSpace):
         """``q + v`` row by row."""
         return np.asarray(q + v, dtype=float)
 
+    def table_coordinates(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``(wrap(q1_b - q1_a), q_a[1:], q_b[1:])`` wrapped to ``[-pi, pi)``."""
+        nodes = np.atleast_2d(nodes)
+        q = np.asarray(q, dtype=float)
+        rest = nodes[:, 1:]
+        return np.column_stack(
+            [
+                wrap_angle(q[0] - nodes[:, 0]),
+                wrap_angle(rest),
+                np.broadcast_to(wrap_angle(q[1:]), rest.shape),
+            ]
+        )
+
+    def chart_line(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """From ``(0, q_a[1:])`` to ``(q1_b - q1_a, q_b[1:])``."""
+        points = np.atleast_2d(points)
+        start = np.c_[np.zeros(len(points)), points[:, 1:2]]
+        return start, np.c_[points[:, 0], points[:, 2] - points[:, 1]]
+
+    @property
+    def chart_circular(self) -> np.ndarray:
+        return self.circular.copy()
+
+    def from_chart(self, a: np.ndarray, chart_path: np.ndarray) -> np.ndarray:
+        """``a`` plus the chart path's change since its start."""
+        return a[None, :] + chart_path - chart_path[:1]
+
+    def table_symmetries(self, n: int, mirrors: Sequence[int]) -> list[Symmetry]:
+        """Reversal ``(dq1, a2, b2) -> (-dq1, b2, a2)`` (path reversed, base angle restarted at
+        0); the mirror ``y -> -y`` of the links: ``q -> -q``."""
+        out = [
+            (
+                lambda i: np.c_[(n - i[:, 0]) % n, i[:, 2], i[:, 1]],
+                lambda p: p[::-1] - [p[-1, 0], 0.0],
+            )
+        ]
+        if 1 in mirrors:
+            out.append((lambda i: (n - i) % n, lambda p: -p))
+        return out
+
 
 def space_of(model: pin.Model, kind: str) -> ConfigurationSpace:
     """The configuration space of a model of kind ``"se2"``, ``"se3"`` or ``"arm"``."""
@@ -198,6 +397,38 @@ def space_of(model: pin.Model, kind: str) -> ConfigurationSpace:
     if kind == "arm":
         return JointSpace(model)
     raise ValueError(f"unknown system kind {kind!r}: expected se2, se3 or arm")
+
+
+def yaw_quaternion(theta: float) -> tuple[float, float, float, float]:
+    """The quaternion ``(x, y, z, w)`` of a rotation by ``theta`` (rad) about z."""
+    return 0.0, 0.0, math.sin(theta / 2.0), math.cos(theta / 2.0)
+
+
+def quaternion_yaw(quaternion: Sequence[float]) -> float:
+    """Rotation about z (rad, in ``(-pi, pi]``) of a quaternion ``(x, y, z, w)`` that rotates
+    about z only."""
+    z, w = quaternion[2], quaternion[3]
+    return 2.0 * math.atan2(z, w) if w >= 0 else 2.0 * math.atan2(-z, -w)
+
+
+def _collapse_origin(index_map: IndexMap) -> IndexMap:
+    """Compose an SE(2) index map with "phi = 0 at r = 0"."""
+
+    def mapped(i: np.ndarray) -> np.ndarray:
+        out = index_map(i)
+        out[out[:, 0] == 0, 1] = 0
+        return out
+
+    return mapped
+
+
+def _se2_inverse(path: np.ndarray) -> np.ndarray:
+    """Chart path of ``e -> g^-1`` from the chart path of ``e -> g``: ``g^-1 * reverse(path)``."""
+    x_g, y_g, theta_g = path[-1]
+    c, s = np.cos(theta_g), np.sin(theta_g)
+    reverse = path[::-1]
+    dx, dy = reverse[:, 0] - x_g, reverse[:, 1] - y_g
+    return np.c_[c * dx + s * dy, -s * dx + c * dy, reverse[:, 2] - theta_g]
 
 
 def se2_v_entries(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -285,7 +285,7 @@ class KinematicSystem:
     @property
     def is_rigid_body(self) -> bool:
         """True for free bodies, whose F is left invariant (it depends on the body twist only)."""
-        return self.kind in ("se2", "se3")
+        return self.space.rigid_body
 
 
 def _same_rows(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
