@@ -193,7 +193,7 @@ class Backend:
         others = [
             f"{name} ({system.nv})"
             for name, system in sorted(self.models.items())
-            if system.kind == "arm" and count > 1 and system.nv != count
+            if not system.is_rigid_body and count > 1 and system.nv != count
         ]
         if others:
             raise ParameterError(

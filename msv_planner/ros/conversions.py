@@ -1,7 +1,9 @@
 """Pure conversions between ROS messages and NumPy arrays (no node, no rclpy context needed).
 
 Configurations use the user coordinates of docs/design.md: SE(2) ``[x, y, theta]``, SE(3)
-``[x, y, z, qx, qy, qz, qw]``, arms joint angles. Paths are arrays of shape ``(M+1, nq)``.
+``[x, y, z, qx, qy, qz, qw]``, arms joint angles. Paths are arrays of shape ``(M+1, nq)``. The free
+body's configuration space (``system.space``) says how its coordinates and twists read as poses
+and 3-D twists (:meth:`~msv_planner.systems.SE2Space.pose`, ``spatial_twist``).
 """
 
 from __future__ import annotations
@@ -23,8 +25,8 @@ from trajectory_msgs.msg import (
 
 from msv_planner.planning.trajectory import Trajectory
 from msv_planner.ros.primitives import pose_matrix
-
-FREE_BODY_KINDS = ("se2", "se3")
+from msv_planner.systems import spaces
+from msv_planner.systems.spaces import ConfigurationSpace
 
 
 def duration_from_seconds(seconds: float) -> Duration:
@@ -45,43 +47,38 @@ def seconds_from_duration(duration: Duration) -> float:
 
 def yaw_quaternion(theta: float) -> Quaternion:
     """The quaternion of a rotation by ``theta`` (rad) about z."""
-    return Quaternion(x=0.0, y=0.0, z=math.sin(theta / 2.0), w=math.cos(theta / 2.0))
+    x, y, z, w = spaces.yaw_quaternion(theta)
+    return Quaternion(x=x, y=y, z=z, w=w)
 
 
 def quaternion_yaw(q: Quaternion) -> float:
     """Rotation about z (rad, in (-pi, pi]) of a quaternion, assuming it rotates about z only."""
-    return 2.0 * math.atan2(q.z, q.w) if q.w >= 0 else 2.0 * math.atan2(-q.z, -q.w)
+    return spaces.quaternion_yaw((q.x, q.y, q.z, q.w))
 
 
-def _position_and_rotation(q: np.ndarray, kind: str) -> tuple[tuple[float, ...], Quaternion]:
-    if kind == "se2":
-        return (float(q[0]), float(q[1]), 0.0), yaw_quaternion(float(q[2]))
-    if kind == "se3":
-        qx, qy, qz, qw = (float(v) for v in q[3:7])
-        return (float(q[0]), float(q[1]), float(q[2])), Quaternion(x=qx, y=qy, z=qz, w=qw)
-    raise ValueError(f"kind {kind!r} is not a free body (expected 'se2' or 'se3')")
+def _position_and_rotation(
+    q: np.ndarray, space: ConfigurationSpace
+) -> tuple[tuple[float, ...], Quaternion]:
+    position, (qx, qy, qz, qw) = space.pose(q)
+    return position, Quaternion(x=qx, y=qy, z=qz, w=qw)
 
 
-def configuration_to_pose(q: Sequence[float], kind: str) -> Pose:
+def configuration_to_pose(q: Sequence[float], space: ConfigurationSpace) -> Pose:
     """The pose of a free-body configuration (SE(2): z = 0, rotation about z)."""
-    (x, y, z), rotation = _position_and_rotation(np.asarray(q, dtype=float), kind)
+    (x, y, z), rotation = _position_and_rotation(np.asarray(q, dtype=float), space)
     return Pose(position=Point(x=x, y=y, z=z), orientation=rotation)
 
 
-def configuration_to_transform(q: Sequence[float], kind: str) -> Transform:
+def configuration_to_transform(q: Sequence[float], space: ConfigurationSpace) -> Transform:
     """The transform of a free-body configuration (SE(2): z = 0, rotation about z)."""
-    (x, y, z), rotation = _position_and_rotation(np.asarray(q, dtype=float), kind)
+    (x, y, z), rotation = _position_and_rotation(np.asarray(q, dtype=float), space)
     return Transform(translation=Vector3(x=x, y=y, z=z), rotation=rotation)
 
 
-def transform_to_configuration(transform: Transform, kind: str) -> np.ndarray:
+def transform_to_configuration(transform: Transform, space: ConfigurationSpace) -> np.ndarray:
     """Inverse of :func:`configuration_to_transform` (SE(2) angle in (-pi, pi])."""
     t, r = transform.translation, transform.rotation
-    if kind == "se2":
-        return np.array([t.x, t.y, quaternion_yaw(r)])
-    if kind == "se3":
-        return np.array([t.x, t.y, t.z, r.x, r.y, r.z, r.w])
-    raise ValueError(f"kind {kind!r} is not a free body (expected 'se2' or 'se3')")
+    return space.from_pose((t.x, t.y, t.z), (r.x, r.y, r.z, r.w))
 
 
 def pose_to_matrix(pose: Pose) -> np.ndarray:
@@ -119,7 +116,7 @@ def joint_trajectory_to_path(msg: JointTrajectory) -> np.ndarray:
 
 def path_to_multi_dof_trajectory(
     path: np.ndarray,
-    kind: str,
+    space: ConfigurationSpace,
     joint_name: str,
     time_step: float,
     header: Header | None = None,
@@ -129,43 +126,40 @@ def path_to_multi_dof_trajectory(
     msg = MultiDOFJointTrajectory(header=header or Header(), joint_names=[joint_name])
     msg.points = [
         MultiDOFJointTrajectoryPoint(
-            transforms=[configuration_to_transform(row, kind)], time_from_start=t
+            transforms=[configuration_to_transform(row, space)], time_from_start=t
         )
         for row, t in zip(path, waypoint_times(len(path), time_step), strict=True)
     ]
     return msg
 
 
-def multi_dof_trajectory_to_path(msg: MultiDOFJointTrajectory, kind: str) -> np.ndarray:
+def multi_dof_trajectory_to_path(
+    msg: MultiDOFJointTrajectory, space: ConfigurationSpace
+) -> np.ndarray:
     """Inverse of :func:`path_to_multi_dof_trajectory` (SE(2) angles wrapped to (-pi, pi])."""
-    return np.array([transform_to_configuration(p.transforms[0], kind) for p in msg.points])
+    return np.array([transform_to_configuration(p.transforms[0], space) for p in msg.points])
 
 
-def path_to_nav_path(path: np.ndarray, kind: str, header: Header) -> Path:
+def path_to_nav_path(path: np.ndarray, space: ConfigurationSpace, header: Header) -> Path:
     """A free-body path as ``nav_msgs/Path`` (one stamped pose per waypoint)."""
     msg = Path(header=header)
     msg.poses = [
-        PoseStamped(header=header, pose=configuration_to_pose(row, kind))
+        PoseStamped(header=header, pose=configuration_to_pose(row, space))
         for row in np.atleast_2d(path)
     ]
     return msg
 
 
-def twist_message(tangent: np.ndarray, kind: str) -> Twist:
+def twist_message(tangent: np.ndarray, space: ConfigurationSpace) -> Twist:
     """A free body's body twist (SE(2) ``[vx, vy, omega]``, SE(3) ``[v, omega]``) as a Twist."""
-    if kind == "se2":
-        vx, vy, omega = (float(v) for v in tangent)
-        return Twist(linear=Vector3(x=vx, y=vy, z=0.0), angular=Vector3(x=0.0, y=0.0, z=omega))
-    v = [float(x) for x in tangent]
-    return Twist(linear=Vector3(x=v[0], y=v[1], z=v[2]), angular=Vector3(x=v[3], y=v[4], z=v[5]))
+    (vx, vy, vz), (wx, wy, wz) = space.spatial_twist(tangent)
+    return Twist(linear=Vector3(x=vx, y=vy, z=vz), angular=Vector3(x=wx, y=wy, z=wz))
 
 
-def twist_vector(twist: Twist, kind: str) -> np.ndarray:
+def twist_vector(twist: Twist, space: ConfigurationSpace) -> np.ndarray:
     """Inverse of :func:`twist_message`."""
     lin, ang = twist.linear, twist.angular
-    if kind == "se2":
-        return np.array([lin.x, lin.y, ang.z])
-    return np.array([lin.x, lin.y, lin.z, ang.x, ang.y, ang.z])
+    return space.from_spatial_twist((lin.x, lin.y, lin.z), (ang.x, ang.y, ang.z))
 
 
 def timed_joint_trajectory(
@@ -194,16 +188,16 @@ def timed_joint_trajectory(
 
 
 def timed_multi_dof_trajectory(
-    trajectory: Trajectory, kind: str, joint_name: str, header: Header | None = None
+    trajectory: Trajectory, space: ConfigurationSpace, joint_name: str, header: Header | None = None
 ) -> MultiDOFJointTrajectory:
     """A timed free-body trajectory: world transforms, body twists (m/s, rad/s) and their time
     derivatives in every point, one joint named ``joint_name``."""
     msg = MultiDOFJointTrajectory(header=header or Header(), joint_names=[joint_name])
     msg.points = [
         MultiDOFJointTrajectoryPoint(
-            transforms=[configuration_to_transform(q, kind)],
-            velocities=[twist_message(v, kind)],
-            accelerations=[twist_message(a, kind)],
+            transforms=[configuration_to_transform(q, space)],
+            velocities=[twist_message(v, space)],
+            accelerations=[twist_message(a, space)],
             time_from_start=duration_from_seconds(float(t)),
         )
         for t, q, v, a in zip(
@@ -223,15 +217,17 @@ def joint_trajectory_arrays(msg: JointTrajectory) -> dict[str, np.ndarray]:
     return out
 
 
-def multi_dof_trajectory_arrays(msg: MultiDOFJointTrajectory, kind: str) -> dict[str, np.ndarray]:
+def multi_dof_trajectory_arrays(
+    msg: MultiDOFJointTrajectory, space: ConfigurationSpace
+) -> dict[str, np.ndarray]:
     """As :func:`joint_trajectory_arrays` for one free body: positions in user coordinates,
     velocities and accelerations as body twists."""
     points = msg.points
     return {
         "times": np.array([seconds_from_duration(p.time_from_start) for p in points]),
-        "positions": multi_dof_trajectory_to_path(msg, kind),
-        "velocities": np.array([twist_vector(p.velocities[0], kind) for p in points]),
-        "accelerations": np.array([twist_vector(p.accelerations[0], kind) for p in points]),
+        "positions": multi_dof_trajectory_to_path(msg, space),
+        "velocities": np.array([twist_vector(p.velocities[0], space) for p in points]),
+        "accelerations": np.array([twist_vector(p.accelerations[0], space) for p in points]),
     }
 
 
@@ -243,14 +239,14 @@ def resting_positions(arrays: dict[str, np.ndarray]) -> np.ndarray:
 
 def trajectories(
     trajectory: Trajectory,
-    kind: str,
+    space: ConfigurationSpace,
     joint_names: Sequence[str],
     model_name: str,
     header: Header,
 ) -> tuple[JointTrajectory, MultiDOFJointTrajectory]:
     """The (joint, multi-DOF) trajectory pair of a result: the one that does not apply is empty."""
-    if kind in FREE_BODY_KINDS:
-        multi = timed_multi_dof_trajectory(trajectory, kind, model_name, header)
+    if space.rigid_body:
+        multi = timed_multi_dof_trajectory(trajectory, space, model_name, header)
         return JointTrajectory(header=header), multi
     joint = timed_joint_trajectory(trajectory, joint_names, header)
     return joint, MultiDOFJointTrajectory(header=header)

@@ -67,10 +67,10 @@ def draw(path_png: Path, scene_name: str, result, markers) -> None:
     from msv_planner.ros.conversions import joint_trajectory_to_path, multi_dof_trajectory_to_path
 
     scene = load_scene(scene_name)
-    if scene.system.kind == "arm":
-        path = joint_trajectory_to_path(result.joint_trajectory)
+    if scene.system.is_rigid_body:
+        path = multi_dof_trajectory_to_path(result.multi_dof_joint_trajectory, scene.system.space)
     else:
-        path = multi_dof_trajectory_to_path(result.multi_dof_joint_trajectory, scene.system.kind)
+        path = joint_trajectory_to_path(result.joint_trajectory)
     report = PlanReport(
         PlanStatus(result.status),
         result.nodes,

@@ -91,7 +91,7 @@ def compute_geodesic(
         response.iterations = int(result.iterations)
         timed = backend.timed(system, result.path, scaling)
         response.joint_trajectory, response.multi_dof_joint_trajectory = trajectories(
-            timed, system.kind, system.joint_names, name, header
+            timed, system.space, system.joint_names, name, header
         )
         response.success = bool(result.success)
         if result.success:

@@ -18,7 +18,7 @@ from trajectory_msgs.msg import JointTrajectory, MultiDOFJointTrajectory
 from msv_planner.planning import PlanReport, PlanStatus
 from msv_planner.ros import planning_job
 from msv_planner.ros.backend import one_line
-from msv_planner.ros.conversions import FREE_BODY_KINDS, path_to_nav_path, trajectories
+from msv_planner.ros.conversions import path_to_nav_path, trajectories
 from msv_planner.ros.errors import RequestError
 from msv_planner.ros.markers import plan_markers
 from msv_planner.ros.obstacles import pose_values, primitive_values
@@ -189,7 +189,7 @@ def fill_result(
     system = job.scene.system
     timed = node.backend.timed(system, report.path, job.scaling)
     header = node.header()
-    joint, multi_dof = trajectories(timed, system.kind, system.joint_names, job.model, header)
+    joint, multi_dof = trajectories(timed, system.space, system.joint_names, job.model, header)
     result.joint_trajectory, result.multi_dof_joint_trajectory = joint, multi_dof
     result.message += f" ({about}; trajectory {timed.duration:.2f} s)"
     return PlanMessages(header, joint, multi_dof)
@@ -212,8 +212,8 @@ def publish(node, job: planning_job.PlanJob, report: PlanReport, messages: PlanM
     all under the result's header."""
     header = messages.header
     system = job.scene.system
-    if system.kind in FREE_BODY_KINDS:
-        node.path_pub.publish(path_to_nav_path(report.path, system.kind, header))
+    if system.is_rigid_body:
+        node.path_pub.publish(path_to_nav_path(report.path, system.space, header))
         node.multi_dof_pub.publish(messages.multi_dof)
     else:
         node.trajectory_pub.publish(messages.joint)

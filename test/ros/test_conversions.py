@@ -29,7 +29,7 @@ from msv_planner.ros.conversions import (
     trajectories,
 )
 from msv_planner.ros.process import format_value
-from msv_planner.systems import load_system, wrap_angle
+from msv_planner.systems import SE2Space, SE3Space, load_system, wrap_angle
 
 RNG = np.random.default_rng(0)
 
@@ -47,8 +47,8 @@ def test_joint_trajectory_round_trip():
 
 def test_se2_multi_dof_round_trip_wraps_angles():
     path = np.c_[RNG.normal(size=(5, 2)), np.linspace(0, 7, 5)]
-    msg = path_to_multi_dof_trajectory(path, "se2", "rod", 0.1)
-    back = multi_dof_trajectory_to_path(msg, "se2")
+    msg = path_to_multi_dof_trajectory(path, SE2Space(), "rod", 0.1)
+    back = multi_dof_trajectory_to_path(msg, SE2Space())
     np.testing.assert_allclose(back[:, :2], path[:, :2])
     np.testing.assert_allclose(wrap_angle(back[:, 2] - path[:, 2]), 0, atol=1e-12)
     assert msg.joint_names == ["rod"]
@@ -59,8 +59,8 @@ def test_se3_multi_dof_round_trip():
     quaternions = RNG.normal(size=(4, 4))
     quaternions /= np.linalg.norm(quaternions, axis=1, keepdims=True)
     path = np.c_[RNG.normal(size=(4, 3)), quaternions]
-    msg = path_to_multi_dof_trajectory(path, "se3", "rod3d", 0.1)
-    np.testing.assert_allclose(multi_dof_trajectory_to_path(msg, "se3"), path)
+    msg = path_to_multi_dof_trajectory(path, SE3Space(), "rod3d", 0.1)
+    np.testing.assert_allclose(multi_dof_trajectory_to_path(msg, SE3Space()), path)
 
 
 def timed(name: str, path) -> Trajectory:
@@ -71,11 +71,13 @@ def timed(name: str, path) -> Trajectory:
 def test_trajectories_fill_the_field_that_applies():
     header = Header(frame_id="world")
     arm = timed("double_pendulum", [[0, 0], [1, 0.5]])
-    joint, multi = trajectories(arm, "arm", ["a", "b"], "arm", header)
+    joint, multi = trajectories(
+        arm, load_system("double_pendulum").space, ["a", "b"], "arm", header
+    )
     assert len(joint.points) == len(arm.times) and not multi.points
     assert joint.header.frame_id == "world"
     body = timed("rod", [[0, 0, 0], [1, 0, 1]])
-    joint, multi = trajectories(body, "se2", ["root"], "rod", header)
+    joint, multi = trajectories(body, SE2Space(), ["root"], "rod", header)
     assert len(multi.points) == len(body.times) and not joint.points
 
 
@@ -96,8 +98,8 @@ def test_timed_trajectory_round_trip(name, path):
         )
         assert trajectory_msg.joint_names == system.joint_names
     else:
-        msg = timed_multi_dof_trajectory(trajectory, system.kind, name)
-        arrays = multi_dof_trajectory_arrays(msg, system.kind)
+        msg = timed_multi_dof_trajectory(trajectory, system.space, name)
+        arrays = multi_dof_trajectory_arrays(msg, system.space)
     np.testing.assert_allclose(arrays["times"], trajectory.times, atol=1e-9)
     np.testing.assert_allclose(arrays["velocities"], trajectory.velocities, atol=1e-15)
     np.testing.assert_allclose(arrays["accelerations"], trajectory.accelerations, atol=1e-15)
@@ -107,7 +109,7 @@ def test_timed_trajectory_round_trip(name, path):
 
 def test_nav_path():
     path = np.array([[0.0, 0.0, 0.0], [1.0, 2.0, math.pi / 2]])
-    msg = path_to_nav_path(path, "se2", Header(frame_id="map"))
+    msg = path_to_nav_path(path, SE2Space(), Header(frame_id="map"))
     assert [(p.pose.position.x, p.pose.position.y) for p in msg.poses] == [(0, 0), (1, 2)]
     assert msg.poses[1].pose.orientation.z == pytest.approx(math.sin(math.pi / 4))
 
@@ -124,7 +126,7 @@ def test_duration_refuses(seconds):
 
 
 def test_pose_matrix():
-    pose = configuration_to_pose([1.0, 2.0, 0.5], "se2")
+    pose = configuration_to_pose([1.0, 2.0, 0.5], SE2Space())
     matrix = pose_to_matrix(pose)
     np.testing.assert_allclose(matrix[:3, 3], [1, 2, 0])
     np.testing.assert_allclose(

@@ -26,7 +26,7 @@ from msv_planner.ros.conversions import (
     resting_positions,
 )
 from msv_planner.ros.parameters import NodeParameters
-from msv_planner.systems import wrap_angle
+from msv_planner.systems import SE2Space, wrap_angle
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
 
@@ -59,7 +59,9 @@ def test_free_body_plan_equals_core_and_feedback_arrives(client):
     expected = core_plan("narrow_passage", "riemannian", seed=0)
     assert result.nodes == expected.nodes
     assert result.swept_volume == pytest.approx(expected.swept_volume, rel=1e-9)
-    path = resting_positions(multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, "se2"))
+    path = resting_positions(
+        multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, SE2Space())
+    )
     expected_path = corner_waypoints(load_scene("narrow_passage").system, expected.path)
     assert path.shape == expected_path.shape
     np.testing.assert_allclose(path[:, :2], expected_path[:, :2], atol=1e-9)
@@ -152,7 +154,7 @@ def test_scene_less_goal_with_obstacles(client):
         seed=3,
     )
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
-    path = multi_dof_trajectory_to_path(result.multi_dof_joint_trajectory, "se2")
+    path = multi_dof_trajectory_to_path(result.multi_dof_joint_trajectory, SE2Space())
     np.testing.assert_allclose(path[0], [0.0, 0.0, 0.0], atol=1e-9)
     np.testing.assert_allclose(path[-1, :2], [2.0, 0.0], atol=1e-9)
 

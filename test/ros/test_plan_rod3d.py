@@ -21,7 +21,7 @@ from msv_planner.ros.conversions import (
     resting_positions,
 )
 from msv_planner.ros.process import NodeProcess
-from msv_planner.systems import load_system
+from msv_planner.systems import SE3Space, load_system
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
 
@@ -98,7 +98,7 @@ def test_rod3d_plans_through_the_window_collision_free(client, metric, seed):
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
     assert result.success and result.error_code == ErrorCodes.SUCCESS
     assert not result.joint_trajectory.points
-    path = multi_dof_trajectory_to_path(result.multi_dof_joint_trajectory, "se3")
+    path = multi_dof_trajectory_to_path(result.multi_dof_joint_trajectory, SE3Space())
     np.testing.assert_allclose(path[0], START, atol=1e-9)
     np.testing.assert_allclose(path[-1], GOAL, atol=1e-9)
     system = load_system("rod3d")
@@ -108,7 +108,7 @@ def test_rod3d_plans_through_the_window_collision_free(client, metric, seed):
     points = checker.checkpoints(path)
     assert checker.valid_many(points).all()
     waypoints = resting_positions(
-        multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, "se3")
+        multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, SE3Space())
     )
     assert len(points) > 5 * len(waypoints)
     straight = np.array([START, GOAL])  # the wall is really in the way

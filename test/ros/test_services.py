@@ -63,7 +63,7 @@ def test_geodesic_equals_core(client, model, metric, start, goal):
     else:
         assert response.multi_dof_joint_trajectory.joint_names == [model]
         assert not response.joint_trajectory.points
-        arrays = multi_dof_trajectory_arrays(response.multi_dof_joint_trajectory, system.kind)
+        arrays = multi_dof_trajectory_arrays(response.multi_dof_joint_trajectory, system.space)
         path = resting_positions(arrays)
         corners = corner_waypoints(system, expected.path)
         assert path.shape == corners.shape and expected.path.shape == (11, system.nq)

@@ -24,7 +24,7 @@ from msv_planner.ros.conversions import (
     multi_dof_trajectory_arrays,
     resting_positions,
 )
-from msv_planner.systems import load_system
+from msv_planner.systems import SE2Space, load_system
 from msv_planner_msgs.action import Plan
 from msv_planner_msgs.msg import ErrorCodes
 
@@ -123,7 +123,7 @@ def test_planar_arm_and_free_body_at_half_the_limits(client, fields, kind):
         arrays = joint_trajectory_arrays(result.joint_trajectory)
         limits = MotionLimits(("joint1", "joint2"), np.full(2, 0.5), np.full(2, 1.5))
     else:  # trajectory.max_linear/angular_velocity = 1, accelerations 2
-        arrays = multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, "se2")
+        arrays = multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, SE2Space())
         point = result.multi_dof_joint_trajectory.points[1]
         assert len(point.velocities) == 1 and len(point.accelerations) == 1
         limits = MotionLimits(("linear", "angular"), np.full(2, 0.5), np.full(2, 1.0))
@@ -225,7 +225,7 @@ def test_sphere_and_cylinder_are_avoided_by_a_free_body(client):
         client, seed=2, obstacles=[ball[0], post[0]], obstacle_poses=[ball[1], post[1]], **fields
     )
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
-    path = multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, "se2")["positions"]
+    path = multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, SE2Space())["positions"]
     rod = load_system("rod")
     obstacles = [Disc((1.0, 0.0), 0.3), Disc((1.0, 0.9), 0.3)]
     bounds = np.array([[-5.0, -5.0], [5.0, 5.0]])
