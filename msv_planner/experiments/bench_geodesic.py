@@ -67,7 +67,7 @@ def paper_style_geodesic(
             eps, reg = opti.parameter(), opti.parameter()
             cost = 0
             for k in range(steps):
-                step = _se2_exp(q[:, k], w[:, k]) if system.kind == "se2" else q[:, k] + w[:, k]
+                step = _se2_exp(q[:, k], w[:, k]) if system.is_rigid_body else q[:, k] + w[:, k]
                 opti.subject_to(q[:, k + 1] == step)
                 cost += rate(q[:, k], w[:, k], eps) ** 2 + reg * ca.sumsqr(w[:, k])
             opti.subject_to(q[:, 0] == start)
@@ -98,7 +98,7 @@ def paper_style_geodesic(
 def _random_pair(system, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     lower = np.where(np.isfinite(system.lower), system.lower, -np.pi)
     upper = np.where(np.isfinite(system.upper), system.upper, np.pi)
-    if system.kind == "arm":  # bounded joints (UR5 +-2 pi): a pair within +-pi of each other
+    if not system.is_rigid_body:  # bounded joints (UR5 +-2 pi): a pair within +-pi of each other
         lower, upper = np.maximum(lower, -np.pi), np.minimum(upper, np.pi)
     return (
         system.random_configuration(rng, lower, upper),

@@ -45,7 +45,7 @@ def pair_errors(system, metric, estimator, pairs: int, rng) -> list[dict]:
     spatial arms: chart lengths 0.1, 0.3, 1 and 3 rad in turn)."""
     rows = []
     for k in tqdm(range(pairs), desc=f"pairs {system.name}", unit="pair", leave=False):
-        if system.kind == "arm" and not system.planar:
+        if not system.is_rigid_body and not system.planar:
             length = ARM_LENGTHS[k % len(ARM_LENGTHS)]
             a, b = spatial_arm_pair(system, rng, length)
         else:
@@ -113,7 +113,8 @@ def main(argv: list[str] | None = None) -> None:
         system = load_system(name)
         metric = planning_metric(system, "msv")
         estimator = make_estimator(system, metric)
-        box = (np.r_[-5.0, -5.0, -np.pi], np.r_[5.0, 5.0, np.pi]) if system.kind == "se2" else ()
+        planar_body = system.is_rigid_body and system.planar
+        box = (np.r_[-5.0, -5.0, -np.pi], np.r_[5.0, 5.0, np.pi]) if planar_body else ()
         space = MotionSpace(system, metric, *box, estimator=estimator)
         rows = pair_errors(system, metric, estimator, args.pairs, rng)
         all_rows += rows

@@ -82,7 +82,7 @@ def link_polygons(system: KinematicSystem, q: Sequence[float]) -> list[np.ndarra
     if not system.planar:
         raise ValueError(f"system {system.name!r} is not planar: only planar systems can be drawn")
     q = system.validate_configuration(q)
-    if system.kind == "se2":
+    if system.is_rigid_body:  # planar: an SE(2) pose
         c, s = np.cos(q[2]), np.sin(q[2])
         rotation, translation = np.array([[c, -s], [s, c]]), q[:2]
         return [b.shape.vertices @ rotation.T + translation for b in system.bodies]
@@ -140,7 +140,7 @@ def draw_path(ax, system: KinematicSystem, path: np.ndarray, snapshots: int = SN
             linewidth=1.0 if end else 0.6,
             zorder=3 if end else 2,
         )
-    if system.kind == "arm":  # the fixed base
+    if not system.is_rigid_body:  # an arm's fixed base
         ax.plot(0.0, 0.0, marker="o", color="black", markersize=4, zorder=4)
     else:  # trace of the body frame origin
         ax.plot(path[:, 0], path[:, 1], color="0.3", linewidth=0.7, linestyle=":", zorder=1)

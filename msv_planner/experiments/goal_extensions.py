@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=Path("results/goal_extensions"))
     args = parser.parse_args(argv)
     scene = load_scene(args.scene)
-    if scene.system.kind != "se2":
+    if not (scene.system.is_rigid_body and scene.system.planar):
         parser.error(f"scene {args.scene!r} is not an SE(2) body (headings are compared)")
     runner = TrialRunner(shortcut_attempts=0, goal_memory=not args.no_goal_memory)
     with tqdm(total=args.seeds * len(args.metrics), desc="goal extensions", unit="run") as bar:

@@ -63,7 +63,7 @@ POOL_STREAM = 7  # separates the pool's random stream from the independent tripl
 def sampling_box(system) -> tuple[np.ndarray, np.ndarray]:
     """Where random configurations are drawn: angles (circular or bounded revolute joints) in
     ``[-pi, pi]`` within their limits, positions in ``[-1, 1]`` m."""
-    angle = system.circular | (np.isfinite(system.lower) & (system.kind == "arm"))
+    angle = system.circular | (np.isfinite(system.lower) & (not system.is_rigid_body))
     lower = np.where(angle, np.maximum(system.lower, -np.pi), -1.0)
     upper = np.where(angle, np.minimum(system.upper, np.pi), 1.0)
     return lower, upper
@@ -74,7 +74,7 @@ def triplet(system, seed: int, index: int, family: str = "random") -> list[np.nd
     rng = np.random.default_rng([seed, index])
     if family == "random":
         return [system.random_configuration(rng, *sampling_box(system)) for _ in range(3)]
-    if family != "translations" or system.kind != "se2":
+    if family != "translations" or not (system.is_rigid_body and system.planar):
         raise ValueError(f"family {family!r} needs a free planar body, not {system.name!r}")
     a = system.random_configuration(rng, [-1.0, -1.0, -np.pi], [1.0, 1.0, np.pi])
     rotation = np.array([[np.cos(a[2]), -np.sin(a[2])], [np.sin(a[2]), np.cos(a[2])]])
