@@ -82,3 +82,46 @@ def test_batched_joint_placements_match_pinocchio(name):
         for j in range(system.model.njoints):
             assert np.allclose(rotations[k, j], data.oMi[j].rotation, atol=1e-12)
             assert np.allclose(translations[k, j], data.oMi[j].translation, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["rod", "rod3d"])
+def test_free_body_poses_and_twists_round_trip(name):
+    system = load_system(name)
+    space = system.space
+    assert space.rigid_body and system.is_rigid_body
+    rng = np.random.default_rng(5)
+    q = system.random_configuration(rng)
+    position, quaternion = space.pose(q)
+    assert len(position) == 3 and np.isclose(np.linalg.norm(quaternion), 1.0)
+    back = space.from_pose(position, quaternion)
+    assert np.allclose(system.difference(q, back), 0.0, atol=1e-12)
+    v = rng.normal(size=system.nv)
+    linear, angular = space.spatial_twist(v)
+    assert np.allclose(space.from_spatial_twist(linear, angular), v)
+    parts = space.twist_parts
+    assert np.allclose(np.linalg.norm(linear), np.linalg.norm(v[parts[0]]))
+    assert np.allclose(np.linalg.norm(angular), np.linalg.norm(v[parts[1]]))
+    assert space.position_dims == parts[0].stop
+
+
+def test_an_arm_is_no_free_body():
+    space = load_system("double_pendulum").space
+    assert not space.rigid_body and space.position_dims == 0 and space.twist_parts is None
+    with pytest.raises(ValueError, match="not a free body"):
+        space.pose(np.zeros(2))
+
+
+@pytest.mark.parametrize("name", ["rod", "double_pendulum"])
+def test_table_chart_line_ends_at_the_pair(name):
+    """The chart line of a pair's table coordinates, taken back to the world from the pair's
+    start, ends at the pair's end (up to 2 pi on the angles)."""
+    system = load_system(name)
+    space = system.space
+    rng = np.random.default_rng(6)
+    a, b = system.random_configuration(rng), system.random_configuration(rng)
+    point = space.table_coordinates(a[None], b)
+    start, displacement = space.chart_line(point)
+    path = space.from_chart(a, np.vstack([start, start + displacement]))
+    assert np.allclose(path[0], a)
+    assert np.allclose(system.difference(path[-1], b), 0.0, atol=1e-9)
+    assert len(space.table_periodic) == point.shape[1] == 3
