@@ -36,7 +36,7 @@ def _multistart_reference(metric: SweptVolumeMetric, goal: np.ndarray, steps: in
     solver = NewtonSolver(system)
     t = np.linspace(0.0, 1.0, steps + 1)[:, None]
     guesses = []
-    for lifted in metric._lifts(np.zeros(3), goal):
+    for lifted in metric.chart.lifts(np.zeros(3), goal):
         line = t * lifted
         for beta in np.linspace(-1.5, 1.5, 25):
             guesses.append(line + np.sin(np.pi * t) * np.array([0.0, 0.0, beta]))

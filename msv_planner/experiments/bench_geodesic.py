@@ -54,10 +54,10 @@ def paper_style_geodesic(
     """Solve eq. (EM) with a fresh constrained Opti problem per guess; returns (d', path)."""
     system, steps = metric.system, metric.steps
     rate = symbolic_swept_volume_rate(system)
-    start, goal = metric._chart_endpoints(a, b)
+    start, goal = metric.chart.endpoints(a, b)
     rng = np.random.default_rng(metric.seed)
     best = (np.inf, None)
-    for lifted in metric._lifts(start, goal):
+    for lifted in metric.chart.lifts(start, goal):
         line = straight_line(system, start, lifted - start, steps)
         scale = metric._reference_speed(line)
         for _, guess in metric._guesses(line, rng):

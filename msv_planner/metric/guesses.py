@@ -56,11 +56,11 @@ def initial_guesses(
     line = start + t * (goal - start)
     yield "straight line", line
     bump = np.sin(np.pi * t)
-    if system.kind == "se2":
+    if system.is_rigid_body and system.planar:  # SE(2)
         for beta in HEADING_BUMPS:
             yield f"heading bump {beta:+.1f}", line + bump * np.array([0.0, 0.0, beta])
         yield from _planar_turnpikes(system, goal, t[:, 0])
-    elif system.kind == "se3":
+    elif system.is_rigid_body:  # SE(3)
         for axis, beta in itertools.product(range(3), (0.5, -0.5)):
             offset = np.zeros(6)
             offset[3 + axis] = beta
@@ -163,6 +163,6 @@ def _folded_turnpikes(system: KinematicSystem, start: np.ndarray, goal: np.ndarr
 
 def _clip(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
     """A guess kept inside the joint limits (arms); free bodies are unbounded."""
-    if system.kind != "arm":
+    if system.is_rigid_body:
         return path
     return np.clip(path, system.lower, system.upper)

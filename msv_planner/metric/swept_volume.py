@@ -44,7 +44,6 @@ Defaults and why:
 
 from __future__ import annotations
 
-import itertools
 import logging
 import time
 from dataclasses import dataclass
@@ -55,6 +54,7 @@ import numpy as np
 from msv_planner.metric import shooting_se3
 from msv_planner.metric.action import GeodesicResult, path_swept_volume, step_swept_volumes
 from msv_planner.metric.bounds import lower_bound, turning_rates
+from msv_planner.metric.charts import shooting_chart
 from msv_planner.metric.guesses import initial_guesses
 from msv_planner.metric.riemannian import (
     _check_steps,
@@ -63,7 +63,7 @@ from msv_planner.metric.riemannian import (
     straight_line,
 )
 from msv_planner.metric.shooting import CONVERGED, ShootingProblem
-from msv_planner.systems import KinematicSystem, SE2Space
+from msv_planner.systems import KinematicSystem
 
 SMOOTHING_SCHEDULE = ((1e-1, 1e-2), (1e-2, 1e-4), (1e-3, 0.0))  # (eps / s_ref, reg)
 MAX_SCREENED_LIFTS = 8  # more lifts than this are pre-ranked by their straight line's sweep
@@ -147,8 +147,9 @@ class SweptVolumeMetric:
         self.perturbations = int(perturbations)
         self.refine = max(1, int(refine))
         self.seed = seed
+        self.chart = shooting_chart(system)
         problem_class = ShootingProblem
-        if system.kind == "se3":
+        if system.is_rigid_body and not system.planar:
             problem_class = shooting_se3.SE3ShootingProblem
         elif not system.planar:  # 3D arms: the scaled problem (planar arms unchanged)
             problem_class = shooting_se3.SpatialArmShootingProblem
@@ -224,7 +225,7 @@ class SweptVolumeMetric:
         b = system.validate_configuration(b, "goal")
         steps = self.steps if steps is None else _check_steps(steps)
         started = time.perf_counter()
-        start_chart, goal_chart = self._chart_endpoints(a, b)
+        start_chart, goal_chart = self.chart.endpoints(a, b)
         problem = self._problem(steps)
         screen = self._problem(min(SCREENING_STEPS, steps))
         if guess is None:
@@ -243,7 +244,7 @@ class SweptVolumeMetric:
             candidate.path, candidate.action = path, self._action(path)
         refined = [c for c in candidates[:refine] if c.status in CONVERGED]
         best = min(refined or candidates[:refine], key=lambda c: c.action)
-        path = self._from_chart(a, best.path, b)
+        path = self.chart.to_configurations(a, best.path, b)
         circular = system.circular
         lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
         path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
@@ -298,16 +299,16 @@ class SweptVolumeMetric:
         started = time.perf_counter()
         coarse = min(
             NEWTON_ARM_SCREENING_STEPS
-            if self.system.kind == "arm" and self.system.planar
+            if self.system.planar and not self.system.is_rigid_body
             else NEWTON_SCREENING_STEPS,
             steps,
         )
         pairs, lifts = [], []
         for i, (a, b) in enumerate(zip(starts, goals)):
-            start, goal = self._chart_endpoints(a, b)
+            start, goal = self.chart.endpoints(a, b)
             pairs.append((a, b, start))
-            lifts.extend((i, li, lifted) for li, lifted in enumerate(self._lifts(start, goal)))
-        lines = np.array([self._chart_line(pairs[i][2], lifted, coarse) for i, _, lifted in lifts])
+            lifts.extend((i, li, lifted) for li, lifted in enumerate(self.chart.lifts(start, goal)))
+        lines = np.array([self.chart.line(pairs[i][2], lifted, coarse) for i, _, lifted in lifts])
         line_actions = self._chart_actions(lines)
         floors = self._lift_floors(lifts, pairs)
         lifts, line_actions = self._hopeful_lifts(lifts, line_actions, floors)
@@ -390,7 +391,7 @@ class SweptVolumeMetric:
     def _newton_warm(self, a: np.ndarray, b: np.ndarray, steps: int, guess) -> GeodesicResult:
         """A geodesic from a supplied path (its lift kept): the sharper continuation stages only."""
         started = time.perf_counter()
-        start, goal = self._chart_endpoints(a, b)
+        start, goal = self.chart.endpoints(a, b)
         candidate = self._warm_start(a, start, goal, guess, min(SCREENING_STEPS, steps))
         path, scale = _resample(candidate.path, steps), candidate.scale
         fine, converged, iters, _ = self._newton.solve(path[None], np.array([scale]), NEWTON_WARM)
@@ -435,7 +436,7 @@ class SweptVolumeMetric:
         :func:`action.path_swept_volume`, to about 1e-12 relative, without a second pass in
         numpy)."""
         system = self.system
-        path = self._from_chart(a, chart_path, b)
+        path = self.chart.to_configurations(a, chart_path, b)
         circular = system.circular
         lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
         path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
@@ -506,7 +507,7 @@ class SweptVolumeMetric:
         rng = np.random.default_rng(self.seed)
         candidates = []
         for lifted in self._ranked_lifts(start, goal, screen.steps):
-            line = self._chart_line(start, lifted, screen.steps)
+            line = self.chart.line(start, lifted, screen.steps)
             scale = self._reference_speed(line)
             for name, guess in self._guesses(line, rng):
                 eps, reg = SMOOTHING_SCHEDULE[0]
@@ -521,8 +522,6 @@ class SweptVolumeMetric:
         self, a: np.ndarray, start: np.ndarray, goal: np.ndarray, guess, screen_steps: int
     ) -> _Candidate:
         """The candidate of a user-supplied path from ``a`` (chart form, its own lift)."""
-        if self.system.kind == "se3":
-            raise NotImplementedError("warm-started geodesics handle SE(2) and arms, not SE(3)")
         guess = np.array(guess, dtype=float)
         if guess.ndim != 2 or guess.shape[1] != self.system.nq or len(guess) < 2:
             raise ValueError(f"guess must be a path (K >= 2, {self.system.nq}), got {guess.shape}")
@@ -532,61 +531,22 @@ class SweptVolumeMetric:
         if not np.allclose(offset - 2 * np.pi * turns, 0.0, atol=1e-9):
             raise ValueError(f"guess must start at the start {a} (up to 2 pi), not at {guess[0]}")
         guess -= 2 * np.pi * turns  # the same path, starting at a itself
-        if self.system.kind == "se2":  # a^-1 g for each node, theta continuous (its lift)
-            chart = SE2Space.relative(a, guess)
-            chart[:, 2] = guess[:, 2] - a[2]
-        else:
-            chart = guess
+        chart = self.chart.from_guess(a, guess)
         lifted = goal.copy()
         lifted[circular] += 2 * np.pi * np.rint((chart[-1] - goal)[circular] / (2 * np.pi))
         chart[0], chart[-1] = start, lifted
-        scale = self._reference_speed(self._chart_line(start, lifted, screen_steps))
+        scale = self._reference_speed(self.chart.line(start, lifted, screen_steps))
         # action: filled in once the candidate is solved (a single candidate is never ranked)
         return _Candidate(np.inf, chart, "warm start", 0, "warm start", lifted, scale)
-
-    def _chart_endpoints(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Endpoints in the shooting chart; rigid bodies are moved to ``e -> a^-1 b``."""
-        if self.system.kind == "se3":
-            return np.zeros(6), shooting_se3.relative_chart(a, b)
-        if self.system.kind == "se2":  # a^-1 b, heading in [-pi, pi)
-            return np.zeros(3), SE2Space.relative(a, b)
-        return a, a + coordinate_difference(self.system, a, b)
-
-    def _from_chart(self, a: np.ndarray, path: np.ndarray, b: np.ndarray) -> np.ndarray:
-        if self.system.kind == "se3":  # a * g for each node; the endpoints exactly a and b
-            out = shooting_se3.configurations_from_chart(path, a)
-            out[0], out[-1] = a, b
-            return out
-        if self.system.kind != "se2":
-            return np.array(path, dtype=float)
-        return SE2Space.compose(a, path)  # a * g for each node, theta continuous (the lift)
 
     def _ranked_lifts(self, start: np.ndarray, goal: np.ndarray, steps: int) -> list[np.ndarray]:
         """The lifts to screen: all of them, or the ``MAX_SCREENED_LIFTS`` whose straight line
         sweeps least when there are more (a 6-joint arm of continuous joints has 64)."""
-        lifts = list(self._lifts(start, goal))
+        lifts = list(self.chart.lifts(start, goal))
         if len(lifts) <= MAX_SCREENED_LIFTS:
             return lifts
-        sweep = [self._action(self._chart_line(start, lifted, steps)) for lifted in lifts]
+        sweep = [self._action(self.chart.line(start, lifted, steps)) for lifted in lifts]
         return [lifts[i] for i in np.argsort(sweep)[:MAX_SCREENED_LIFTS]]
-
-    def _lifts(self, start: np.ndarray, goal: np.ndarray):
-        """Lifted goals: the short and the long way round each circular coordinate (SE(3): rotation)."""
-        if self.system.kind == "se3":
-            yield goal
-            if (other := shooting_se3.long_way(goal)) is not None:
-                yield other
-            return
-        circular = np.flatnonzero(self.system.circular)
-        lower, upper = self.system.lower, self.system.upper
-        delta = goal - start
-        for choice in itertools.product((False, True), repeat=len(circular)):
-            lifted = goal.copy()
-            for index, long_way in zip(circular, choice):
-                if long_way:
-                    lifted[index] -= 2 * np.pi * (np.sign(delta[index]) or -1.0)
-            if np.all((lifted >= lower - 1e-12) & (lifted <= upper + 1e-12)):
-                yield lifted
 
     def _guesses(self, line: np.ndarray, rng: np.random.Generator):
         yield "straight line", line
@@ -599,12 +559,6 @@ class SweptVolumeMetric:
                 line + bump * rng.normal(scale=0.5, size=line.shape[1]) * span,
             )
 
-    def _chart_line(self, start: np.ndarray, goal: np.ndarray, steps: int) -> np.ndarray:
-        """The straight line in the chart (SE(3) from e: lerp + slerp, the Riemannian geodesic)."""
-        if self.system.kind == "se3":
-            return start + np.linspace(0.0, 1.0, steps + 1)[:, None] * (goal - start)
-        return straight_line(self.system, start, goal - start, steps)
-
     def _reference_speed(self, line: np.ndarray) -> float:
         """Mean normal boundary speed per step along the straight line (scale of the smoothing)."""
         volume = self._action(line)
@@ -612,9 +566,7 @@ class SweptVolumeMetric:
 
     def _action(self, chart_path: np.ndarray) -> float:
         """Exact action of a chart path (rigid bodies: relative to the identity, left invariance)."""
-        if self.system.kind == "se3":
-            chart_path = shooting_se3.configurations_from_chart(chart_path)
-        return path_swept_volume(self.system, chart_path)
+        return path_swept_volume(self.system, self.chart.configurations(chart_path))
 
 
 @dataclass
