@@ -33,9 +33,9 @@ def placed_polygon(system: KinematicSystem, q: np.ndarray) -> shapely.Polygon:
 
 def union_lower_bound(system: KinematicSystem, a: np.ndarray, b: np.ndarray) -> float:
     """``V(B_a ∪ B_b) - V(B)`` (m^2): a lower bound on ``d'(a, b)`` for planar rigid bodies."""
-    if system.kind != "se2":
+    if not (system.is_rigid_body and system.planar):
         raise ValueError(
-            f"the union lower bound is implemented for SE(2) bodies, not {system.kind}"
+            f"the union lower bound is implemented for SE(2) bodies, not {system.name!r}"
         )
     area = system.bodies[0].shape.area
     return max(placed_polygon(system, a).union(placed_polygon(system, b)).area - area, 0.0)
@@ -124,8 +124,8 @@ def union_lower_bound_3d(
     the other placement with the generalised winding number (any closed polyhedron, concave included).
     Cost: ``samples x triangles`` solid angles.
     """
-    if system.kind != "se3" or len(system.bodies) != 1:
-        raise ValueError(f"the 3D union bound needs an SE(3) rigid body, not {system.kind!r}")
+    if not system.is_rigid_body or system.planar or len(system.bodies) != 1:
+        raise ValueError(f"the 3D union bound needs an SE(3) rigid body, not {system.name!r}")
     if int(samples) != samples or samples < 1:
         raise ValueError(f"samples must be a positive integer, got {samples!r}")
     samples = int(samples)
@@ -164,9 +164,9 @@ def lower_bound(
     """
     a = system.validate_configuration(a, "start")
     b = system.validate_configuration(b, "goal")
-    if system.kind == "se2":
-        return union_lower_bound(system, a, b)
-    if system.kind == "se3":
+    if system.is_rigid_body:
+        if system.planar:
+            return union_lower_bound(system, a, b)
         return union_lower_bound_3d(system, a, b, samples=samples).bound
     placements = []
     for q in (a, b):

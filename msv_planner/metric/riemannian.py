@@ -21,7 +21,7 @@ def coordinate_difference(system: KinematicSystem, a: np.ndarray, b: np.ndarray)
     SE(3): ``[p_b - p_a, log3(R_a^T R_b) expressed in the world frame]``. Other systems: see
     :func:`coordinate_differences`.
     """
-    if system.kind == "se3":
+    if _spatial_body(system):
         rotation_a = pin.Quaternion(*_wxyz(a[3:7])).toRotationMatrix()
         rotation_b = pin.Quaternion(*_wxyz(b[3:7])).toRotationMatrix()
         return np.r_[b[:3] - a[:3], rotation_a @ pin.log3(rotation_a.T @ rotation_b)]
@@ -42,6 +42,11 @@ def coordinate_differences(system: KinematicSystem, nodes: np.ndarray, q: np.nda
     return delta
 
 
+def _spatial_body(system: KinematicSystem) -> bool:
+    """True for a free body in space (SE(3)): its chart difference and straight line rotate."""
+    return system.is_rigid_body and not system.planar
+
+
 def _wxyz(xyzw: np.ndarray) -> tuple[float, float, float, float]:
     return float(xyzw[3]), float(xyzw[0]), float(xyzw[1]), float(xyzw[2])
 
@@ -51,7 +56,7 @@ def straight_line(
 ) -> np.ndarray:
     """The Riemannian geodesic from ``a`` along the chart difference ``delta``: ``(steps+1, nq)``."""
     t = np.linspace(0.0, 1.0, steps + 1)[:, None]
-    if system.kind != "se3":
+    if not _spatial_body(system):
         return np.asarray(a, dtype=float) + t * delta
     rotation_a = pin.Quaternion(*_wxyz(a[3:7])).toRotationMatrix()
     path = []
@@ -101,7 +106,7 @@ class RiemannianMetric:
         delta = coordinate_difference(self.system, a, b)
         path = straight_line(self.system, a, delta, steps)
         lift = np.zeros(int(self.system.circular.sum()), dtype=int)
-        if self.system.kind != "se3":
+        if not _spatial_body(self.system):
             lift = np.rint((path[-1] - b)[self.system.circular] / (2 * np.pi)).astype(int)
         return GeodesicResult(
             path,
@@ -121,7 +126,7 @@ class RiemannianMetric:
         """The chart distance of each step of ``path`` ``(K, nq)``, ``(K-1,)`` (angles the short
         way; SE(3): :meth:`dist` of consecutive rows)."""
         path = np.asarray(path, dtype=float)
-        if self.system.kind == "se3":
+        if _spatial_body(self.system):
             return np.array([self.dist(p, q) for p, q in zip(path[:-1], path[1:])])
         delta = np.diff(path, axis=0)
         circular = self.system.circular
