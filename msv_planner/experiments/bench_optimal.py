@@ -50,7 +50,7 @@ def _ompl_space(scene: Scene):
 
     system = scene.system
     lower, upper = scene.sampling_box()
-    if system.kind == "se2":
+    if system.is_rigid_body and system.planar:  # SE(2)
         space = ob.SE2StateSpace()
         bounds = ob.RealVectorBounds(2)
         for axis in range(2):
@@ -67,8 +67,8 @@ def _ompl_space(scene: Scene):
             state.setYaw(float(q[2]))
 
         return space, to_q, set_q
-    if system.kind != "arm":
-        raise ValueError(f"bench_optimal handles SE(2) bodies and arms, not {system.kind}")
+    if system.is_rigid_body:
+        raise ValueError(f"bench_optimal handles SE(2) bodies and arms, not {system.name!r}")
     # one bounded real axis per joint (OMPL's informed samplers, BIT*'s included, need a
     # RealVector space): continuous joints do not wrap at +-pi for OMPL, a restriction of its
     # paths only (the arm scenes sample joints in [-pi, pi] for every planner)
