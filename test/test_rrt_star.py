@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from msv_planner.metric import distance
+from msv_planner.metric import distance, path_swept_volume
 from msv_planner.planning import load_scene, planning_metric
 from msv_planner.planning.rrt_star import RRTStar
 
@@ -86,3 +86,25 @@ def test_the_warm_start_is_never_beaten_by_its_own_rrt_connect_path(wide):
     assert report.solved and first.solved
     assert report.raw_swept_volume <= first.swept_volume * (1 + 1e-9)
     assert report.swept_volume <= report.raw_swept_volume * (1 + 1e-9)
+
+
+def test_an_arm_path_is_never_below_the_obstacle_free_d_prime(
+    cache, assert_collision_free, assert_ends
+):
+    # acceptance 1 of issue 17 on an arm scene: the floor, and a re-check at 5 mm with shapely
+    from msv_planner.planning import TableGrid
+    from msv_planner.planning.estimators import make_estimator
+
+    scene = load_scene("arm_tight")
+    metric = planning_metric(scene.system, "msv")
+    estimator = make_estimator(scene.system, metric, TableGrid.coarse(), cache, progress=False)
+    planner = scene.planner(
+        metric, algorithm="rrt_star", space=scene.space(metric, estimator=estimator)
+    )
+    report = planner.solve(scene.start, scene.goal, seed=0, time_limit=120, max_nodes=150)
+    assert report.solved, report.message
+    assert_ends(scene, report.path)
+    assert_collision_free(scene, report.path)
+    floor = distance(scene.system, scene.start, scene.goal)
+    assert report.swept_volume >= floor * (1 - 1e-6)
+    assert path_swept_volume(scene.system, report.path) >= floor * (1 - 1e-6)

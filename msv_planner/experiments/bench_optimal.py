@@ -14,10 +14,14 @@ straight segments subdivided into ``SUBSTEPS`` steps):
 - ``ompl RRTstar`` and ``ompl BITstar``: OMPL's optimal planners with its path-length objective.
 
 OMPL plans in its own state space (SE(2), or a bounded real vector of the joints) with its own
-distance; its motions are checked with ``checker.motion_valid`` on the straight chart segment.
+distance; its motions are checked with ``checker.motion_valid`` on the straight chart segment
+(in ``SUBSTEPS`` steps, the motion that is then measured and re-checked).
 The anytime planners are sampled every ``--interval`` s (OMPL: ``solve`` called again continues
 the same tree); the curves go to ``curves.csv`` and ``anytime.png``, the final paths to
-``runs.csv`` and the medians to ``summary.csv``. OMPL's random generator is seeded once per
+``runs.csv`` and the medians to ``summary.csv``. Every returned path is re-checked at 5 mm with
+no clearance margin (``valid_5mm``) and compared with the obstacle-free d'(start, goal)
+(``above_floor``); ``cpu_s`` is the CPU time of the run (the budgets are wall time). ``--merge``
+combines the folders of runs split between processes. OMPL's random generator is seeded once per
 process (``--ompl-seed``): its trials are a deterministic sequence, not per-seed reproducible.
 """
 
@@ -30,9 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from msv_planner.experiments.fanout import write_rows
-from msv_planner.metric import RiemannianMetric, path_swept_volume
+from msv_planner.metric import RiemannianMetric, distance, path_swept_volume
 from msv_planner.planning import Scene, load_scene
 
+RECHECK_RESOLUTION = 0.005  # m: the independent re-check of every returned path
 SUBSTEPS = 16  # straight sub-steps per OMPL path segment for the swept-volume measure
 PLANNERS = (
     "msv rrt_connect + shortcut",
@@ -100,7 +105,10 @@ def ompl_setup(scene: Scene):
     from ompl import geometric as og
 
     checker = scene.checker()
-    line = RiemannianMetric(scene.system, steps=2)
+    # the straight chart segment in SUBSTEPS steps, exactly the motion _ompl_path measures and
+    # re-checks: with 2 steps the checker's subdivision follows the group's geodesic between
+    # them, which for SE(2) is not the straight (x, y, yaw) segment (paths then failed the re-check)
+    line = RiemannianMetric(scene.system, steps=SUBSTEPS)
     space, to_q, set_q = _ompl_space(scene)
     info = ob.SpaceInformation(space)
 
@@ -146,18 +154,23 @@ def ompl_run(scene: Scene, name: str, budget: float, interval: float) -> tuple[d
             swept = _ompl_swept(scene, setup, to_q) if setup.haveExactSolutionPath() else np.nan
             curve.append((time.perf_counter() - started, swept))
     elapsed = time.perf_counter() - started
-    swept = _ompl_swept(scene, setup, to_q) if setup.haveExactSolutionPath() else np.nan
-    return {"time_s": round(elapsed, 3), "swept_volume": swept}, curve
+    path = _ompl_path(scene, setup, to_q) if setup.haveExactSolutionPath() else None
+    swept = np.nan if path is None else float(path_swept_volume(scene.system, path))
+    return {"time_s": round(elapsed, 3), "swept_volume": swept}, curve, path
 
 
-def _ompl_swept(scene: Scene, setup, to_q) -> float:
-    """Swept volume of OMPL's solution path, each straight segment in SUBSTEPS steps."""
+def _ompl_path(scene: Scene, setup, to_q) -> np.ndarray:
+    """OMPL's solution path in configurations, each straight segment in SUBSTEPS steps."""
     states = setup.getSolutionPath().getStates()
     waypoints = [to_q(s) for s in states]
     line = RiemannianMetric(scene.system, steps=SUBSTEPS)
     pieces = [line.geodesic(a, b).path for a, b in zip(waypoints[:-1], waypoints[1:])]
-    path = np.vstack([pieces[0]] + [p[1:] for p in pieces[1:]])
-    return float(path_swept_volume(scene.system, path))
+    return np.vstack([pieces[0]] + [p[1:] for p in pieces[1:]])
+
+
+def _ompl_swept(scene: Scene, setup, to_q) -> float:
+    """Swept volume of OMPL's solution path, each straight segment in SUBSTEPS steps."""
+    return float(path_swept_volume(scene.system, _ompl_path(scene, setup, to_q)))
 
 
 def ours_run(scene: Scene, name: str, seed: int, budget: float, spaces: dict):
@@ -177,7 +190,8 @@ def ours_run(scene: Scene, name: str, seed: int, budget: float, spaces: dict):
         planner = scene.planner("msv", connect=True, shortcut_attempts=100, space=space)
         report = planner.solve(scene.start, scene.goal, seed=seed, time_limit=budget)
     swept = report.swept_volume if report.solved else np.nan
-    return {"time_s": round(report.planning_time, 3), "swept_volume": swept}, curve
+    path = report.path if report.solved else None
+    return {"time_s": round(report.planning_time, 3), "swept_volume": swept}, curve, path
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -189,7 +203,20 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--planners", nargs="+", default=list(PLANNERS), choices=PLANNERS)
     parser.add_argument("--ompl-seed", type=int, default=1)
     parser.add_argument("--out", type=Path, default=Path("results/bench_optimal"))
+    parser.add_argument(
+        "--merge",
+        nargs="+",
+        type=Path,
+        metavar="DIR",
+        help="plan nothing: concatenate the runs.csv and curves.csv of these earlier --out "
+        "folders (e.g. scenes split between processes) and write them, the summary and the "
+        "figure to --out",
+    )
     args = parser.parse_args(argv)
+    if args.merge:
+        rows, curves = merge_results(args.merge)
+        _report(rows, curves, args.out, args.time_limit)
+        return
 
     from ompl import util as ou
 
@@ -198,12 +225,23 @@ def main(argv: list[str] | None = None) -> None:
     rows, curves, spaces = [], [], {}
     for scene_name in args.scenes:
         scene = load_scene(scene_name)
+        # the independent re-check: every returned path at 5 mm with no clearance margin
+        recheck = scene.checker(resolution=RECHECK_RESOLUTION, margin=0.0)
+        floor = distance(scene.system, scene.start, scene.goal)  # obstacle-free d'(start, goal)
         for seed in range(args.seeds):
             for name in args.planners:
+                cpu = time.process_time()
                 if name.startswith("msv"):
-                    row, curve = ours_run(scene, name, seed, args.time_limit, spaces)
+                    row, curve, path = ours_run(scene, name, seed, args.time_limit, spaces)
                 else:
-                    row, curve = ompl_run(scene, name, args.time_limit, args.interval)
+                    row, curve, path = ompl_run(scene, name, args.time_limit, args.interval)
+                # budgets are wall time: on a loaded machine a run gets less CPU than its budget
+                row["cpu_s"] = round(time.process_time() - cpu, 3)
+                row.update(_checks(recheck, floor, path, row["swept_volume"]))
+                if row["valid_5mm"] is False:  # keep it for a look
+                    tag = f"{scene_name}_{name.replace(' ', '_').replace('+', '')}_{seed}"
+                    args.out.mkdir(parents=True, exist_ok=True)
+                    np.save(args.out / f"invalid_{tag}.npy", path)
                 rows.append({"scene": scene_name, "planner": name, "seed": seed, **row})
                 curves.extend(
                     {"scene": scene_name, "planner": name, "seed": seed, "t": t, "swept": v}
@@ -211,22 +249,75 @@ def main(argv: list[str] | None = None) -> None:
                 )
                 print(
                     f"{scene_name:15s} seed {seed:2d}  {name:28s} swept "
-                    f"{row['swept_volume']:.4g} in {row['time_s']:.1f} s",
+                    f"{row['swept_volume']:.4g} in {row['time_s']:.1f} s ({row['cpu_s']:.1f} s CPU)",
                     flush=True,
                 )
-    args.out.mkdir(parents=True, exist_ok=True)
-    write_rows(args.out / "runs.csv", rows)
-    write_rows(args.out / "curves.csv", curves)
+            _write_raw(rows, curves, args.out)  # after every seed: a killed run keeps its rows
+    _report(rows, curves, args.out, args.time_limit)
+
+
+def _checks(recheck, floor: float, path, swept: float) -> dict:
+    """``valid_5mm``: the path passes the 5 mm re-check; ``above_floor``: its swept volume is not
+    below the obstacle-free d'(start, goal) (both empty when unsolved)."""
+    if path is None:
+        return {"floor": floor, "valid_5mm": "", "above_floor": ""}
+    return {
+        "floor": floor,
+        "valid_5mm": bool(recheck.is_valid(path[0]) and recheck.motion_valid(path)),
+        "above_floor": bool(swept >= floor * (1 - 1e-6)),
+    }
+
+
+def _write_raw(rows: list[dict], curves: list[dict], out: Path) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    write_rows(out / "runs.csv", rows)
+    if curves:
+        write_rows(out / "curves.csv", curves)
+
+
+def merge_results(folders: list[Path]) -> tuple[list[dict], list[dict]]:
+    """The rows of ``runs.csv`` and ``curves.csv`` of several ``--out`` folders, concatenated
+    (numbers parsed back; a folder without ``curves.csv`` contributes no curve)."""
+    import csv
+
+    rows, curves = [], []
+    for folder in folders:
+        with (folder / "runs.csv").open(newline="") as handle:
+            for r in csv.DictReader(handle):
+                numbers = {"seed": int(r["seed"]), "time_s": float(r["time_s"])}
+                if "cpu_s" in r:
+                    numbers["cpu_s"] = float(r["cpu_s"])
+                numbers["swept_volume"] = float(r["swept_volume"])
+                rows.append({**r, **numbers})
+        if (folder / "curves.csv").exists():
+            with (folder / "curves.csv").open(newline="") as handle:
+                for c in csv.DictReader(handle):
+                    curves.append(
+                        {
+                            "scene": c["scene"],
+                            "planner": c["planner"],
+                            "seed": int(c["seed"]),
+                            "t": float(c["t"]),
+                            "swept": float(c["swept"]),
+                        }
+                    )
+    return rows, curves
+
+
+def _report(rows: list[dict], curves: list[dict], out: Path, budget: float) -> None:
+    """Write runs, curves, summary and figure to ``out`` and print the medians."""
+    _write_raw(rows, curves, out)
     summary = _summary(rows)
-    write_rows(args.out / "summary.csv", summary)
-    print(f"\nmedian swept volume of the returned path (NaN: unsolved), {args.time_limit:g} s")
+    write_rows(out / "summary.csv", summary)
+    print(f"\nmedian swept volume of the returned path (NaN: unsolved), {budget:g} s")
     for row in summary:
         print(
             f"{row['scene']:15s} {row['planner']:28s} solved {row['solved']:>5s}  median "
-            f"{row['median_swept_volume']:.4g}"
+            f"{row['median_swept_volume']:.4g}  valid at 5 mm {row['valid_5mm']}, "
+            f"not below d' {row['above_floor']}"
         )
-    _plot(curves, rows, args.out / "anytime.png", args.time_limit)
-    print(f"wrote {args.out}/runs.csv, curves.csv, summary.csv, anytime.png")
+    _plot(curves, rows, out / "anytime.png", budget)
+    print(f"wrote {out}/runs.csv, curves.csv, summary.csv, anytime.png")
 
 
 def _summary(rows: list[dict]) -> list[dict]:
@@ -236,6 +327,7 @@ def _summary(rows: list[dict]) -> list[dict]:
         values = np.array(
             [r["swept_volume"] for r in rows if (r["scene"], r["planner"]) == (scene, planner)]
         )
+        mine = [r for r in rows if (r["scene"], r["planner"]) == (scene, planner)]
         solved = np.isfinite(values)
         median = float(np.median(np.where(solved, values, np.inf))) if len(values) else np.nan
         out.append(
@@ -244,6 +336,10 @@ def _summary(rows: list[dict]) -> list[dict]:
                 "planner": planner,
                 "solved": f"{int(solved.sum())}/{len(values)}",
                 "median_swept_volume": median,
+                "median_cpu_s": float(np.median([float(r.get("cpu_s", np.nan)) for r in mine])),
+                # of the solved runs (True, or "True" read back from a CSV)
+                "valid_5mm": sum(str(r.get("valid_5mm")) == "True" for r in mine),
+                "above_floor": sum(str(r.get("above_floor")) == "True" for r in mine),
             }
         )
     return out
@@ -258,8 +354,12 @@ def _plot(curves: list[dict], rows: list[dict], path: Path, budget: float) -> No
     import matplotlib.pyplot as plt
 
     scenes = sorted({r["scene"] for r in rows})
-    fig, axes = plt.subplots(1, len(scenes), figsize=(5 * len(scenes), 3.8), squeeze=False)
-    for ax, scene in zip(axes[0], scenes):
+    ncols = min(3, len(scenes))
+    nrows = -(-len(scenes) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(5 * ncols, 3.8 * nrows), squeeze=False)
+    for ax in axes.flat[len(scenes) :]:
+        ax.set_visible(False)
+    for ax, scene in zip(axes.flat, scenes):
         for planner in PLANNERS:
             points = [c for c in curves if c["scene"] == scene and c["planner"] == planner]
             if points:
