@@ -82,9 +82,9 @@ def check_metric(system: KinematicSystem, metric) -> Metric:
             f"{type(metric).__name__} is not a metric: it lacks {', '.join(missing) or 'name'}"
         )
     other = metric.system
-    if other is not system and (other.name, other.kind, other.nq) != (
+    if other is not system and (other.name, type(other.space), other.nq) != (
         system.name,
-        system.kind,
+        type(system.space),
         system.nq,
     ):  # another instance of the same model is fine
         raise ValueError(

@@ -57,7 +57,7 @@ def _link_twist_terms(system: KinematicSystem, z: ca.SX) -> tuple[list, ca.SX]:
     n = system.nv
     qa, qb = z[:n], z[n:]
     if system.is_rigid_body:
-        w = se2_log(qa, qb) if system.kind == "se2" else se3_log(qa, qb)
+        w = se2_log(qa, qb) if system.planar else se3_log(qa, qb)
         return [(1.0, system.bodies[0].shape, w)], w
     from msv_planner.systems.symbolic import arm_link_twists
 
@@ -154,7 +154,9 @@ def system_fingerprint(system: KinematicSystem) -> str:
 
     digest = hashlib.sha256()
     model = system.model
-    digest.update(f"{system.kind}|{system.planar}|{model.nq}|{model.nv}|{ca.__version__}".encode())
+    digest.update(
+        f"{type(system.space).__name__}|{system.planar}|{model.nq}|{model.nv}|{ca.__version__}".encode()
+    )
     for j in range(1, model.njoints):
         digest.update(model.joints[j].shortname().encode())
         digest.update(np.asarray(model.jointPlacements[j].homogeneous).tobytes())
@@ -218,7 +220,7 @@ class NewtonSolver:
     def __init__(self, system: KinematicSystem) -> None:
         self.system = system
         n = system.nv
-        bounded = system.kind == "arm"
+        bounded = not system.is_rigid_body
         self.lower = np.ascontiguousarray(system.lower if bounded else np.full(n, -np.inf))
         self.upper = np.ascontiguousarray(system.upper if bounded else np.full(n, np.inf))
         with _LOCK:

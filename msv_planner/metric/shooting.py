@@ -49,7 +49,7 @@ class ShootingProblem:
     """The eliminated multiple-shooting NLP for one system and one number of steps ``M``."""
 
     def __init__(self, system: KinematicSystem, steps: int) -> None:
-        if system.kind == "se3":
+        if system.is_rigid_body and not system.planar:
             raise NotImplementedError("SE(3) geodesics use the SE(3) shooting problem")
         self.system = system
         self.steps = steps
@@ -62,13 +62,13 @@ class ShootingProblem:
         nodes = [start] + [interior[k * n : (k + 1) * n] for k in range(steps - 1)] + [goal]
         energy, regulariser = 0, 0
         for qa, qb in zip(nodes[:-1], nodes[1:]):
-            w = se2_log(qa, qb) if system.kind == "se2" else qb - qa
+            w = se2_log(qa, qb) if system.is_rigid_body else qb - qa
             energy += rate((qa + qb) / 2, w, eps) ** 2
             regulariser += ca.sumsqr(w)
         objective = steps * (energy + reg * regulariser)
         params = ca.vertcat(start, goal, eps, reg)
         # Joint limits bound the interior nodes (free bodies and continuous joints: unbounded).
-        bounded = system.kind == "arm"
+        bounded = not system.is_rigid_body
         self._lower = np.tile(system.lower if bounded else np.full(n, -np.inf), steps - 1)
         self._upper = np.tile(system.upper if bounded else np.full(n, np.inf), steps - 1)
         self._solver = ca.nlpsol(

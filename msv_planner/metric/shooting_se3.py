@@ -150,7 +150,7 @@ class _ScaledShootingProblem:
         if np.isfinite(self._lower).any() or np.isfinite(self._upper).any():
             options.update({"ipopt.mu_init": 1e-6, "ipopt.warm_start_init_point": "yes"})
         self._solver = ca.nlpsol(
-            f"geodesic_{system.kind}",
+            f"geodesic_{type(self).__name__}",
             "ipopt",
             {"x": interior, "p": params, "f": objective},
             options,
@@ -181,8 +181,8 @@ class SE3ShootingProblem(_ScaledShootingProblem):
     """
 
     def __init__(self, system: KinematicSystem, steps: int) -> None:
-        if system.kind != "se3":
-            raise ValueError(f"SE3ShootingProblem needs an SE(3) free body, not {system.kind!r}")
+        if not system.is_rigid_body or system.planar:
+            raise ValueError(f"SE3ShootingProblem needs an SE(3) free body, not {system.name!r}")
         self.scale = _volume_scale(system)
         rate = symbolic_swept_volume_rate(system)
         eps, reg = ca.SX.sym("eps"), ca.SX.sym("reg")
@@ -214,7 +214,7 @@ class SpatialArmShootingProblem(_ScaledShootingProblem):
     """
 
     def __init__(self, system: KinematicSystem, steps: int) -> None:
-        if system.kind != "arm" or system.planar:
+        if system.is_rigid_body or system.planar:
             raise ValueError(
                 f"SpatialArmShootingProblem needs a 3D arm, not system {system.name!r}"
             )
