@@ -216,8 +216,8 @@ def test_a_tabulated_step_that_nearly_passes_is_solved_and_then_passes(
     checker = scene.checker()
     blend = scene.space(metric, estimator=estimator).edge(a, b)
     assert blend.tabulated and not checker.motion_valid(blend.path)
-    assert checker.motion_valid_within(blend.path, 0.1)
-    for deviation, nodes in ((0.1, 2), (0.0, None)):
+    assert checker.motion_valid_within(blend.path, 0.15)  # the stray: 10-15 cm (test_validator)
+    for deviation, nodes in ((0.15, 2), (0.0, None)):
         space = scene.space(metric, estimator=estimator, edge_deviation=deviation)
         planner = RRT(space, checker, step_size=10.0, goal_bias=1.0)
         report = planner.solve(a, b, max_nodes=60, time_limit=30)
@@ -272,7 +272,7 @@ def test_goal_extension_log_counts_solved_goal_steps_without_changing_the_run(ca
     estimator = make_estimator(scene.system, metric, TableGrid.coarse(), cache, progress=False)
     a, b = np.array([-0.9, 0.165, 0.3367]), np.array([0.9, 0.165, 0.3367])
     checker = scene.checker()
-    space = scene.space(metric, estimator=estimator, edge_deviation=0.1)
+    space = scene.space(metric, estimator=estimator, edge_deviation=0.15)
     log = GoalExtensionLog(space, checker, b)
     reports = [
         RRT(s, checker, step_size=10.0, goal_bias=1.0).solve(a, b, max_nodes=60, time_limit=30)

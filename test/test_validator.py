@@ -12,7 +12,9 @@ from msv_planner.planning.validator import MotionValidator
 @pytest.fixture(scope="module")
 def tunnel(tmp_path_factory):
     """The 0.68 m tunnel, its coarse-table space, and a translation at the best heading whose
-    tabulated blend strays into the walls by less than 10 cm while the geodesic passes."""
+    tabulated blend strays into the walls by less than 15 cm while the geodesic passes (which of
+    the coarse table's equally short geodesics a cell holds decides the stray: 10-15 cm since
+    session 8's engine, same d')."""
     scene = load_scene("narrow_passage", tunnel_width=0.68)
     metric = planning_metric(scene.system, "msv")
     cache = tmp_path_factory.getbasetemp() / "msv_planner_cache"  # shared with the other tests
@@ -23,7 +25,7 @@ def tunnel(tmp_path_factory):
 
 def test_a_near_miss_is_repaired_and_the_repair_is_checked(tunnel):
     scene, metric, estimator, a, b = tunnel
-    space = scene.space(metric, estimator=estimator, edge_deviation=0.1)
+    space = scene.space(metric, estimator=estimator, edge_deviation=0.15)
     validator = MotionValidator(space, scene.checker())
     blend = space.edge(a, b)
     assert blend.tabulated and not validator.valid(blend)
