@@ -46,8 +46,8 @@ def joint_placements_many(system: KinematicSystem, q: np.ndarray) -> tuple[np.nd
     rotations ``(N, njoints, 3, 3)`` and translations ``(N, njoints, 3)`` (m; joint 0, the
     universe, is the identity). The recursion ``oMi = oMparent pMi`` over all rows at once, as
     Pinocchio's ``forwardKinematics`` row by row (a test checks one against the other)."""
-    if system.kind != "arm":
-        raise ValueError(f"joint_placements_many needs an arm, {system.name!r} is a {system.kind}")
+    if system.is_rigid_body:
+        raise ValueError(f"joint_placements_many needs an arm, {system.name!r} is a free body")
     q = np.atleast_2d(np.asarray(q, dtype=float))
     model = system.model
     n = len(q)
@@ -76,8 +76,8 @@ def link_twists_many(system: KinematicSystem, q: np.ndarray, v: np.ndarray) -> n
     v : ndarray, shape (N, nv)
         Joint rates.
     """
-    if system.kind != "arm":
-        raise ValueError(f"link_twists_many needs an arm, {system.name!r} is a {system.kind}")
+    if system.is_rigid_body:
+        raise ValueError(f"link_twists_many needs an arm, {system.name!r} is a free body")
     q, v = np.atleast_2d(np.asarray(q, dtype=float)), np.atleast_2d(np.asarray(v, dtype=float))
     if q.shape[1] != system.nq or v.shape != (len(q), system.nv):
         raise ValueError(

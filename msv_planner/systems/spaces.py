@@ -52,6 +52,8 @@ class ConfigurationSpace:
     position_dims = 0
     #: the linear (m/s) and angular (rad/s) entries of a free body's twist; None for joint rates
     twist_parts: tuple[slice, slice] | None = None
+    #: the entries of a unit quaternion ``[qx, qy, qz, qw]`` in the coordinates (SE(3)); None
+    quaternion: slice | None = None
     #: per axis of the d' table grid, whether it is periodic (an angle); None: no table chart
     table_periodic: tuple[bool, ...] | None = None
     #: body axes whose mirror symmetry is a symmetry of the d' table grid (checked in this order)
@@ -269,6 +271,7 @@ class SE3Space(ConfigurationSpace):
     rigid_body = True
     position_dims = 3
     twist_parts = (slice(0, 3), slice(3, 6))
+    quaternion = slice(3, 7)
 
     def __init__(self) -> None:
         inf = np.full(7, np.inf)

@@ -130,8 +130,8 @@ class KinematicSystem:
             )
         if not np.all(np.isfinite(q)):
             raise ValueError(f"{what} contains NaN or inf: {q.tolist()}")
-        if self.kind == "se3":
-            norm = np.linalg.norm(q[3:7])
+        if self.space.quaternion is not None:
+            norm = np.linalg.norm(q[self.space.quaternion])
             if abs(norm - 1.0) > QUATERNION_TOLERANCE:
                 raise ValueError(f"{what}: quaternion [qx, qy, qz, qw] has norm {norm:.6g}, not 1")
         outside = (q < self.space.lower - LIMIT_TOLERANCE) | (
@@ -152,8 +152,9 @@ class KinematicSystem:
             raise ValueError(f"configurations have shape {q.shape}, expected (N, {self.nq})")
         lower, upper = self.space.lower - LIMIT_TOLERANCE, self.space.upper + LIMIT_TOLERANCE
         ok = np.all(np.isfinite(q) & (q >= lower) & (q <= upper), axis=1)
-        if self.kind == "se3":
-            ok &= np.abs(np.linalg.norm(q[:, 3:7], axis=1) - 1.0) <= QUATERNION_TOLERANCE
+        if self.space.quaternion is not None:
+            norms = np.linalg.norm(q[:, self.space.quaternion], axis=1)
+            ok &= np.abs(norms - 1.0) <= QUATERNION_TOLERANCE
         if not ok.all():
             k = int(np.argmin(ok))
             self.validate_configuration(q[k], f"configuration {k}")
@@ -187,9 +188,9 @@ class KinematicSystem:
         lo = np.where(np.isfinite(lo), lo, np.where(self.space.circular, -np.pi, -1.0))
         hi = np.where(np.isfinite(hi), hi, np.where(self.space.circular, np.pi, 1.0))
         q = rng.uniform(lo, hi)
-        if self.kind == "se3":
+        if self.space.quaternion is not None:  # uniform rotations: a normalised Gaussian
             quat = rng.normal(size=4)
-            q[3:7] = quat / np.linalg.norm(quat)
+            q[self.space.quaternion] = quat / np.linalg.norm(quat)
         return q
 
     # ------------------------------------------------------------------ Lie group (Pinocchio)

@@ -207,7 +207,7 @@ def self_collision_pairs(
     """Geometry-object index pairs of a spatial arm to check against each other: links on
     non-adjacent joints (neither the same joint nor parent and child), minus the SRDF's
     ``disable_collisions`` pairs. Planar arms and free bodies: none."""
-    if system.kind != "arm" or system.planar or system.geometry_model is None:
+    if system.is_rigid_body or system.planar or system.geometry_model is None:
         return []
     disabled = disabled_pairs(srdf) if srdf else set()
     parents = system.model.parents
