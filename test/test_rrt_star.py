@@ -88,7 +88,7 @@ def test_the_warm_start_is_never_beaten_by_its_own_rrt_connect_path(wide):
     assert report.swept_volume <= report.raw_swept_volume * (1 + 1e-9)
 
 
-@pytest.mark.slow  # about 25 s (a coarse arm table and a 40-node RRT* run)
+@pytest.mark.slow  # about 25 s (a coarse arm table and a 150-node RRT* run)
 def test_an_arm_path_is_never_below_the_obstacle_free_d_prime(
     cache, assert_collision_free, assert_ends
 ):
