@@ -121,7 +121,7 @@ def test_translation_along_the_rod3d_axis_sweeps_its_section_and_meets_the_union
 
 def test_rod3d_distance_to_itself_is_zero_and_left_invariant(rod3d):
     q = rod3d.random_configuration(RNG)
-    assert distance(rod3d, q, q) == pytest.approx(0.0, abs=1e-12)
+    assert distance(rod3d, q, q) == pytest.approx(0.0, abs=1e-12)  # q^-1 q: round-off
     a = np.r_[0.0, 0.0, 0.0, 0.0, 0.0, np.sin(0.6), np.cos(0.6)]
     b = np.r_[0.4, 0.1, -0.2, np.sin(0.5), 0.0, 0.0, np.cos(0.5)]
     g = rod3d.random_configuration(RNG)

@@ -102,7 +102,7 @@ def test_distance_to_itself_is_zero():
     for name in ("rod", "double_pendulum"):
         system = load_system(name)
         q = system.random_configuration(np.random.default_rng(0))
-        assert distance(system, q, q) == pytest.approx(0.0, abs=1e-12)
+        assert distance(system, q, q) == 0.0  # exactly: no smoothing floor
 
 
 def test_pure_translation_along_the_rod_axis_sweeps_width_times_distance():

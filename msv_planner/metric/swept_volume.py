@@ -101,6 +101,7 @@ LIFT_MARGIN = np.inf
 # a lift whose turning lower bound exceeds an action already found, times this, is skipped (the
 # slack covers the Gauss-Legendre error of arm actions, well under 0.1 %)
 LIFT_SLACK = 1.02
+ACTION_FLOOR = 1e-100  # m^2 or m^3: below it a solver action is the smoothing of |.| (1e-150)
 AUTO_STEPS = (10, 20, 40, 80, 160)  # M tried in turn by steps="auto"
 AUTO_TOLERANCE = 1e-3  # steps="auto" stops when d' changes by less than this (relative)
 
@@ -454,8 +455,13 @@ class SweptVolumeMetric:
         )
 
     def _chart_actions(self, paths: np.ndarray) -> np.ndarray:
-        """Action of each chart path of ``paths (B, K, n)``, ``(B,)`` (one call into the solver)."""
-        return self._newton.actions(paths)
+        """Action of each chart path of ``paths (B, K, n)``, ``(B,)`` (one call into the solver).
+
+        The solver's |.| is smoothed at 1e-150, so a path that does not move comes out near 1e-149;
+        values below :data:`ACTION_FLOOR` are that smoothing, not a motion, and are returned as 0."""
+        actions = self._newton.actions(paths)
+        actions[actions < ACTION_FLOOR] = 0.0
+        return actions
 
     def _reference_speeds(self, line_actions: np.ndarray, steps: int) -> np.ndarray:
         """:meth:`_reference_speed` of straight lines of ``steps`` steps from their actions."""
@@ -621,7 +627,7 @@ def _refined_candidates(
     for (pair, _), k in by_lift.items():
         if floors is not None and floors[k] > LIFT_SLACK * best[pair]:
             continue
-        if actions[k] <= margin * best[pair]:
+        if margin == np.inf or actions[k] <= margin * best[pair]:  # (inf * 0 is NaN)
             chosen[k] = None
     return sorted(chosen)
 
