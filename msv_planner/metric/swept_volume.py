@@ -116,7 +116,7 @@ class SweptVolumeMetric:
         Default number M of shooting steps.
     perturbations : int, optional
         Random perturbed initial guesses per lift, besides the straight line (and, for Newton, the
-        structured guesses). Default: 0 for Newton, 2 for IPOPT.
+        structured guesses). Default: 0 for Newton (3D arms: 2), 2 for IPOPT.
     refine : int, optional
         How many of a pair's best screened candidates go through the full continuation (Newton:
         besides the best of each lift). Default: 1 for Newton, 2 for IPOPT.
@@ -141,7 +141,10 @@ class SweptVolumeMetric:
             raise ValueError(f"unknown solver {solver!r}: expected one of {', '.join(SOLVERS)}")
         self.solver = solver
         newton = solver == "newton"
-        perturbations = (0 if newton else 2) if perturbations is None else perturbations
+        if perturbations is None:  # 3D arms: two random guesses (UR5: +0.70 % -> -0.005 % max
+            # excess over IPOPT on 10 bench pairs, 1.1x the time; docs/measurements.md)
+            spatial_arm = not system.planar and not system.is_rigid_body
+            perturbations = 2 if (not newton or spatial_arm) else 0
         refine = (1 if newton else 2) if refine is None else refine
         self.system = system
         self.steps = _check_steps(steps)
