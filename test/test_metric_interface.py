@@ -38,6 +38,20 @@ def test_riemannian_length_is_its_distance_and_swept_volume_is_beside_it():
     assert swept.swept_volume == swept.length  # the MSV metric's unit is the swept volume
 
 
+@pytest.mark.parametrize("name", ["double_pendulum", "rod"])
+def test_both_metrics_end_their_geodesics_exactly_at_the_goal(name):
+    # a + (b - a) is not b in floating point: a UR5 plan ended at -1.5708000000000002
+    rng = np.random.default_rng(3)
+    system = load_system(name)
+    for _ in range(20):
+        a, b = rng.uniform(-3, 3, (2, system.nq))
+        for metric in ("riemannian", "msv"):
+            path = msv.geodesic(name, a, b, metric=metric, steps=6).path
+            np.testing.assert_array_equal(path[0], a)
+            lift = np.where(system.circular, np.rint((path[-1] - b) / (2 * np.pi)), 0.0)
+            np.testing.assert_array_equal(path[-1], b + 2 * np.pi * lift)
+
+
 def test_a_name_an_object_and_mistakes_resolve_or_are_refused():
     system = load_system("rod")
     metric = SweptVolumeMetric(system)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from msv_planner.experiments.bench_optimal import FLOOR_STEPS
 from msv_planner.metric import distance, path_swept_volume
 from msv_planner.planning import load_scene, planning_metric
 from msv_planner.planning.rrt_star import RRTStar
@@ -41,8 +42,11 @@ def test_the_swept_volume_is_never_below_the_obstacle_free_d_prime(wide, assert_
     report = planner.solve(wide.start, wide.goal, seed=0, time_limit=120, max_nodes=120)
     assert report.solved, report.message
     assert_collision_free(wide, report.path)
-    floor = distance(wide.system, wide.start, wide.goal)
-    assert report.swept_volume >= floor * (1 - 1e-6)
+    # d' at M steps is the action of an M-step path: it falls toward the continuum d' as M grows
+    # (3.906 at M = 20, 3.899 at M = 160 here), and a shortcut path of hundreds of rows may
+    # sweep less than the M = 20 value, never less than the continuum one
+    floor = distance(wide.system, wide.start, wide.goal, steps=FLOOR_STEPS)
+    assert report.swept_volume >= floor * (1 - 1e-4)
 
 
 def test_progress_reports_the_best_cost_once_solved(wide):

@@ -58,6 +58,28 @@ def test_shortcut_never_takes_an_invalid_edge(empty):
     assert taken == 0 and len(out) == len(motions)
 
 
+def test_shortcut_cuts_a_corner_between_points_inside_motions(empty):
+    """An L whose waypoint-to-waypoint shortcut (the diagonal) is blocked: only a cut between a
+    point inside the first motion and one inside the second shortens it."""
+    space = empty.space(planning_metric(empty.system, "riemannian"))
+    corner = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0]])
+    motions = [np.linspace(a, b, 11) for a, b in zip(corner[:-1], corner[1:])]
+
+    class InsideCorner:  # a disc of radius 0.3 inside the corner, checked at every row
+        def motion_valid(self, path):
+            return bool(np.all(np.hypot(path[:, 0] - 0.5, path[:, 1] - 0.5) > 0.3))
+
+    before = sum(motion_length(space, m) for m in motions)
+    out, taken = shortcut(space, InsideCorner(), motions, np.random.default_rng(0), attempts=40)
+    after = sum(motion_length(space, m) for m in out)
+    assert taken >= 1 and after < 0.95 * before
+    np.testing.assert_array_equal(out[0][0], corner[0])
+    np.testing.assert_array_equal(out[-1][-1], corner[-1])
+    for a, b in zip(out[:-1], out[1:]):  # still one motion after the other
+        np.testing.assert_allclose(a[-1], b[0])
+    assert all(InsideCorner().motion_valid(m) for m in out)
+
+
 @pytest.mark.slow  # 10-65 s here: three plans of random_boxes per metric
 @pytest.mark.parametrize("metric", ["riemannian", "msv"])
 def test_planner_shortcuts_reduce_the_metric_length_and_keep_the_tree(

@@ -38,6 +38,10 @@ from msv_planner.metric import RiemannianMetric, distance, path_swept_volume
 from msv_planner.planning import Scene, load_scene
 
 RECHECK_RESOLUTION = 0.005  # m: the independent re-check of every returned path
+# the floor d'(start, goal) is solved at this M: d' at M steps is the action of an M-step path and
+# falls toward the continuum value as M grows (0.2 % from M = 20 to 160 on the wide tunnel), so a
+# returned path of hundreds of rows may sweep less than the M = 20 value
+FLOOR_STEPS = 160
 SUBSTEPS = 16  # straight sub-steps per OMPL path segment for the swept-volume measure
 PLANNERS = (
     "msv rrt_connect + shortcut",
@@ -227,7 +231,8 @@ def main(argv: list[str] | None = None) -> None:
         scene = load_scene(scene_name)
         # the independent re-check: every returned path at 5 mm with no clearance margin
         recheck = scene.checker(resolution=RECHECK_RESOLUTION, margin=0.0)
-        floor = distance(scene.system, scene.start, scene.goal)  # obstacle-free d'(start, goal)
+        # obstacle-free d'(start, goal)
+        floor = distance(scene.system, scene.start, scene.goal, steps=FLOOR_STEPS)
         for seed in range(args.seeds):
             for name in args.planners:
                 cpu = time.process_time()
@@ -264,7 +269,7 @@ def _checks(recheck, floor: float, path, swept: float) -> dict:
     return {
         "floor": floor,
         "valid_5mm": bool(recheck.is_valid(path[0]) and recheck.motion_valid(path)),
-        "above_floor": bool(swept >= floor * (1 - 1e-6)),
+        "above_floor": bool(swept >= floor * (1 - 1e-4)),
     }
 
 

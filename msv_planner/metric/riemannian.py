@@ -107,7 +107,10 @@ class RiemannianMetric:
         path = straight_line(self.system, a, delta, steps)
         lift = np.zeros(int(self.system.circular.sum()), dtype=int)
         if not _spatial_body(self.system):
-            lift = np.rint((path[-1] - b)[self.system.circular] / (2 * np.pi)).astype(int)
+            circular = self.system.circular
+            lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
+            path[-1] = b  # exactly b (a + (b - a) is not, in floating point), up to the lift
+            path[-1, circular] += 2 * np.pi * lift
         return GeodesicResult(
             path,
             float(np.linalg.norm(delta)),
