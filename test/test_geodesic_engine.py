@@ -235,3 +235,15 @@ def test_lift_pruning_keeps_d_prime_and_bounds_the_winning_lift(name, monkeypatc
     exhaustive = SweptVolumeMetric(system).geodesics(starts, goals)
     for kept, every in zip(pruned, exhaustive):
         assert kept.length == pytest.approx(every.length, rel=1e-9)
+
+
+def test_the_global_minima_check_compares_with_a_wider_search(capsys):
+    from msv_planner.experiments import global_minima
+
+    row = global_minima.compare("rod", pairs=3, steps=8, perturbations=1, seed=5)
+    assert row["pairs"] == 3 and 0.0 <= row["mean"] <= row["max"]
+    assert row["above_1e-3"] <= row["above_1e-4"] <= row["exhaustive_below_default"] <= 3
+    global_minima.main(["--systems", "rod", "--pairs", "2", "--steps", "6"])
+    assert "rod" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        global_minima.main(["--pairs", "0"])
