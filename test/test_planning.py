@@ -11,6 +11,8 @@ from msv_planner.metric import path_swept_volume
 from msv_planner.planning import (
     RRT,
     MotionSpace,
+    Planner,
+    PlanQuery,
     PlanStatus,
     TableGrid,
     load_scene,
@@ -67,6 +69,21 @@ def test_same_seed_same_path_other_seed_other_path(wide, riemannian_space):
     other = solve(wide, riemannian_space, seed=5, time_limit=30)
     assert first.nodes == again.nodes and np.array_equal(first.path, again.path)
     assert not (first.nodes == other.nodes and np.array_equal(first.path, other.path))
+
+
+@pytest.mark.parametrize("algorithm", ["rrt", "rrt_connect", "rrt_star", "prm"])
+def test_every_planner_answers_a_query_object_as_its_keywords(wide, riemannian_space, algorithm):
+    planner = wide.planner(riemannian_space.metric, algorithm=algorithm, space=riemannian_space)
+    assert isinstance(planner, Planner)
+    limits = {"seed": 4, "time_limit": 30, "max_nodes": 150}
+    by_keywords = planner.solve(wide.start, wide.goal, **limits)
+    if algorithm == "prm":
+        planner.invalidate()  # the same query on a new roadmap
+    by_query = planner.plan(PlanQuery(wide.start, wide.goal, **limits))
+    assert by_keywords.solved and by_query.solved and by_keywords.nodes == by_query.nodes
+    np.testing.assert_array_equal(by_keywords.path, by_query.path)
+    with pytest.raises(ValueError, match="time_limit"):
+        planner.plan(PlanQuery(wide.start, wide.goal, time_limit=0.0))
 
 
 def test_msv_rrt_connect_path_is_collision_free(

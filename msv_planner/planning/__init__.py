@@ -1,7 +1,8 @@
 """Planning layer: motion spaces over a metric, RRT / RRT-Connect / RRT* / lazy PRM, collision
 checking, scenes.
 
-The planners (:class:`RRT`, :class:`RRTStar`, :class:`PRM`) never know which metric they use: they
+The planners (:class:`RRT`, :class:`RRTStar`, :class:`PRM`, each a :class:`Planner` answering a
+:class:`PlanQuery`) never know which metric they use: they
 work on a :class:`MotionSpace` (sampling, distance estimates, steering along the metric's
 geodesics, nearest neighbours), a validity checker (:func:`make_checker`) and a
 :class:`MotionValidator` (edge checks and near-miss repair). Scenes are YAML files under ``config/scenes``. The names below are the
@@ -12,6 +13,7 @@ from msv_planner.planning.collision import Box, Box3D, CollisionChecker, make_ch
 from msv_planner.planning.estimators import TableGrid, make_estimator
 from msv_planner.planning.obstacles import Cylinder3D, Disc, Sphere3D
 from msv_planner.planning.prm import PRM
+from msv_planner.planning.query import Planner, PlanQuery
 from msv_planner.planning.rrt import RRT, PlanReport, PlanStatus
 from msv_planner.planning.rrt_star import RRTStar
 from msv_planner.planning.scenes import ALGORITHMS, PlannerSettings, Scene, load_scene, scene_names
@@ -32,8 +34,10 @@ __all__ = [
     "Edge",
     "MotionSpace",
     "MotionValidator",
+    "PlanQuery",
     "PlanReport",
     "PlanStatus",
+    "Planner",
     "PlannerSettings",
     "RRTStar",
     "Scene",

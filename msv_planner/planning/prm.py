@@ -28,17 +28,16 @@ another object.
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable
 
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from msv_planner.metric import path_swept_volume
+from msv_planner.planning.query import Planner, PlanQuery
 from msv_planner.planning.rrt import (
     PlanReport,
     PlanStatus,
-    ProgressFn,
     Tree,
     _Clock,
     checked_endpoints,
@@ -127,7 +126,7 @@ class Roadmap:
         return path if self.a[e] == i else path[::-1]
 
 
-class PRM:
+class PRM(Planner):
     """Lazy probabilistic roadmap over a :class:`~msv_planner.planning.space.MotionSpace`.
 
     Parameters
@@ -192,30 +191,22 @@ class PRM:
         self._roadmap, self._built_for = None, None
         self.stats = _zero_stats()
 
-    def solve(
-        self,
-        start: np.ndarray,
-        goal: np.ndarray,
-        seed: int = 0,
-        time_limit: float = 60.0,
-        max_nodes: int = 10_000,
-        should_stop: Callable[[], bool] | None = None,
-        progress: ProgressFn | None = None,
-        progress_period: float = 0.1,
-    ) -> PlanReport:
-        """Plan from ``start`` to ``goal`` on the roadmap, growing it when they are disconnected.
+    def plan(self, query: PlanQuery) -> PlanReport:
+        """Plan from ``query.start`` to ``query.goal`` on the roadmap, growing it when they are
+        disconnected.
 
         ``max_nodes`` bounds the roadmap's vertices (start and goal included; a roadmap kept from
         earlier queries counts). ``seed`` seeds this query's samples (deterministic for a given
-        roadmap and seed, up to the limits). ``progress(vertices, elapsed, best)`` as for RRT,
-        ``best`` the estimated start-goal distance until a path is found, then its length.
-        Returns a :class:`~msv_planner.planning.rrt.PlanReport` whose ``trees`` holds the search
-        tree of the last Dijkstra run over the roadmap.
+        roadmap and seed, up to the limits). ``progress``'s ``best`` is the estimated start-goal
+        distance until a path is found, then its length. Returns a
+        :class:`~msv_planner.planning.rrt.PlanReport` whose ``trees`` holds the search tree of the
+        last Dijkstra run over the roadmap.
         """
-        start, goal = checked_endpoints(self.space.system, self.checker, start, goal)
+        start, goal = checked_endpoints(self.space.system, self.checker, query.start, query.goal)
+        max_nodes = query.max_nodes
         if isinstance(max_nodes, bool) or int(max_nodes) != max_nodes or max_nodes < 1:
             raise ValueError(f"max_nodes must be an integer >= 1, got {max_nodes!r}")
-        clock = _Clock(time_limit, sys.maxsize, should_stop, progress, progress_period)
+        clock = _Clock.of(query, max_nodes=sys.maxsize)  # the roadmap's size is checked here
         self.space.clear()
         self.validator = MotionValidator(self.space, self.checker)
         roadmap = self.roadmap
@@ -223,7 +214,7 @@ class PRM:
             roadmap = self._roadmap = Roadmap(self.space.system.nq)
             self._built_for = (self.space, self.checker)
         self.query_stats = _zero_stats()
-        rng = np.random.default_rng(seed)
+        rng = np.random.default_rng(query.seed)
         best = float(self.space.estimate(start[None], goal)[0])
         s, g = self._insert(roadmap, start), self._insert(roadmap, goal)
         status, vertices, predecessors, iterations = None, None, None, 0

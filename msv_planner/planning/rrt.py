@@ -12,7 +12,6 @@ misuse (a bad start or goal) raises ``ValueError``.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Protocol
@@ -20,11 +19,10 @@ from typing import Protocol
 import numpy as np
 
 from msv_planner.metric import path_swept_volume
+from msv_planner.planning.query import Planner, PlanQuery
 from msv_planner.planning.simplify import shortcut
 from msv_planner.planning.space import MotionSpace
 from msv_planner.planning.validator import MotionValidator
-
-ProgressFn = Callable[[int, float, float], None]  # (nodes, elapsed s, best distance to goal)
 
 
 class ValidityChecker(Protocol):
@@ -146,7 +144,7 @@ class _GrowingTree:
         return Tree(self.index.nodes.copy(), np.array(self.parents), list(self.edges))
 
 
-class RRT:
+class RRT(Planner):
     """Rapidly-exploring random tree (optionally RRT-Connect) with metric-unit steps.
 
     Parameters
@@ -197,29 +195,13 @@ class RRT:
         self.goal_memory = bool(goal_memory)
         self.last_motions: list[np.ndarray] | None = None  # of the last query (see _report)
 
-    def solve(
-        self,
-        start: np.ndarray,
-        goal: np.ndarray,
-        seed: int = 0,
-        time_limit: float = 60.0,
-        max_nodes: int = 10_000,
-        should_stop: Callable[[], bool] | None = None,
-        progress: ProgressFn | None = None,
-        progress_period: float = 0.1,
-    ) -> PlanReport:
-        """Plan from ``start`` to ``goal``; deterministic for a given ``seed`` (up to the limits).
-
-        One query at a time per planner (the query state lives on the planner while it runs).
-
-        ``should_stop`` is called every iteration (and between the pieces of a connection), so
-        cancellation takes effect within one geodesic solve. ``progress(nodes, elapsed,
-        best_distance_to_goal)`` is called at most every ``progress_period`` seconds.
-        """
-        start, goal = checked_endpoints(self.space.system, self.checker, start, goal)
+    def plan(self, query: PlanQuery) -> PlanReport:
+        """Plan from ``query.start`` to ``query.goal``; ``max_nodes`` bounds the nodes of both
+        trees, ``progress``'s third value is the best estimated distance to the goal."""
+        start, goal = checked_endpoints(self.space.system, self.checker, query.start, query.goal)
         self.space.clear()  # a query never reuses edges solved for an earlier one
-        self._clock = _Clock(time_limit, max_nodes, should_stop, progress, progress_period)
-        self._rng = np.random.default_rng(seed)
+        self._clock = _Clock.of(query)
+        self._rng = np.random.default_rng(query.seed)
         self._goal = goal
         trees = [_GrowingTree(self.space, start)]
         self._start_tree = trees[0]
@@ -394,6 +376,14 @@ class _Clock:
         self.time_limit, self.max_nodes = float(time_limit), int(max_nodes)
         self.should_stop, self.progress, self.period = should_stop, progress, period
         self.last_report = -np.inf
+
+    @classmethod
+    def of(cls, query: PlanQuery, max_nodes: int | None = None) -> _Clock:
+        """The clock of ``query`` (started now); ``max_nodes`` overrides the query's."""
+        nodes = query.max_nodes if max_nodes is None else max_nodes
+        return cls(
+            query.time_limit, nodes, query.should_stop, query.progress, query.progress_period
+        )
 
     def elapsed(self) -> float:
         return time.perf_counter() - self.started

@@ -25,16 +25,16 @@ it only calls the space, the state checker and a
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
 from msv_planner.metric import path_swept_volume
+from msv_planner.planning.query import Planner, PlanQuery
 from msv_planner.planning.rrt import (
     RRT,
     PlanReport,
     PlanStatus,
-    ProgressFn,
     Tree,
     _Clock,
     checked_endpoints,
@@ -47,7 +47,7 @@ from msv_planner.planning.validator import MotionValidator
 SHORTCUT_SHARE = 0.1  # of the time limit, kept for shortcutting the returned path
 
 
-class RRTStar:
+class RRTStar(Planner):
     """RRT* over a :class:`~msv_planner.planning.space.MotionSpace`.
 
     Parameters
@@ -102,28 +102,17 @@ class RRTStar:
         dimension = space.system.nv
         self.k_rrt = rewire_factor * math.e * (1.0 + 1.0 / dimension)
 
-    def solve(
-        self,
-        start: np.ndarray,
-        goal: np.ndarray,
-        seed: int = 0,
-        time_limit: float = 60.0,
-        max_nodes: int = 10_000,
-        should_stop: Callable[[], bool] | None = None,
-        progress: ProgressFn | None = None,
-        progress_period: float = 0.1,
-    ) -> PlanReport:
+    def plan(self, query: PlanQuery) -> PlanReport:
         """Grow the tree until a limit and return the cheapest path to the goal found (anytime).
 
-        Deterministic for a given ``seed`` up to the limits; the status is ``exact`` when a
-        path was found, else how the search ended.
+        The status is ``exact`` when a path was found, else how the search ended.
         """
         system = self.space.system
-        start, goal = checked_endpoints(system, self.checker, start, goal)
-        clock = _Clock(time_limit, max_nodes, should_stop, progress, progress_period)
-        rng = np.random.default_rng(seed)
+        start, goal = checked_endpoints(system, self.checker, query.start, query.goal)
+        clock = _Clock.of(query)
+        rng = np.random.default_rng(query.seed)
         self.space.clear()  # a query never reuses edges solved for an earlier one
-        initial = self._warm_path(start, goal, seed, clock) if self.warm_start else None
+        initial = self._warm_path(query, clock) if self.warm_start else None
         tree = _CostTree(self.space, start)
         self.history: list[tuple[float, float]] = []  # (elapsed s, best path cost) improvements
         if initial:
@@ -152,9 +141,9 @@ class RRTStar:
             status = PlanStatus.EXACT
         return self._report(tree, status, iterations, clock, goal, rng)
 
-    def _warm_path(self, start, goal, seed, clock: _Clock) -> list[np.ndarray] | None:
-        """RRT-Connect's shortcut path from ``start`` to ``goal`` within the query's limits (its
-        motions), or None when it found none."""
+    def _warm_path(self, query: PlanQuery, clock: _Clock) -> list[np.ndarray] | None:
+        """RRT-Connect's shortcut path for ``query`` in what is left of its time (its motions),
+        or None when it found none. It reports progress as RRT does (distance to the goal)."""
         connect = RRT(
             self.space,
             self.checker,
@@ -165,16 +154,7 @@ class RRTStar:
         remaining = clock.time_limit - clock.elapsed()
         if remaining <= 0:
             return None
-        report = connect.solve(
-            start,
-            goal,
-            seed=seed,
-            time_limit=remaining,
-            max_nodes=clock.max_nodes,
-            should_stop=clock.should_stop,
-            progress=clock.progress,  # the warm start reports as RRT does (distance to the goal)
-            progress_period=clock.period,
-        )
+        report = connect.plan(replace(query, time_limit=remaining))
         return connect.last_motions if report.solved else None
 
     # ------------------------------------------------------------------ one iteration

@@ -21,6 +21,7 @@ from msv_planner.planning import (
     PLANNING_METRIC_OPTIONS,
     CollisionChecker,
     PlannerSettings,
+    PlanQuery,
     PlanReport,
     PlanStatus,
     Scene,
@@ -320,7 +321,7 @@ def _solve(planner, backend, job, should_stop, progress, started, deadline) -> P
         return PlanReport(
             PlanStatus.TIMEOUT, 0, 0, time.perf_counter() - started, None, np.nan, np.nan
         )
-    outcome = planner.solve(
+    query = PlanQuery(
         job.start,
         job.goal,
         seed=job.seed,
@@ -330,6 +331,7 @@ def _solve(planner, backend, job, should_stop, progress, started, deadline) -> P
         progress=progress,
         progress_period=backend.params.planner_feedback_period,
     )
+    outcome = planner.plan(query)
     # the goal's planning time is the job's, set-up included (what its timeout bounds)
     outcome.planning_time = time.perf_counter() - started
     return outcome
