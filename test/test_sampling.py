@@ -101,3 +101,22 @@ def test_bad_arguments_are_refused():
         MetricVolumeSampler(system, metric, *box, pilot=1)
     with pytest.raises(ValueError, match="safety"):
         MetricVolumeSampler(system, metric, *box, safety=0.5)
+
+
+def test_the_sampler_comparison_plans_free_bodies_once_and_tests_arms(tmp_path, capsys):
+    import csv
+
+    from msv_planner.experiments import samplers
+
+    out = tmp_path / "samplers.csv"
+    samplers.main(["--seeds", "2", "--scenes", "arm_tight", "--widths", "1.0", "--out", str(out)])
+    with open(out) as f:
+        rows = {(r["problem"], r["sampler"]): r for r in csv.DictReader(f)}
+    assert set(rows) == {
+        (p, s) for p in ("arm_tight", "narrow_passage w=1.0") for s in samplers.SAMPLER_NAMES
+    }
+    free = rows["narrow_passage w=1.0", "uniform"], rows["narrow_passage w=1.0", "metric_volume"]
+    assert free[1]["note"] == "same draws" and free[0]["nodes"] == free[1]["nodes"]
+    assert rows["arm_tight", "metric_volume"]["note"].startswith("Mann-Whitney p = ")
+    assert all(float(r["success"]) == 1.0 for r in rows.values())
+    assert "same draws" in capsys.readouterr().out

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import mannwhitneyu
 
 from msv_planner.planning import load_scene, planning_metric
 from msv_planner.planning.sampling import make_sampler
@@ -41,6 +42,7 @@ def run(scene, sampler: str, seeds: int, time_limit: float, max_nodes: int) -> d
         nodes.append(report.nodes)
         solved += report.solved
     return {
+        "per_seed_nodes": nodes,
         "nodes": float(np.median(nodes)),
         "mean_nodes": float(np.mean(nodes)),
         "success": solved / seeds,
@@ -75,6 +77,9 @@ def main(argv=None) -> None:
             volume = dict(uniform, note="same draws")
         else:
             volume = run(scene, "metric_volume", args.seeds, args.time_limit, args.max_nodes)
+            if args.seeds > 1:  # two-sided Mann-Whitney U on the node counts
+                test = mannwhitneyu(uniform["per_seed_nodes"], volume["per_seed_nodes"])
+                volume["note"] = f"Mann-Whitney p = {test.pvalue:.2g}"
         for sampler, row in zip(SAMPLER_NAMES, (uniform, volume)):
             print(
                 f"{label:24} {sampler:14} {row['nodes']:12.0f} {row['mean_nodes']:10.1f} "
