@@ -156,18 +156,23 @@ def test_markers_show_the_boxes_at_their_3d_pose(client, scene):
     subscription = client.node.create_subscription(
         MarkerArray, "/msv_planner/markers", got.append, qos
     )
-    deadline = time.monotonic() + 10.0
-    while not got and time.monotonic() < deadline:
-        client.executor.spin_once(timeout_sec=0.1)
-    client.node.destroy_subscription(subscription)
-    assert got, "no markers"
-    boxes = [m for m in got[-1].markers if m.ns == "obstacles"]
     expected = [
         *scene.obstacles,
         Box3D.from_rpy((-1.1, -1.1, 1.2), (0.1, 0.2, 0.3), (0.4, -0.3, 0.9)),
     ]
-    assert len(boxes) == len(expected)
-    for marker, obstacle in zip(boxes, expected):
+
+    def boxes() -> list:
+        return [m for m in got[-1].markers if m.ns == "obstacles"] if got else []
+
+    # the markers are published from a background thread after the result, so the latched
+    # message first received can still be the previous goal's: wait for this goal's
+    deadline = time.monotonic() + 10.0
+    while len(boxes()) != len(expected) and time.monotonic() < deadline:
+        client.executor.spin_once(timeout_sec=0.1)
+    client.node.destroy_subscription(subscription)
+    assert got, "no markers"
+    assert len(boxes()) == len(expected)
+    for marker, obstacle in zip(boxes(), expected):
         p, s, o = marker.pose.position, marker.scale, marker.pose.orientation
         assert (p.x, p.y, p.z) == pytest.approx(obstacle.center)
         assert (s.x, s.y, s.z) == pytest.approx(obstacle.size)
