@@ -95,7 +95,7 @@ def paper_style_geodesic(
     return best
 
 
-def _random_pair(system, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def random_pair(system, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     lower = np.where(np.isfinite(system.lower), system.lower, -np.pi)
     upper = np.where(np.isfinite(system.upper), system.upper, np.pi)
     if not system.is_rigid_body:  # bounded joints (UR5 +-2 pi): a pair within +-pi of each other
@@ -112,12 +112,12 @@ def compare_solvers(name: str, pairs: int, steps: int, paper_style: bool) -> dic
     newton = SweptVolumeMetric(system, steps=steps)
     ipopt = SweptVolumeMetric(system, steps=steps, solver="ipopt")
     rng = np.random.default_rng(42)
-    warm = _random_pair(system, rng)
+    warm = random_pair(system, rng)
     newton.geodesic(*warm), ipopt.geodesic(*warm)  # compile / build before timing
     times = {"newton": [], "ipopt": [], "paper": []}
     excess, failed = [], 0
     for _ in range(pairs):
-        a, b = _random_pair(system, rng)
+        a, b = random_pair(system, rng)
         started = time.perf_counter()
         ours = newton.geodesic(a, b)
         times["newton"].append(time.perf_counter() - started)
@@ -155,7 +155,7 @@ def batched_throughput(name: str, count: int) -> tuple[float, float]:
 
     system = load_system(name)
     rng = np.random.default_rng(7)
-    pairs = [_random_pair(system, rng) for _ in range(count)]
+    pairs = [random_pair(system, rng) for _ in range(count)]
     starts, goals = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
     distances(system, starts[:2], goals[:2])  # compile before timing
     started = time.perf_counter()

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-from msv_planner.experiments.bench_geodesic import _random_pair
+from msv_planner.experiments.bench_geodesic import random_pair
 from msv_planner.metric import SweptVolumeMetric
 from msv_planner.systems import load_system
 
@@ -34,7 +34,7 @@ def compare(name: str, pairs: int, steps: int, perturbations: int, seed: int) ->
         system, steps=steps, perturbations=perturbations, refine=EXHAUSTIVE_REFINE
     )
     rng = np.random.default_rng(seed)
-    ends = [_random_pair(system, rng) for _ in range(pairs)]
+    ends = [random_pair(system, rng) for _ in range(pairs)]
     rows = []
     for a, b in ends:
         began = time.perf_counter()

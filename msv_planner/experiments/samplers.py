@@ -71,8 +71,8 @@ def main(argv=None) -> None:
         scene = load_scene(name, **overrides)
         label = name + (f" w={overrides['tunnel_width']}" if overrides else "")
         uniform = run(scene, "uniform", args.seeds, args.time_limit, args.max_nodes)
-        space = scene.space("msv")
-        same = make_sampler("metric_volume", scene.system, space.metric, space.lower, space.upper)
+        metric = planning_metric(scene.system, "msv")
+        same = make_sampler("metric_volume", scene.system, metric, *scene.sampling_box())
         if same.constant:  # the very same draws: planning again would repeat every run
             volume = dict(uniform, note="same draws")
         else:

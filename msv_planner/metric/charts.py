@@ -72,10 +72,7 @@ class SE2Chart(ShootingChart):
         return np.zeros(3), SE2Space.relative(a, b)  # a^-1 b, heading in [-pi, pi)
 
     def to_configurations(self, a: np.ndarray, path: np.ndarray, b: np.ndarray) -> np.ndarray:
-        out = SE2Space.compose(a, path)  # a * g for each node, theta continuous (the lift)
-        out[0] = a
-        out[-1, :2] = b[:2]  # exactly b (a * g is not, in floating point); theta keeps its lift
-        return out
+        return SE2Space.compose(a, path)  # a * g for each node, theta continuous (the lift)
 
     def from_guess(self, a: np.ndarray, guess: np.ndarray) -> np.ndarray:
         chart = SE2Space.relative(a, guess)

@@ -42,6 +42,17 @@ def coordinate_differences(system: KinematicSystem, nodes: np.ndarray, q: np.nda
     return delta
 
 
+def end_at_goal(system: KinematicSystem, path: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Set the last row of ``path`` (planar body or arm) to ``b`` exactly, its circular
+    coordinates to the lift of ``b`` the path ended nearest (``a + (b - a)`` or a composed pose
+    is not ``b`` in floating point); returns that lift (turns per circular coordinate)."""
+    circular = system.circular
+    lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
+    path[-1] = b
+    path[-1, circular] += 2 * np.pi * lift
+    return lift
+
+
 def _spatial_body(system: KinematicSystem) -> bool:
     """True for a free body in space (SE(3)): its chart difference and straight line rotate."""
     return system.is_rigid_body and not system.planar
@@ -107,10 +118,7 @@ class RiemannianMetric:
         path = straight_line(self.system, a, delta, steps)
         lift = np.zeros(int(self.system.circular.sum()), dtype=int)
         if not _spatial_body(self.system):
-            circular = self.system.circular
-            lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
-            path[-1] = b  # exactly b (a + (b - a) is not, in floating point), up to the lift
-            path[-1, circular] += 2 * np.pi * lift
+            lift = end_at_goal(self.system, path, b)
         return GeodesicResult(
             path,
             float(np.linalg.norm(delta)),

@@ -60,6 +60,7 @@ from msv_planner.metric.riemannian import (
     _check_steps,
     _pairs,
     coordinate_difference,
+    end_at_goal,
     straight_line,
 )
 from msv_planner.metric.shooting import CONVERGED, ShootingProblem
@@ -249,9 +250,7 @@ class SweptVolumeMetric:
         refined = [c for c in candidates[:refine] if c.status in CONVERGED]
         best = min(refined or candidates[:refine], key=lambda c: c.action)
         path = self.chart.to_configurations(a, best.path, b)
-        circular = system.circular
-        lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
-        path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
+        lift = end_at_goal(system, path, b)
         length = path_swept_volume(system, path)
         return GeodesicResult(
             path=path,
@@ -441,9 +440,7 @@ class SweptVolumeMetric:
         numpy)."""
         system = self.system
         path = self.chart.to_configurations(a, chart_path, b)
-        circular = system.circular
-        lift = np.rint((path[-1] - b)[circular] / (2 * np.pi)).astype(int)
-        path[-1, circular] = b[circular] + 2 * np.pi * lift  # exact goal, up to the lift
+        lift = end_at_goal(system, path, b)
         return GeodesicResult(
             path=path,
             length=length,
