@@ -42,6 +42,7 @@ ROSDEP = {
         "visualization_msgs",
     ],
     "pytest": ["python3-pytest"],
+    "pytest-xdist": ["python3-pytest-xdist"],
     "hypothesis": ["python3-hypothesis"],
     "psutil": ["python3-psutil"],
 }

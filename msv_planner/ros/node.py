@@ -41,7 +41,7 @@ from msv_planner_msgs.action import Plan
 from msv_planner_msgs.srv import ComputeDistance, ComputeGeodesic, EditScene
 
 DRAIN_TIME = 3.0  # s: on shutdown, how long running goals get to report PREEMPTED
-RESULT_TIME = 0.5  # s: then, how long their result responses get to go out
+RESULT_TIME = 0.5  # s: then, how long their result responses get to go out (if any ran)
 SERVICE_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(
     depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE
@@ -223,9 +223,10 @@ def main(args: list[str] | None = None) -> int:
         node.get_logger().info("stopping")
         node.stopping.set()
         deadline = time.monotonic() + DRAIN_TIME
+        preempted = bool(node.active_goals)
         while rclpy.ok() and time.monotonic() < deadline and node.active_goals:
             executor.spin_once(timeout_sec=0.05)  # running goals stop and report PREEMPTED
-        deadline = min(deadline, time.monotonic() + RESULT_TIME)
+        deadline = min(deadline, time.monotonic() + RESULT_TIME * preempted)
         while rclpy.ok() and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.05)  # their result responses go out
     except (KeyboardInterrupt, ExternalShutdownException):

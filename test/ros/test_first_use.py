@@ -230,26 +230,38 @@ def test_a_killed_node_takes_its_build_processes_with_it(ros_context, tmp_path):
 
 
 # ----------------------------------------------------------------------------- point 5
-def build_table_in(cache: Path, model: str) -> Path:
-    env = {**os.environ, "MSV_PLANNER_CACHE": str(cache)}
-    subprocess.run(
-        [sys.executable, "-m", "msv_planner.ros.tables", model, "coarse"],
-        check=True,
-        env=env,
-        capture_output=True,
-    )
+def table_in(cache: Path, model: str) -> Path:
+    """Where the node looks for ``model``'s coarse table in ``cache``."""
     system = load_system(model)
     return table_path(system, planning_metric(system, "msv"), TableGrid.coarse(), cache)
 
 
+@pytest.fixture(scope="module")
+def built_tables(tmp_path_factory) -> Path:
+    """A cache holding good coarse arrowhead and rod tables, built once by the node's builder
+    (``python -m msv_planner.ros.tables``) for the damaged-table tests to copy."""
+    cache = tmp_path_factory.mktemp("built") / "cache"
+    env = {**os.environ, "MSV_PLANNER_CACHE": str(cache)}
+    for model in ("arrowhead", "rod"):
+        subprocess.run(
+            [sys.executable, "-m", "msv_planner.ros.tables", model, "coarse"],
+            check=True,
+            env=env,
+            capture_output=True,
+        )
+    return cache
+
+
 @pytest.mark.parametrize("damage", ["truncated", "foreign", "garbage"])
-def test_a_bad_cached_table_is_rebuilt_and_logged_once(ros_context, tmp_path, damage):
+def test_a_bad_cached_table_is_rebuilt_and_logged_once(ros_context, tmp_path, built_tables, damage):
     cache = tmp_path / "cache"
-    path = build_table_in(cache, "arrowhead")
+    path = table_in(cache, "arrowhead")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(table_in(built_tables, "arrowhead").read_bytes())
     if damage == "truncated":
         path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
     elif damage == "foreign":  # a valid table of another model under arrowhead's name
-        path.write_bytes(build_table_in(cache, "rod").read_bytes())
+        path.write_bytes(table_in(built_tables, "rod").read_bytes())
     else:
         path.write_text("not a table")
     process = node_in(tmp_path, COARSE | {"planner.prepare_tables": False}, cache)

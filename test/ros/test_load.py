@@ -1,4 +1,5 @@
-"""Load: 8 concurrent clients (own nodes, own executors) x 100 distance calls, no failure."""
+"""Load: 8 concurrent clients (own nodes, own executors) x 100 distance calls, no failure (20 calls
+each in the default suite, the full 100 in the slow one)."""
 
 from __future__ import annotations
 
@@ -60,9 +61,10 @@ def check(results, errors, metric: str, calls: int) -> None:
         assert response.distance == pytest.approx(core.dist(start, goal), rel=1e-9)
 
 
-def test_eight_clients_hundred_calls_each(client):
-    results, errors = run_clients("riemannian", CALLS)
-    check(results, errors, "riemannian", CALLS)
+@pytest.mark.parametrize("calls", [20, pytest.param(CALLS, marks=pytest.mark.slow)])
+def test_eight_clients_hundred_calls_each(client, calls):
+    results, errors = run_clients("riemannian", calls)
+    check(results, errors, "riemannian", calls)
 
 
 @pytest.mark.slow

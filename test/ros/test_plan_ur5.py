@@ -91,7 +91,9 @@ def box(center, size, rpy=(0.0, 0.0, 0.0), kind=SolidPrimitive.BOX):
     return SolidPrimitive(type=kind, dimensions=[float(s) for s in size]), pose
 
 
-@pytest.mark.parametrize(("metric", "seed"), [("msv", 0), ("riemannian", 6)])
+@pytest.mark.parametrize(
+    ("metric", "seed"), [("msv", 0), pytest.param("riemannian", 6, marks=pytest.mark.slow)]
+)
 def test_ur5_plan_on_ur5_boxes_is_collision_free(client, scene, metric, seed):
     status, result = plan(client, scene="ur5_boxes", metric=metric, seed=seed)
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message

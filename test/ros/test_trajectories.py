@@ -157,7 +157,7 @@ ROD = {"model": "rod", "metric": "riemannian", "start": [0.0, 0.0, 0.0], "goal":
 
 @pytest.mark.parametrize("planner_id", ["", "rrt", "rrt_connect", "rrt_star", "prm"])
 def test_planner_ids(client, planner_id):
-    fields = {"timeout": 8.0} if planner_id == "rrt_star" else {}  # anytime: it uses the timeout
+    fields = {"timeout": 3.0} if planner_id == "rrt_star" else {}  # anytime: it uses the timeout
     status, result = plan(client, planner_id=planner_id, seed=1, **(ROD | fields))
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
     assert f"({planner_id or 'rrt'}," in result.message
