@@ -17,7 +17,7 @@ echo "== ruff format --check"
 ruff format --check .
 echo "== pytest"
 rc=0
-python -m pytest -q -n "${MSV_TEST_WORKERS:-2}" --dist worksteal "$@" || rc=$?
+python -m pytest -q -n "${MSV_TEST_WORKERS:-2}" --dist loadfile "$@" || rc=$?
 if [ "$rc" -eq 5 ]; then
   echo "pytest collected no tests: failing (a test run must run tests)" >&2
 fi

@@ -22,10 +22,21 @@ FINE = 0.005  # m, resolution of the independent re-checks (the planner checks a
 UR5_REACH = 2.0  # m: no point of a UR5 link is farther than this from any joint axis
 
 
+def _is_ros(item) -> bool:
+    return ROS_TESTS in Path(item.path).resolve().parents
+
+
 def pytest_itemcollected(item):
     """Every test under test/ros is a ``ros`` test (before ``-m`` selects)."""
-    if ROS_TESTS in Path(item.path).resolve().parents:
+    if _is_ros(item):
         item.add_marker(pytest.mark.ros)
+
+
+def pytest_collection_modifyitems(items):
+    """The ROS test files first, each file's tests in their order: they hold the longest files, so
+    ``scripts/test.sh``'s workers (one file at a time each) start them first and fill the end with
+    the many short library files."""
+    items.sort(key=lambda item: not _is_ros(item))  # stable
 
 
 @pytest.fixture(scope="session")

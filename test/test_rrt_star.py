@@ -9,6 +9,7 @@ from msv_planner.experiments.bench_optimal import FLOOR_STEPS
 from msv_planner.metric import distance, path_swept_volume
 from msv_planner.planning import load_scene, planning_metric
 from msv_planner.planning.rrt_star import RRTStar
+from msv_planner.planning.simplify import ANYTIME_SHARE, SimplifiedPlanner
 
 
 @pytest.fixture(scope="module")
@@ -17,10 +18,10 @@ def wide():
 
 
 def _star(scene, metric_name, **options):
+    """RRT* as the scene builds it: followed by a simplifier when ``shortcut_attempts`` > 0
+    (default 100)."""
     metric = planning_metric(scene.system, metric_name)
-    space = scene.space(metric)
-    step = scene.step_size(metric)
-    return RRTStar(space, scene.checker(), step, scene.settings.goal_bias, **options)
+    return scene.planner(metric, algorithm="rrt_star", space=scene.space(metric), **options)
 
 
 def test_more_nodes_never_cost_more_and_paths_are_valid(wide, assert_collision_free, assert_ends):
@@ -74,7 +75,11 @@ def test_bad_settings_are_refused(wide):
 
 
 def test_a_scene_builds_each_planner_by_name(wide):
-    assert isinstance(wide.planner("riemannian", algorithm="rrt_star"), RRTStar)
+    star = wide.planner("riemannian", algorithm="rrt_star")  # shortcut by default, as before
+    assert isinstance(star, SimplifiedPlanner) and isinstance(star.planner, RRTStar)
+    assert isinstance(
+        wide.planner("riemannian", algorithm="rrt_star", shortcut_attempts=0), RRTStar
+    )
     assert wide.planner("riemannian", algorithm="rrt_connect").connect
     assert not wide.planner("riemannian").connect
     with pytest.raises(ValueError, match="unknown algorithm 'bit_star'"):
@@ -113,3 +118,27 @@ def test_an_arm_path_is_never_below_the_obstacle_free_d_prime(
     floor = distance(scene.system, scene.start, scene.goal)
     assert report.swept_volume >= floor * (1 - 1e-6)
     assert path_swept_volume(scene.system, report.path) >= floor * (1 - 1e-6)
+
+
+def test_the_caller_shortcuts_rrt_stars_path_in_the_last_tenth_of_the_time(wide):
+    # the tree's path as found, then the simplifier's: the curve ends with the shortened path
+    planner = _star(wide, "msv", shortcut_attempts=40)
+    seen = []
+    report = planner.solve(
+        wide.start,
+        wide.goal,
+        seed=3,
+        time_limit=4.0,
+        max_nodes=10**6,
+        progress=lambda nodes, elapsed, best: seen.append((elapsed, best)),
+        progress_period=0.0,
+    )
+    assert report.solved and report.shortcuts > 0
+    assert report.swept_volume < report.raw_swept_volume
+    length = planner.space.metric.length(report.path)
+    assert report.history[-1][1] == pytest.approx(length, rel=1e-9)
+    assert seen[-1][1] == pytest.approx(length, rel=1e-9)
+    # the search stopped at 90 % of the budget (on its own clock), then the shortcut ran
+    searched = [t for t, _ in report.history[:-1]]
+    assert max(searched) <= 4.0 * (1 - ANYTIME_SHARE)
+    assert report.history[-1][0] >= 4.0 * (1 - ANYTIME_SHARE)

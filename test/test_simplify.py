@@ -3,7 +3,16 @@
 import numpy as np
 import pytest
 
-from msv_planner.planning import RRT, TableGrid, load_scene, make_estimator, planning_metric
+from msv_planner.planning import (
+    RRT,
+    PathSimplifier,
+    PlanQuery,
+    SimplifiedPlanner,
+    TableGrid,
+    load_scene,
+    make_estimator,
+    planning_metric,
+)
 from msv_planner.planning.simplify import motion_length, shortcut
 
 
@@ -108,4 +117,38 @@ def test_bad_shortcut_attempts_raise(scene):
     space = scene.space(planning_metric(scene.system, "riemannian"))
     for bad in (-1, 2.5):
         with pytest.raises(ValueError, match="shortcut_attempts"):
-            RRT(space, scene.checker(), 0.5, shortcut_attempts=bad)
+            PathSimplifier(space, scene.checker(), bad)
+        with pytest.raises(ValueError, match="shortcut_attempts"):
+            scene.planner("riemannian", space=space, shortcut_attempts=bad)
+
+
+def test_planners_return_the_trees_path_and_the_caller_shortcuts_it(empty):
+    # OMPL's split: the planner finds, the simplifier shortens; neither knows of the other
+    metric = planning_metric(empty.system, "riemannian")
+    space = empty.space(metric)
+    checker = empty.checker()
+    plain = RRT(space, checker, empty.step_size(metric))
+    with pytest.raises(TypeError):
+        RRT(space, checker, 0.5, shortcut_attempts=10)  # not a planner's business any more
+    found = plain.solve(empty.start, empty.goal, seed=2)
+    assert found.solved and found.shortcuts == 0 and found.raw_swept_volume == found.swept_volume
+    np.testing.assert_array_equal(found.path, _joined(found.motions))  # the path as edges
+    simplifier = PathSimplifier(space, checker, 50)
+    query = PlanQuery(empty.start, empty.goal, seed=2)
+    short = simplifier.simplify(found, query)
+    assert short.shortcuts > 0 and short.raw_swept_volume == found.swept_volume
+    assert motion_length(space, short.path) < motion_length(space, found.path)
+    np.testing.assert_array_equal(short.path[[0, -1]], found.path[[0, -1]])
+    assert found.path is not short.path and found.shortcuts == 0  # the report given is unchanged
+    # the composed planner is the same two steps (the same draws for the same seed)
+    both = SimplifiedPlanner(plain, simplifier).plan(query)
+    assert both.nodes == found.nodes
+    np.testing.assert_array_equal(both.path, short.path)
+    # nothing to shorten: an unsolved report comes back as it went
+    failed = plain.solve(empty.start, empty.goal, seed=2, max_nodes=2)
+    assert not failed.solved and simplifier.simplify(failed, query) is failed
+
+
+def _joined(motions):
+    """The motions' rows as one path, each shared end once."""
+    return np.vstack([motions[0]] + [m[1:] for m in motions[1:]])

@@ -189,7 +189,7 @@ def ours_run(scene: Scene, name: str, seed: int, budget: float, spaces: dict):
         report = planner.solve(
             scene.start, scene.goal, seed=seed, time_limit=budget, max_nodes=10**7
         )
-        curve = list(planner.history)
+        curve = list(report.history)
     else:
         planner = scene.planner("msv", connect=True, shortcut_attempts=100, space=space)
         report = planner.solve(scene.start, scene.goal, seed=seed, time_limit=budget)

@@ -5,7 +5,8 @@ The planners (:class:`RRT`, :class:`RRTStar`, :class:`PRM`, each a :class:`Plann
 :class:`PlanQuery`) never know which metric they use: they
 work on a :class:`MotionSpace` (sampling, distance estimates, steering along the metric's
 geodesics, nearest neighbours), a validity checker (:func:`make_checker`) and a
-:class:`MotionValidator` (edge checks and near-miss repair). Scenes are YAML files under ``config/scenes``. The names below are the
+:class:`MotionValidator` (edge checks and near-miss repair); a :class:`PathSimplifier` shortens
+what they find, called by the caller (:class:`SimplifiedPlanner`). Scenes are YAML files under ``config/scenes``. The names below are the
 public ones; the modules hold the rest (estimators, tables, charts).
 """
 
@@ -17,6 +18,7 @@ from msv_planner.planning.query import Planner, PlanQuery
 from msv_planner.planning.rrt import RRT, PlanReport, PlanStatus
 from msv_planner.planning.rrt_star import RRTStar
 from msv_planner.planning.scenes import ALGORITHMS, PlannerSettings, Scene, load_scene, scene_names
+from msv_planner.planning.simplify import PathSimplifier, SimplifiedPlanner
 from msv_planner.planning.space import PLANNING_METRIC_OPTIONS, Edge, MotionSpace, planning_metric
 from msv_planner.planning.validator import MotionValidator
 
@@ -34,6 +36,7 @@ __all__ = [
     "Edge",
     "MotionSpace",
     "MotionValidator",
+    "PathSimplifier",
     "PlanQuery",
     "PlanReport",
     "PlanStatus",
@@ -41,6 +44,7 @@ __all__ = [
     "PlannerSettings",
     "RRTStar",
     "Scene",
+    "SimplifiedPlanner",
     "Sphere3D",
     "TableGrid",
     "load_scene",

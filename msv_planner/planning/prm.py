@@ -332,7 +332,7 @@ class PRM(Planner):
         self.query_stats[key] += n
 
     def _report(self, roadmap, status, iterations, clock, vertices, predecessors, s, goal):
-        path, swept = None, float("nan")
+        path, swept, motions = None, float("nan"), None
         if vertices is not None:
             motions = [roadmap.motion(i, j) for i, j in zip(vertices[:-1], vertices[1:])]
             path = join_motions(self.space.system.circular, motions, goal)
@@ -348,6 +348,7 @@ class PRM(Planner):
             trees=[_search_tree(roadmap, predecessors, s)],
             metric=self.space.metric_name,
             raw_swept_volume=swept,
+            motions=motions,
         )
         length = sum(roadmap.weight[roadmap.edge_id(i, j)] for i, j in _pairs(vertices))
         clock.report(report.nodes, length if path is not None else np.nan, force=True)

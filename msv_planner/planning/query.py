@@ -56,7 +56,10 @@ class Planner:
     """What every planner offers: ``plan(query)`` and its keyword form ``solve``.
 
     One query at a time per planner (the query's state lives on the planner while it runs).
+    ``anytime`` planners (RRT*) use their whole time limit, improving the path they found.
     """
+
+    anytime: bool = False
 
     def plan(self, query: PlanQuery) -> PlanReport:
         raise NotImplementedError

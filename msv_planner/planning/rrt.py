@@ -20,7 +20,6 @@ import numpy as np
 
 from msv_planner.metric import path_swept_volume
 from msv_planner.planning.query import Planner, PlanQuery
-from msv_planner.planning.simplify import shortcut
 from msv_planner.planning.space import MotionSpace
 from msv_planner.planning.validator import MotionValidator
 
@@ -79,12 +78,19 @@ class PlanReport:
     trees : list of Tree
         The start tree (and the goal tree for RRT-Connect).
     raw_swept_volume : float
-        ``path_swept_volume`` of the path as the tree found it, before shortcutting (equal to
-        ``swept_volume`` when no shortcut was taken), NaN without a path.
+        ``path_swept_volume`` of the path as the planner found it, before a
+        :class:`~msv_planner.planning.simplify.PathSimplifier` shortened it (equal to
+        ``swept_volume`` when none did), NaN without a path.
     shortcuts : int
-        Shortcuts taken (see :func:`msv_planner.planning.simplify.shortcut`).
+        Shortcuts the simplifier took (see :func:`msv_planner.planning.simplify.shortcut`).
     shortcut_time : float
         Wall time (s) spent shortcutting, included in ``planning_time``.
+    motions : list of ndarray, or None
+        The path as the edge motions it joins (each ends where the next starts), None without a
+        path: what a simplifier shortens.
+    history : list of (float, float)
+        Anytime planners (RRT*): ``(elapsed s, length of the best path)`` at each improvement,
+        metric units (under MSV the swept volume); empty for the others.
     """
 
     status: PlanStatus
@@ -99,6 +105,8 @@ class PlanReport:
     raw_swept_volume: float = float("nan")
     shortcuts: int = 0
     shortcut_time: float = 0.0
+    motions: list[np.ndarray] | None = None
+    history: list[tuple[float, float]] = field(default_factory=list)
 
     @property
     def solved(self) -> bool:
@@ -159,9 +167,6 @@ class RRT(Planner):
         Probability of sampling the goal (RRT only).
     connect : bool
         RRT-Connect: grow a tree from each end and greedily connect them.
-    shortcut_attempts : int
-        Random shortcut attempts on the found path (0: return the tree's path as found). They use
-        the query's remaining time and count in its planning time.
     goal_memory : bool
         RRT only: steer each goal sample from the nearest node that has not stepped toward the
         goal yet. A node's step toward the goal is the same every time, so once taken or refused
@@ -176,24 +181,19 @@ class RRT(Planner):
         step_size: float,
         goal_bias: float = 0.05,
         connect: bool = False,
-        shortcut_attempts: int = 0,
         goal_memory: bool = True,
     ) -> None:
         if not step_size > 0:
             raise ValueError(f"step_size must be positive (metric units), got {step_size}")
         if not 0.0 <= goal_bias <= 1.0:
             raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
-        if int(shortcut_attempts) != shortcut_attempts or shortcut_attempts < 0:
-            raise ValueError(f"shortcut_attempts must be an integer >= 0, got {shortcut_attempts}")
         self.space = space
         self.checker = checker
         self.validator = MotionValidator(space, checker)
         self.step_size = float(step_size)
         self.goal_bias = float(goal_bias)
         self.connect = bool(connect)
-        self.shortcut_attempts = int(shortcut_attempts)
         self.goal_memory = bool(goal_memory)
-        self.last_motions: list[np.ndarray] | None = None  # of the last query (see _report)
 
     def plan(self, query: PlanQuery) -> PlanReport:
         """Plan from ``query.start`` to ``query.goal``; ``max_nodes`` bounds the nodes of both
@@ -294,32 +294,12 @@ class RRT(Planner):
     def _size(trees: list[_GrowingTree]) -> int:
         return sum(len(t.index) for t in trees)
 
-    def _shortcut(self, motions: list[np.ndarray]) -> tuple[list[np.ndarray], int]:
-        """Shortcut the found motions within the query's time limit and cancellation."""
-
-        return shortcut(
-            self.space,
-            self.checker,
-            motions,
-            self._rng,
-            self.shortcut_attempts,
-            self._clock.expired,
-        )
-
     def _report(self, status, trees, iterations, motions) -> PlanReport:
-        path, swept, raw, taken, spent = None, float("nan"), float("nan"), 0, 0.0
+        path, swept = None, float("nan")
         if motions is not None:
             path = self._join(motions)
-            raw = swept = float(path_swept_volume(self.space.system, path))
-            if self.shortcut_attempts > 0:
-                started = self._clock.elapsed()
-                motions, taken = self._shortcut(motions)
-                spent = self._clock.elapsed() - started
-            if taken:
-                path = self._join(motions)
-                swept = float(path_swept_volume(self.space.system, path))
+            swept = float(path_swept_volume(self.space.system, path))
             self._best = 0.0
-        self.last_motions = motions  # the returned path as edge motions (None without one)
         report = PlanReport(
             status=status,
             nodes=self._size(trees),
@@ -330,9 +310,8 @@ class RRT(Planner):
             best_distance_to_goal=self._best,
             trees=[t.frozen() for t in trees],
             metric=self.space.metric_name,
-            raw_swept_volume=raw,
-            shortcuts=taken,
-            shortcut_time=spent,
+            raw_swept_volume=swept,
+            motions=motions,
         )
         self._clock.report(report.nodes, report.best_distance_to_goal, force=True)
         return report

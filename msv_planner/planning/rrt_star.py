@@ -15,9 +15,12 @@ there is one (the estimated distance to the goal before).
 Warm start (``warm_start=True``, the default): RRT* alone needs many nodes before its first
 solution, each node costing ``k`` edge evaluations, so the query first runs RRT-Connect (and its
 shortcutting) for a feasible path, inserts that path's waypoints into the tree as a chain, and
-spends the rest of the budget rewiring and growing around it; the returned path is then
-shortcut (``shortcut_attempts``) as OMPL's simplifier does after RRT*. The result is never worse
-than the warm start's path: the chain stays in the tree until cheaper parents replace its edges. As :class:`~msv_planner.planning.rrt.RRT`
+spends the rest of the budget rewiring and growing around it. The result is never worse than the
+warm start's path: the chain stays in the tree until cheaper parents replace its edges. As every
+planner it returns the tree's path as found; the caller shortens it
+(:class:`~msv_planner.planning.simplify.SimplifiedPlanner`, what ``Scene.planner(...,
+shortcut_attempts=n)`` builds, keeps the last tenth of the time for that, as OMPL's simplifier
+runs after RRT*). As :class:`~msv_planner.planning.rrt.RRT`
 it only calls the space, the state checker and a
 :class:`~msv_planner.planning.validator.MotionValidator`, so it never knows which metric it uses.
 """
@@ -40,11 +43,9 @@ from msv_planner.planning.rrt import (
     checked_endpoints,
     join_motions,
 )
-from msv_planner.planning.simplify import shortcut
+from msv_planner.planning.simplify import PathSimplifier, SimplifiedPlanner
 from msv_planner.planning.space import MotionSpace
 from msv_planner.planning.validator import MotionValidator
-
-SHORTCUT_SHARE = 0.1  # of the time limit, kept for shortcutting the returned path
 
 
 class RRTStar(Planner):
@@ -65,14 +66,13 @@ class RRTStar(Planner):
     warm_start : bool
         Start from an RRT-Connect solution (see the module docstring).
     shortcut_attempts : int
-        Shortcut attempts on the warm start's path and on the returned path.
+        Shortcut attempts on the warm start's RRT-Connect path (0: the tree's path as found).
 
-    Attributes
-    ----------
-    history : list of (float, float)
-        The last query's anytime curve: ``(elapsed s, cost of the best path)`` at each improvement
-        (metric units; under MSV the swept volume).
+    The report's ``history`` is the anytime curve: ``(elapsed s, cost of the best path)`` at each
+    improvement (metric units; under MSV the swept volume).
     """
+
+    anytime = True
 
     def __init__(
         self,
@@ -90,10 +90,8 @@ class RRTStar(Planner):
             raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
         if not rewire_factor >= 1.0:
             raise ValueError(f"rewire_factor must be >= 1, got {rewire_factor}")
-        if int(shortcut_attempts) != shortcut_attempts or shortcut_attempts < 0:
-            raise ValueError(f"shortcut_attempts must be an integer >= 0, got {shortcut_attempts}")
         self.warm_start = bool(warm_start)
-        self.shortcut_attempts = int(shortcut_attempts)
+        self.warm_simplifier = PathSimplifier(space, checker, shortcut_attempts)
         self.space = space
         self.checker = checker
         self.validator = MotionValidator(space, checker)
@@ -114,48 +112,39 @@ class RRTStar(Planner):
         self.space.clear()  # a query never reuses edges solved for an earlier one
         initial = self._warm_path(query, clock) if self.warm_start else None
         tree = _CostTree(self.space, start)
-        self.history: list[tuple[float, float]] = []  # (elapsed s, best path cost) improvements
+        history: list[tuple[float, float]] = []  # (elapsed s, best path cost) improvements
         if initial:
             tree.add_chain(initial, self.space)
-            self.history.append((clock.elapsed(), tree.best_goal_cost()))
+            history.append((clock.elapsed(), tree.best_goal_cost()))
         best_estimate = float(self.space.estimate(start[None], goal)[0])
         iterations, status = 0, None
-        # the last SHORTCUT_SHARE of the time is kept for shortcutting the returned path
-        search_limit = clock.time_limit * (1.0 - SHORTCUT_SHARE * bool(self.shortcut_attempts))
         while status is None:
             best = tree.best_goal_cost()
             status = clock.check(len(tree), best if np.isfinite(best) else best_estimate)
-            if status is None and clock.elapsed() >= search_limit:
-                status = PlanStatus.TIMEOUT
             if status is not None:
                 break
             iterations += 1
             target = goal if rng.random() < self.goal_bias else self.space.sample(rng)
             new = self._extend(tree, target, goal)
-            if tree.best_goal_cost() < (self.history[-1][1] if self.history else np.inf):
-                self.history.append((clock.elapsed(), tree.best_goal_cost()))
+            if tree.best_goal_cost() < (history[-1][1] if history else np.inf):
+                history.append((clock.elapsed(), tree.best_goal_cost()))
             if new is not None and not tree.reaches_goal[new]:
                 estimate = float(self.space.estimate(tree.nodes[new][None], goal)[0])
                 best_estimate = min(best_estimate, estimate)
         if tree.goal_nodes:
             status = PlanStatus.EXACT
-        return self._report(tree, status, iterations, clock, goal, rng)
+        return self._report(tree, status, iterations, clock, goal, history)
 
     def _warm_path(self, query: PlanQuery, clock: _Clock) -> list[np.ndarray] | None:
         """RRT-Connect's shortcut path for ``query`` in what is left of its time (its motions),
         or None when it found none. It reports progress as RRT does (distance to the goal)."""
-        connect = RRT(
-            self.space,
-            self.checker,
-            self.step_size,
-            connect=True,
-            shortcut_attempts=self.shortcut_attempts,
-        )
+        connect = RRT(self.space, self.checker, self.step_size, connect=True)
         remaining = clock.time_limit - clock.elapsed()
         if remaining <= 0:
             return None
-        report = connect.plan(replace(query, time_limit=remaining))
-        return connect.last_motions if report.solved else None
+        warm = SimplifiedPlanner(connect, self.warm_simplifier)
+        report = warm.plan(replace(query, time_limit=remaining))
+        return report.motions if report.solved else None
 
     # ------------------------------------------------------------------ one iteration
     def _extend(self, tree: _CostTree, target: np.ndarray, goal: np.ndarray) -> int | None:
@@ -202,23 +191,14 @@ class RRTStar(Planner):
         return max(1, math.ceil(self.k_rrt * math.log(size + 1)))
 
     # ------------------------------------------------------------------ bookkeeping
-    def _report(self, tree, status, iterations, clock, goal, rng) -> PlanReport:
-        path, swept, raw, taken = None, float("nan"), float("nan"), 0
+    def _report(self, tree, status, iterations, clock, goal, history) -> PlanReport:
+        path, swept, motions = None, float("nan"), None
         best_cost = tree.best_goal_cost()
         if tree.goal_nodes:
             best = min(tree.goal_nodes, key=lambda i: tree.cost[i])
             motions = tree.path_to(best)
             path = join_motions(self.space.system.circular, motions, goal)
-            raw = swept = float(path_swept_volume(self.space.system, path))
-            if self.shortcut_attempts:
-                motions, taken = shortcut(
-                    self.space, self.checker, motions, rng, self.shortcut_attempts, clock.expired
-                )
-            if taken:
-                path = join_motions(self.space.system.circular, motions, goal)
-                swept = float(path_swept_volume(self.space.system, path))
-                best_cost = float(self.space.cumulative_length(path)[-1])
-                self.history.append((clock.elapsed(), best_cost))
+            swept = float(path_swept_volume(self.space.system, path))
         report = PlanReport(
             status=status,
             nodes=len(tree),
@@ -229,8 +209,9 @@ class RRTStar(Planner):
             best_distance_to_goal=0.0 if path is not None else float("nan"),
             trees=[tree.frozen()],
             metric=self.space.metric_name,
-            raw_swept_volume=raw,
-            shortcuts=taken,
+            raw_swept_volume=swept,
+            motions=motions,
+            history=history,
         )
         clock.report(report.nodes, best_cost if path is not None else np.nan, force=True)
         return report

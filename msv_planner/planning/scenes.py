@@ -31,6 +31,7 @@ from msv_planner.planning.collision import (
 from msv_planner.planning.prm import PRM
 from msv_planner.planning.rrt import RRT
 from msv_planner.planning.rrt_star import RRTStar
+from msv_planner.planning.simplify import PathSimplifier, SimplifiedPlanner
 from msv_planner.planning.space import MotionSpace
 from msv_planner.systems import KinematicSystem, load_system
 
@@ -132,7 +133,12 @@ class Scene:
     ):
         """A planner for this scene and metric (a name or a metric object) with the scene's
         settings: ``algorithm`` one of :data:`ALGORITHMS` (default ``"rrt"``, or
-        ``"rrt_connect"`` when ``connect``); keywords go to the planner's constructor."""
+        ``"rrt_connect"`` when ``connect``); keywords go to the planner's constructor.
+
+        ``shortcut_attempts`` (default 0, RRT*: 100) > 0 returns the planner followed by a
+        :class:`~msv_planner.planning.simplify.PathSimplifier` of that many attempts (a
+        :class:`~msv_planner.planning.simplify.SimplifiedPlanner`; RRT* also shortcuts its
+        RRT-Connect warm start with it)."""
         algorithm = algorithm or ("rrt_connect" if connect else "rrt")
         if algorithm not in ALGORITHMS:
             raise ValueError(f"unknown algorithm {algorithm!r}: expected one of {ALGORITHMS}")
@@ -140,13 +146,17 @@ class Scene:
         goal_bias = kw.pop("goal_bias", self.settings.goal_bias)
         step = kw.pop("step_size", self.step_size(metric))
         checker = kw.pop("checker", None) or self.checker()
+        attempts = kw.pop("shortcut_attempts", 100 if algorithm == "rrt_star" else 0)
+        simplifier = PathSimplifier(space, checker, attempts)
         if algorithm == "rrt_star":
-            return RRTStar(space, checker, step, goal_bias=goal_bias, **kw)
-        if algorithm == "prm":  # no step size nor goal bias: a roadmap joins k nearest vertices
-            return PRM(space, checker, **kw)
-        return RRT(
-            space, checker, step, goal_bias=goal_bias, connect=algorithm == "rrt_connect", **kw
-        )
+            kw["shortcut_attempts"] = attempts
+            planner = RRTStar(space, checker, step, goal_bias=goal_bias, **kw)
+        elif algorithm == "prm":  # no step size nor goal bias: a roadmap joins k nearest vertices
+            planner = PRM(space, checker, **kw)
+        else:
+            connect = algorithm == "rrt_connect"
+            planner = RRT(space, checker, step, goal_bias=goal_bias, connect=connect, **kw)
+        return SimplifiedPlanner(planner, simplifier) if simplifier.attempts else planner
 
 
 def scene_dir() -> Path:

@@ -13,18 +13,31 @@ motions (rows of their paths), which cuts the corners a waypoint-to-waypoint sho
 Shortcuts hug the obstacles they cut past; they are checked as tree edges are, and the checker's
 clearance margin keeps them collision-free between checks (see
 :mod:`msv_planner.planning.collision`).
+
+The planners never shortcut their own paths: the caller does, as OMPL's ``SimpleSetup`` calls
+``simplifySolution`` after ``solve``. :class:`PathSimplifier` shortens a
+:class:`~msv_planner.planning.rrt.PlanReport` within what is left of its query's time, and
+:class:`SimplifiedPlanner` is a planner followed by it (what ``Scene.planner(...,
+shortcut_attempts=n)`` and the node build).
 """
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
+from msv_planner.metric import path_swept_volume
+from msv_planner.planning.query import Planner, PlanQuery
+from msv_planner.planning.rrt import PlanReport, join_motions
 from msv_planner.planning.space import MotionSpace
 
 RANGE_RATIO = 0.33  # a shortcut spans at most this share of the motions (OMPL's rangeRatio)
 GAIN = 0.999  # a shortcut is taken when it is shorter than this share of what it replaces
+ANYTIME_SHARE = 0.1  # of an anytime planner's time limit, kept for simplifying its path
+SEED_STREAM = 1  # the simplifier's draws: np.random.default_rng((query.seed, SEED_STREAM))
 
 
 def motion_length(space: MotionSpace, motion: np.ndarray) -> float:
@@ -85,3 +98,93 @@ def shortcut(
         cumulative[i : j + 1] = [c for _, c in pieces]
         taken += 1
     return motions, taken
+
+
+class PathSimplifier:
+    """Shortcuts a planner's path (:func:`shortcut`, ``attempts`` random attempts).
+
+    Parameters
+    ----------
+    space : MotionSpace
+        The space the planner used (its edges and metric lengths).
+    checker :
+        The validity checker (``motion_valid(path)``).
+    attempts : int
+        Random shortcut attempts per path (0: paths are returned as found).
+    """
+
+    def __init__(self, space: MotionSpace, checker, attempts: int = 100) -> None:
+        if int(attempts) != attempts or attempts < 0:
+            raise ValueError(f"shortcut_attempts must be an integer >= 0, got {attempts}")
+        self.space, self.checker, self.attempts = space, checker, int(attempts)
+
+    def simplify(
+        self, report: PlanReport, query: PlanQuery, started: float | None = None
+    ) -> PlanReport:
+        """``report`` with its path shortcut, within ``query``'s time limit counted from
+        ``started`` (``time.perf_counter()``; default: now) and its cancellation.
+
+        Draws come from ``(query.seed, SEED_STREAM)``: the same query gives the same path. The
+        result's ``raw_swept_volume`` is the path as found, ``shortcuts`` and ``shortcut_time`` say
+        what was done, ``planning_time`` counts from ``started``; an anytime report's ``history``
+        gains the shortened path's length and its progress callback hears it.
+        """
+        started = time.perf_counter() if started is None else started
+        if report.motions is None or self.attempts == 0:
+            return report
+
+        def should_stop() -> bool:
+            cancelled = query.should_stop is not None and query.should_stop()
+            return cancelled or time.perf_counter() - started >= query.time_limit
+
+        began = time.perf_counter()
+        rng = np.random.default_rng((query.seed, SEED_STREAM))
+        motions, taken = shortcut(
+            self.space, self.checker, report.motions, rng, self.attempts, should_stop
+        )
+        now = time.perf_counter()
+        out = replace(
+            report,
+            raw_swept_volume=report.swept_volume,
+            shortcuts=taken,
+            shortcut_time=now - began,
+            planning_time=now - started,
+        )
+        if not taken:
+            return out
+        system = self.space.system
+        path = join_motions(system.circular, motions, np.asarray(query.goal, dtype=float))
+        history = report.history
+        if history:  # an anytime planner's curve: the shortened path is its last point
+            length = float(self.space.cumulative_length(path)[-1])
+            history = [*history, (now - started, length)]
+            if query.progress is not None:
+                query.progress(report.nodes, now - started, length)
+        swept = float(path_swept_volume(system, path))
+        return replace(out, path=path, motions=motions, swept_volume=swept, history=history)
+
+
+class SimplifiedPlanner(Planner):
+    """A planner whose paths a :class:`PathSimplifier` shortens (OMPL's ``SimpleSetup``).
+
+    An anytime planner (``planner.anytime``, RRT*) searches for ``1 - ANYTIME_SHARE`` of the
+    query's time, so that the simplifier has the rest; the others stop when they find a path and
+    the simplifier takes what is left.
+    """
+
+    def __init__(self, planner: Planner, simplifier: PathSimplifier) -> None:
+        self.planner, self.simplifier = planner, simplifier
+        self.anytime = planner.anytime
+
+    @property
+    def space(self) -> MotionSpace:
+        """The planner's motion space."""
+        return self.planner.space
+
+    def plan(self, query: PlanQuery) -> PlanReport:
+        started = time.perf_counter()
+        search = query
+        if self.anytime and self.simplifier.attempts:
+            search = replace(query, time_limit=query.time_limit * (1.0 - ANYTIME_SHARE))
+        report = self.planner.plan(search)
+        return self.simplifier.simplify(report, query, started)
