@@ -5,7 +5,8 @@
     python -m msv_planner.experiments.reference_distances --compare before.json after.json
 
 d' and the Riemannian distance of 20 seeded random pairs per planar system (5 for rod3d), both
-metrics with their default options; ``--compare`` prints the largest relative difference per key.
+metrics with their default options, and d' by the IPOPT reference backend (``msv_ipopt``) on the
+same pairs; ``--compare`` prints the largest relative difference per key (keys of both files).
 Run an old commit from a git worktree with ``PYTHONPATH=<worktree>``.
 """
 
@@ -37,6 +38,7 @@ def reference_distances() -> dict[str, list[float]]:
             out[f"{name}/{metric}"] = [
                 float(distance(system, a, b, metric=metric)) for a, b in pairs
             ]
+        out[f"{name}/msv_ipopt"] = [float(distance(system, a, b, solver="ipopt")) for a, b in pairs]
     return out
 
 
@@ -48,7 +50,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.compare:
         before, after = (json.loads(Path(path).read_text()) for path in args.compare)
         worst = 0.0
-        for key in before:
+        for key in before.keys() & after.keys():
             old, new = np.array(before[key]), np.array(after[key])
             difference = float(np.max(np.abs(new - old) / np.maximum(np.abs(old), 1e-300)))
             worst = max(worst, difference)
