@@ -50,7 +50,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.compare:
         before, after = (json.loads(Path(path).read_text()) for path in args.compare)
         worst = 0.0
-        for key in before.keys() & after.keys():
+        for key in sorted(before.keys() & after.keys()):
             old, new = np.array(before[key]), np.array(after[key])
             difference = float(np.max(np.abs(new - old) / np.maximum(np.abs(old), 1e-300)))
             worst = max(worst, difference)

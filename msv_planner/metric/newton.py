@@ -144,13 +144,13 @@ def system_fingerprint(system: KinematicSystem) -> str:
     """A digest of everything the generated code depends on: the kinematic model (joint types,
     placements, parents, limits), the bodies (vertices, faces, joints), the planar flag, and the
     code that generates it (this module, the driver, the geometry kernels, the arm quadrature of
-    :mod:`action`, CasADi's version).
+    :mod:`action`, the kinematic recursion, CasADi's version).
 
     Lets a process find the compiled library without generating the code first (seconds for a
     6-joint arm)."""
     from msv_planner.geometry import _kernels, _operator
     from msv_planner.metric import action, shooting, shooting_se3
-    from msv_planner.systems import symbolic
+    from msv_planner.systems import recursion, symbolic
 
     digest = hashlib.sha256()
     model = system.model
@@ -167,7 +167,7 @@ def system_fingerprint(system: KinematicSystem) -> str:
         digest.update(str(body.joint_id).encode())
         digest.update(np.asarray(body.shape.vertices, dtype=float).tobytes())
         digest.update(repr(getattr(body.shape, "faces", None)).encode())
-    for module in (_kernels, _operator, action, shooting, shooting_se3, symbolic):
+    for module in (_kernels, _operator, action, shooting, shooting_se3, recursion, symbolic):
         digest.update(Path(module.__file__).read_bytes())
     digest.update(Path(__file__).read_bytes())
     digest.update(_DRIVER.read_bytes())

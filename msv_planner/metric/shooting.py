@@ -14,6 +14,8 @@ and every stage of the continuation (eps and reg shrink together, warm-started).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import casadi as ca
 import numpy as np
 
@@ -45,44 +47,79 @@ def se2_log(qa: ca.SX, qb: ca.SX) -> ca.SX:
     return ca.vertcat(a * local_x + half * local_y, -half * local_x + a * local_y, dtheta)
 
 
-class ShootingProblem:
-    """The eliminated multiple-shooting NLP for one system and one number of steps ``M``."""
+class ShootingNLP:
+    """The eliminated multiple-shooting NLP of one system and ``M = steps`` steps, solved by IPOPT.
 
-    def __init__(self, system: KinematicSystem, steps: int) -> None:
-        if system.is_rigid_body and not system.planar:
-            raise NotImplementedError("SE(3) geodesics use the SE(3) shooting problem")
+    Unknowns: the interior nodes ``q_1..q_{M-1}`` (``dimension`` chart coordinates each), bounded
+    by ``lower`` / ``upper`` per node (None: unbounded); parameters ``[start, goal, eps, reg]``.
+    ``objective(nodes, eps, reg)`` is the CasADi objective of the node list (start, interior
+    nodes, goal); ``options`` the IPOPT options (e.g. an exact Hessian of the Lagrangian). The
+    problem is built once and serves every pair and every continuation stage.
+    """
+
+    def __init__(
+        self,
+        system: KinematicSystem,
+        steps: int,
+        dimension: int,
+        objective: Callable[[list, ca.SX, ca.SX], ca.SX],
+        lower: np.ndarray | None = None,
+        upper: np.ndarray | None = None,
+        options: dict | None = None,
+    ) -> None:
         self.system = system
         self.steps = steps
-        n = system.nv
-        self.dimension = n
-        rate = symbolic_swept_volume_rate(system)
+        n = self.dimension = dimension
+        inf = np.full(n, np.inf)
+        self._lower = np.tile(-inf if lower is None else lower, steps - 1)
+        self._upper = np.tile(inf if upper is None else upper, steps - 1)
         interior = ca.SX.sym("x", n * (steps - 1))
         start, goal = ca.SX.sym("a", n), ca.SX.sym("b", n)
         eps, reg = ca.SX.sym("eps"), ca.SX.sym("reg")
         nodes = [start] + [interior[k * n : (k + 1) * n] for k in range(steps - 1)] + [goal]
-        energy, regulariser = 0, 0
-        for qa, qb in zip(nodes[:-1], nodes[1:]):
-            w = se2_log(qa, qb) if system.is_rigid_body else qb - qa
-            energy += rate((qa + qb) / 2, w, eps) ** 2
-            regulariser += ca.sumsqr(w)
-        objective = steps * (energy + reg * regulariser)
-        params = ca.vertcat(start, goal, eps, reg)
-        # Joint limits bound the interior nodes (free bodies and continuous joints: unbounded).
-        bounded = not system.is_rigid_body
-        self._lower = np.tile(system.lower if bounded else np.full(n, -np.inf), steps - 1)
-        self._upper = np.tile(system.upper if bounded else np.full(n, np.inf), steps - 1)
         self._solver = ca.nlpsol(
-            "geodesic", "ipopt", {"x": interior, "p": params, "f": objective}, IPOPT_OPTIONS
+            f"geodesic_{type(self).__name__}",
+            "ipopt",
+            {
+                "x": interior,
+                "p": ca.vertcat(start, goal, eps, reg),
+                "f": objective(nodes, eps, reg),
+            },
+            IPOPT_OPTIONS if options is None else options,
         )
 
     def solve(
         self, start: np.ndarray, goal: np.ndarray, guess: np.ndarray, eps: float, reg: float
     ) -> tuple[np.ndarray, str, int]:
-        """Solve from the guess ``(M+1, n)`` (chart coordinates); returns (path, status, iterations)."""
+        """Solve from the guess ``(M+1, n)`` (chart coordinates; its interior clipped into the
+        bounds); returns (path, status, iterations)."""
         params = np.r_[start, goal, eps, reg]
-        solution = self._solver(x0=guess[1:-1].ravel(), p=params, lbx=self._lower, ubx=self._upper)
+        x0 = np.clip(np.asarray(guess)[1:-1].ravel(), self._lower, self._upper)
+        solution = self._solver(x0=x0, p=params, lbx=self._lower, ubx=self._upper)
         stats = self._solver.stats()
-        # IPOPT relaxes bounds by ~1e-8: clip so the path validates against the joint limits.
-        interior = np.clip(np.asarray(solution["x"]).ravel(), self._lower, self._upper)
-        interior = interior.reshape(self.steps - 1, self.dimension)
+        # IPOPT relaxes bounds by ~1e-8 relative: clip so that every node is a valid configuration.
+        x = np.clip(np.asarray(solution["x"]).ravel(), self._lower, self._upper)
+        interior = x.reshape(self.steps - 1, self.dimension)
         return np.vstack([start, interior, goal]), stats["return_status"], stats["iter_count"]
+
+
+class ShootingProblem(ShootingNLP):
+    """The eliminated multiple-shooting NLP for one planar system and ``M = steps`` steps."""
+
+    def __init__(self, system: KinematicSystem, steps: int) -> None:
+        if system.is_rigid_body and not system.planar:
+            raise NotImplementedError("SE(3) geodesics use the SE(3) shooting problem")
+        rate = symbolic_swept_volume_rate(system)
+
+        def objective(nodes: list, eps: ca.SX, reg: ca.SX) -> ca.SX:
+            energy, regulariser = 0, 0
+            for qa, qb in zip(nodes[:-1], nodes[1:]):
+                w = se2_log(qa, qb) if system.is_rigid_body else qb - qa
+                energy += rate((qa + qb) / 2, w, eps) ** 2
+                regulariser += ca.sumsqr(w)
+            return steps * (energy + reg * regulariser)
+
+        # Joint limits bound the interior nodes (free bodies and continuous joints: unbounded).
+        bounded = not system.is_rigid_body
+        lower, upper = (system.lower, system.upper) if bounded else (None, None)
+        super().__init__(system, steps, system.nv, objective, lower, upper)

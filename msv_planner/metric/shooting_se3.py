@@ -1,7 +1,8 @@
 """Eliminated multiple-shooting NLPs of eq. (EM) for 3D systems: SE(3) free bodies and 3D arms.
 
-Same problem and interface as :class:`~msv_planner.metric.shooting.ShootingProblem` (constructor
-``(system, steps)``, ``.steps``, ``.dimension``, ``.solve(start, goal, guess, eps, reg)``): the
+Same problem and interface as :class:`~msv_planner.metric.shooting.ShootingProblem` (both are a
+:class:`~msv_planner.metric.shooting.ShootingNLP`: constructor ``(system, steps)``, ``.steps``,
+``.dimension``, ``.solve(start, goal, guess, eps, reg)``, one NLP set-up and solve): the
 unknowns are the interior nodes in a chart, each step's tangent vector is in closed form
 (SE(3): ``w_k = log6(g_k^-1 g_{k+1})``, the body twist ``[v, omega]``; arms: ``q_{k+1} - q_k``), and
 IPOPT minimises ``M * sum_k (F_eps(w_k) / s)^2 + reg * M * sum_k |w_k|^2`` with the volume scale
@@ -31,7 +32,7 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 
-from msv_planner.metric.shooting import IPOPT_OPTIONS
+from msv_planner.metric.shooting import IPOPT_OPTIONS, ShootingNLP
 from msv_planner.systems import KinematicSystem
 from msv_planner.systems.symbolic import symbolic_swept_volume_rate
 
@@ -106,7 +107,7 @@ def se3_log(ga: ca.SX, gb: ca.SX) -> ca.SX:
 
 
 # ---------------------------------------------------------------------- the NLPs
-class _ScaledShootingProblem:
+class _ScaledShootingProblem(ShootingNLP):
     """Eliminated shooting NLP ``sum_k phi(z_k)`` over steps ``z_k = (node_k, node_{k+1})``.
 
     ``phi = M * ((F_eps(w) / s)^2 + reg * |w|^2)`` with ``s = (sum_i V(B_i))^(2/3)`` (m^2): dividing by
@@ -132,42 +133,16 @@ class _ScaledShootingProblem:
         lower: np.ndarray | None = None,
         upper: np.ndarray | None = None,
     ) -> None:
-        self.system = system
-        self.steps = steps
-        n = self.dimension = dimension
-        inf = np.full(n, np.inf)
-        self._lower = np.tile(-inf if lower is None else lower, steps - 1)
-        self._upper = np.tile(inf if upper is None else upper, steps - 1)
-        interior = ca.SX.sym("x", n * (steps - 1))
-        start, goal = ca.SX.sym("a", n), ca.SX.sym("b", n)
-        eps, reg = ca.SX.sym("eps"), ca.SX.sym("reg")
-        nodes = [start] + [interior[k * n : (k + 1) * n] for k in range(steps - 1)] + [goal]
-        objective = sum(step_f(ca.vertcat(qa, qb), eps, reg) for qa, qb in zip(nodes, nodes[1:]))
-        params = ca.vertcat(start, goal, eps, reg)
-        options = dict(
-            IPOPT_OPTIONS, hess_lag=_hessian_of_lagrangian(step_h, steps, n, params.numel())
-        )
-        if np.isfinite(self._lower).any() or np.isfinite(self._upper).any():
-            options.update({"ipopt.mu_init": 1e-6, "ipopt.warm_start_init_point": "yes"})
-        self._solver = ca.nlpsol(
-            f"geodesic_{type(self).__name__}",
-            "ipopt",
-            {"x": interior, "p": params, "f": objective},
-            options,
-        )
+        def objective(nodes: list, eps: ca.SX, reg: ca.SX) -> ca.SX:
+            return sum(step_f(ca.vertcat(qa, qb), eps, reg) for qa, qb in zip(nodes, nodes[1:]))
 
-    def solve(
-        self, start: np.ndarray, goal: np.ndarray, guess: np.ndarray, eps: float, reg: float
-    ) -> tuple[np.ndarray, str, int]:
-        """Solve from the guess ``(M+1, n)`` (chart coordinates); returns (path, status, iterations)."""
-        params = np.r_[start, goal, eps, reg]
-        x0 = np.clip(np.asarray(guess)[1:-1].ravel(), self._lower, self._upper)
-        solution = self._solver(x0=x0, p=params, lbx=self._lower, ubx=self._upper)
-        stats = self._solver.stats()
-        # IPOPT relaxes bounds by ~1e-8 relative: clip so that every node is a valid configuration.
-        x = np.clip(np.asarray(solution["x"]).ravel(), self._lower, self._upper)
-        interior = x.reshape(self.steps - 1, self.dimension)
-        return np.vstack([start, interior, goal]), stats["return_status"], stats["iter_count"]
+        n_params = 2 * dimension + 2  # [start, goal, eps, reg]
+        options = dict(
+            IPOPT_OPTIONS, hess_lag=_hessian_of_lagrangian(step_h, steps, dimension, n_params)
+        )
+        if any(b is not None and np.isfinite(b).any() for b in (lower, upper)):
+            options.update({"ipopt.mu_init": 1e-6, "ipopt.warm_start_init_point": "yes"})
+        super().__init__(system, steps, dimension, objective, lower, upper, options)
 
 
 class SE3ShootingProblem(_ScaledShootingProblem):

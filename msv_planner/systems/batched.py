@@ -1,44 +1,39 @@
 """Vectorised arm kinematics: link body twists for many ``(q, qdot)`` pairs at once.
 
-The forward velocity recursion of :mod:`msv_planner.systems.symbolic` (the Pinocchio model's own
-``jointPlacements``, ``parents`` and joint axes), written over NumPy arrays of ``N`` rows, so that F
-at thousands of configurations costs one pass over the joints instead of one Pinocchio call per
-row: ``KinematicSystem.swept_volume_rates`` uses it for arms (``link_twists``, one row, stays on
-Pinocchio, and a test checks one against the other). With ``pMi = M_j X_J(q_j)
-= (R, t)`` the joint's placement in its parent's frame::
-
-    omega_i = R^T omega_p + S_omega qdot_j
-    v_i     = R^T (v_p + omega_p x t) + S_v qdot_j
+The forward velocity recursion of :mod:`msv_planner.systems.recursion` (the one the symbolic
+kinematics use) evaluated over NumPy columns of ``N`` rows, so that F at thousands of
+configurations costs one pass over the joints instead of one Pinocchio call per row:
+``KinematicSystem.swept_volume_rates`` uses it for arms (``link_twists``, one row, stays on
+Pinocchio, and a test checks one against the other); the forward kinematics ``oMi = oMparent pMi``
+of :func:`joint_placements_many` take each joint's ``pMi`` from the same module.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from msv_planner.systems.symbolic import joint_motion
+from msv_planner.systems.recursion import body_velocities, joint_transform, model_joints
 from msv_planner.systems.system import KinematicSystem
 
 
-def _rotations(axis: np.ndarray, angles: np.ndarray) -> np.ndarray:
-    """Rodrigues' rotations about a constant unit axis, ``(N, 3, 3)``."""
-    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
-    s, c = np.sin(angles)[:, None, None], np.cos(angles)[:, None, None]
-    return np.eye(3) + s * k + (1.0 - c) * (k @ k)
+def _stacked(components, n: int) -> np.ndarray:
+    """Components (floats or ``(N,)`` arrays, in nested lists) as one array ``(N, ...)``."""
+    flat, shape = [components], []
+    while isinstance(flat[0], list):
+        shape.append(len(flat[0]))
+        flat = [c for group in flat for c in group]
+    out = np.empty((len(flat), n))
+    for row, component in zip(out, flat):
+        row[:] = component
+    return out.T.reshape(n, *shape)
 
 
 def _joint_transform(model, j: int, values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``pMi = M_j X_J(q_j)`` of joint ``j`` for each joint value: rotations ``(N, 3, 3)`` and
     translations ``(N, 3)`` (the joint's frame in its parent's)."""
-    placement = model.jointPlacements[j]
-    kind, axis = joint_motion(model.joints[j])
-    n = len(values)
-    translation = np.broadcast_to(placement.translation, (n, 3))
-    if kind == "revolute":
-        rotation = placement.rotation @ _rotations(axis, values)
-    else:
-        rotation = np.broadcast_to(placement.rotation, (n, 3, 3))
-        translation = translation + np.outer(values, placement.rotation @ axis)
-    return rotation, translation
+    joint = model_joints(model)[j - 1]
+    rotation, translation = joint_transform(joint, values, np.sin, np.cos)
+    return _stacked(rotation, len(values)), _stacked(translation, len(values))
 
 
 def joint_placements_many(system: KinematicSystem, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -83,19 +78,6 @@ def link_twists_many(system: KinematicSystem, q: np.ndarray, v: np.ndarray) -> n
         raise ValueError(
             f"expected q (N, {system.nq}) and v (N, {system.nv}), got {q.shape}, {v.shape}"
         )
-    model = system.model
-    n = len(q)
-    zeros = np.zeros((n, 3))
-    velocity: list[tuple[np.ndarray, np.ndarray]] = [(zeros, zeros)]
-    for j in range(1, model.njoints):
-        kind, axis = joint_motion(model.joints[j])
-        rotation, translation = _joint_transform(model, j, q[:, j - 1])
-        v_parent, w_parent = velocity[model.parents[j]]
-        w = np.einsum("nji,nj->ni", rotation, w_parent)
-        lin = np.einsum("nji,nj->ni", rotation, v_parent + np.cross(w_parent, translation))
-        if kind == "revolute":
-            w = w + np.outer(v[:, j - 1], axis)
-        else:
-            lin = lin + np.outer(v[:, j - 1], axis)
-        velocity.append((lin, w))
-    return np.stack([np.hstack(velocity[b.joint_id]) for b in system.bodies], axis=1)
+    velocity = body_velocities(system.model, list(q.T), list(v.T), np.sin, np.cos)
+    twists = [velocity[b.joint_id][0] + velocity[b.joint_id][1] for b in system.bodies]
+    return _stacked(twists, len(q))

@@ -1,69 +1,31 @@
 """CasADi-symbolic kinematics and F, built from the Pinocchio model itself.
 
 The PyPI ``pin`` wheel has no ``pinocchio.casadi``, so the body-velocity recursion of the joints
-(Featherstone's forward velocity pass, in each joint's LOCAL frame) is written here over CasADi
-``SX`` using the model's own ``jointPlacements``, ``parents`` and joint axes. One kinematic
-description thus serves the numeric path (Pinocchio) and the symbolic one (this module); a test
-checks they agree. Recursion, with ``pMi = M_j * X_J(q_j) = (R, t)`` the joint's placement in its
-parent's frame::
-
-    omega_i = R^T omega_p + S_omega qdot_j
-    v_i     = R^T (v_p + omega_p x t) + S_v qdot_j
+(:mod:`msv_planner.systems.recursion`, Featherstone's forward velocity pass over the model's own
+``jointPlacements``, ``parents`` and joint axes) is evaluated here over CasADi ``SX`` scalars; the
+batched NumPy kinematics run the same function over arrays. One kinematic description thus serves
+the numeric path (Pinocchio) and the symbolic one (this module); a test checks they agree.
 """
 
 from __future__ import annotations
 
 import casadi as ca
-import numpy as np
-import pinocchio as pin
 
+from msv_planner.systems.recursion import body_velocities
 from msv_planner.systems.system import KinematicSystem
-
-_AXES = {"X": np.array([1.0, 0, 0]), "Y": np.array([0, 1.0, 0]), "Z": np.array([0, 0, 1.0])}
-
-
-def joint_motion(joint: pin.JointModel) -> tuple[str, np.ndarray]:
-    """('revolute' | 'prismatic', unit axis in the joint frame)."""
-    name = joint.shortname()
-    if name in ("JointModelRevoluteUnaligned", "JointModelRevoluteUnboundedUnaligned"):
-        return "revolute", np.asarray(joint.extract().axis, dtype=float)
-    if name == "JointModelPrismaticUnaligned":
-        return "prismatic", np.asarray(joint.extract().axis, dtype=float)
-    kind = "prismatic" if name.startswith("JointModelP") else "revolute"
-    return kind, _AXES[name[-1]]
-
-
-def _rotation(axis: np.ndarray, angle: ca.SX) -> ca.SX:
-    """Rodrigues' rotation matrix about a constant unit axis."""
-    k = ca.SX(np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]]))
-    return ca.SX.eye(3) + ca.sin(angle) * k + (1 - ca.cos(angle)) * (k @ k)
 
 
 def arm_link_twists(system: KinematicSystem, q: ca.SX, qdot: ca.SX) -> list[ca.SX]:
     """Symbolic body twists ``(6,)`` (linear first, joint frame) of each body of an arm.
 
-    ``q`` are user coordinates (joint angles / prismatic offsets), ``qdot`` joint rates.
+    ``q`` are user coordinates (joint angles / prismatic offsets), ``qdot`` joint rates; the
+    recursion is :func:`msv_planner.systems.recursion.body_velocities` over ``SX`` scalars.
     """
-    model = system.model
-    velocity: list[tuple[ca.SX, ca.SX]] = [(ca.SX.zeros(3), ca.SX.zeros(3))]
-    for j in range(1, model.njoints):
-        placement = model.jointPlacements[j]
-        kind, axis = joint_motion(model.joints[j])
-        rotation = ca.SX(placement.rotation)
-        translation = ca.SX(placement.translation)
-        if kind == "revolute":
-            rotation = rotation @ _rotation(axis, q[j - 1])
-        else:
-            translation = translation + ca.SX(placement.rotation @ axis) * q[j - 1]
-        v_parent, w_parent = velocity[model.parents[j]]
-        w = rotation.T @ w_parent
-        v = rotation.T @ (v_parent + ca.cross(w_parent, translation))
-        if kind == "revolute":
-            w = w + ca.SX(axis) * qdot[j - 1]
-        else:
-            v = v + ca.SX(axis) * qdot[j - 1]
-        velocity.append((v, w))
-    return [ca.vertcat(*velocity[b.joint_id]) for b in system.bodies]
+    n = system.nv  # one coordinate per joint (Pinocchio's nq counts 2 for unbounded ones)
+    velocity = body_velocities(
+        system.model, [q[i] for i in range(n)], [qdot[i] for i in range(n)], ca.sin, ca.cos
+    )
+    return [ca.vertcat(*velocity[b.joint_id][0], *velocity[b.joint_id][1]) for b in system.bodies]
 
 
 def symbolic_swept_volume_rate(system: KinematicSystem) -> ca.Function:
