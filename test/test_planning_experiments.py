@@ -145,3 +145,25 @@ def test_compare_metrics_gives_ratio_p_value_and_volumes():
     assert entry["riemannian_over_msv"] == 5.5
     assert entry["mann_whitney_p"] == 0.1  # exact two-sided U test, 3 vs 3, fully separated
     assert entry["swept_volume"] == "1 / 2" and entry["shortcut_swept_volume"] == "nan / nan"
+
+
+def test_grid_optimum_finds_a_valid_path_whose_cost_is_its_swept_area():
+    from msv_planner.experiments.grid_optimum import grid_path
+    from msv_planner.metric import path_swept_volume
+    from msv_planner.planning.rrt import join_motions
+
+    scene = load_scene("arm_cluttered")
+    motions, stats = grid_path(scene, 32)
+    assert motions is not None and stats["searches"] >= 1
+    checker = scene.checker()
+    assert all(checker.motion_valid(m) for m in motions)  # every edge, at the checker's resolution
+    np.testing.assert_allclose(motions[0][0], scene.start)
+    for a, b in zip(motions[:-1], motions[1:]):
+        np.testing.assert_allclose(a[-1], b[0])
+    end = motions[-1][-1] - np.asarray(scene.goal)
+    np.testing.assert_allclose(end, 2 * np.pi * np.round(end / (2 * np.pi)), atol=1e-12)
+    path = join_motions(scene.system.circular, motions, scene.goal)
+    # Dijkstra's cost is the action of the path it returns (edge costs add up)
+    assert stats["grid swept area"] == pytest.approx(path_swept_volume(scene.system, path), 1e-9)
+    with pytest.raises(ValueError, match="2-joint arm"):
+        grid_path(load_scene("narrow_passage"), 10)

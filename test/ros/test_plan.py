@@ -102,7 +102,14 @@ def latched(client, kind, topic: str, timeout: float = 10.0):
 
 
 def test_plans_are_published(client):
-    path = latched(client, Path, "/msv_planner/path")  # the free-body plan of the first test
+    # its own plans (a free body's, then an arm's), so that it holds whichever tests ran before
+    for goal in (
+        {"scene": "narrow_passage", "metric": "riemannian"},
+        {"scene": "arm_tight", "metric": "riemannian"},  # the last: its markers show obstacles
+    ):
+        status, result = plan(client, **goal)
+        assert status == GoalStatus.STATUS_SUCCEEDED, result.message
+    path = latched(client, Path, "/msv_planner/path")  # the free-body plan's
     assert path.header.frame_id == "map" and len(path.poses) > 2
     trajectory = latched(client, JointTrajectory, "/msv_planner/trajectory")  # the arm's
     assert trajectory.joint_names == ["joint1", "joint2"] and trajectory.points
