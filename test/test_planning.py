@@ -212,9 +212,12 @@ def test_goal_memory_explores_once_every_node_has_stepped_toward_the_goal(blocke
     goal step and never grows past it; with goal memory it explores (random samples) once every
     node has stepped toward the goal, and stops at its node limit."""
     space = blocked.space(planning_metric(blocked.system, "riemannian"))
-    for goal_memory, status in ((False, PlanStatus.TIMEOUT), (True, PlanStatus.NODE_LIMIT)):
+    # the textbook RRT never grows, so it always ends at its time limit; the other must end at
+    # its node limit, with time to spare however loaded the machine (no wall-clock race)
+    cases = ((False, PlanStatus.TIMEOUT, 2.0), (True, PlanStatus.NODE_LIMIT, 120.0))
+    for goal_memory, status, limit in cases:
         planner = blocked.planner(space.metric, space=space, goal_bias=1.0, goal_memory=goal_memory)
-        report = planner.solve(blocked.start, blocked.goal, time_limit=2.0, max_nodes=60)
+        report = planner.solve(blocked.start, blocked.goal, time_limit=limit, max_nodes=60)
         assert report.status is status, (goal_memory, report.message)
     assert report.nodes == 60
 
