@@ -93,6 +93,10 @@ class MsvPlannerNode(Node):
         )
         self.path_pub = self.create_publisher(Path, "~/path", LATCHED)
         self.markers_pub = self.create_publisher(MarkerArray, "~/markers", LATCHED)
+        # scene edits publish their markers at once, plans from a background thread after their
+        # result: a plan's markers are dropped when an edit came after its result (latest wins)
+        self.markers_lock = threading.Lock()
+        self.scene_edits = 0
         self._action = ActionServer(
             self,
             Plan,
@@ -160,9 +164,10 @@ class MsvPlannerNode(Node):
         response = handlers.edit_scene(self.backend, request, response)
         if response.success:
             try:
-                self.markers_pub.publish(
-                    handlers.edited_scene_markers(self.backend, request.scene, self.header())
-                )
+                markers = handlers.edited_scene_markers(self.backend, request.scene, self.header())
+                with self.markers_lock:
+                    self.scene_edits += 1
+                    self.markers_pub.publish(markers)
             except Exception as error:  # noqa: BLE001 - the edit stands; say why none were sent
                 self.get_logger().warning(f"scene markers not published: {error}")
         return response

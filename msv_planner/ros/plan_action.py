@@ -129,7 +129,7 @@ def execute(node, goal_handle) -> Plan.Result:
         # and serialise): a background thread, so the client is answered first
         threading.Thread(
             target=publish_quietly,
-            args=(node, job, report, messages),
+            args=(node, job, report, messages, node.scene_edits),
             name="publish plan",
             daemon=True,
         ).start()
@@ -196,20 +196,23 @@ def fill_result(
 
 
 def publish_quietly(
-    node, job: planning_job.PlanJob, report: PlanReport, messages: PlanMessages
+    node, job: planning_job.PlanJob, report: PlanReport, messages: PlanMessages, edits: int
 ) -> None:
     """:func:`publish`, logging a failure (e.g. the node shutting down) instead of raising."""
     try:
-        publish(node, job, report, messages)
+        publish(node, job, report, messages, edits)
     except Exception as error:  # noqa: BLE001 - a background thread must not die loudly
         if not node.stopping.is_set():
             node.get_logger().warning(f"plan not published: {type(error).__name__}: {error}")
 
 
-def publish(node, job: planning_job.PlanJob, report: PlanReport, messages: PlanMessages) -> None:
+def publish(
+    node, job: planning_job.PlanJob, report: PlanReport, messages: PlanMessages, edits: int
+) -> None:
     """Latest plan on ``~/trajectory`` (arms) or ``~/path`` + ``~/multi_dof_trajectory``
     (free bodies), the result's time-parameterised messages, and its markers on ``~/markers``,
-    all under the result's header."""
+    all under the result's header. The markers are left out when a scene edit has published its
+    own since the result (``node.scene_edits`` was ``edits`` then): the topic keeps the latest."""
     header = messages.header
     system = job.scene.system
     if system.is_rigid_body:
@@ -218,14 +221,15 @@ def publish(node, job: planning_job.PlanJob, report: PlanReport, messages: PlanM
     else:
         node.trajectory_pub.publish(messages.joint)
     params = node.params
-    node.markers_pub.publish(
-        plan_markers(
-            header,
-            job.scene,
-            report,
-            job.start,
-            job.goal,
-            snapshots=params.markers_snapshots,
-            tree=params.markers_tree,
-        )
+    markers = plan_markers(
+        header,
+        job.scene,
+        report,
+        job.start,
+        job.goal,
+        snapshots=params.markers_snapshots,
+        tree=params.markers_tree,
     )
+    with node.markers_lock:
+        if node.scene_edits == edits:
+            node.markers_pub.publish(markers)

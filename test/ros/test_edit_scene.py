@@ -196,3 +196,22 @@ def test_an_edit_makes_prm_plan_on_a_new_roadmap(client):
     status, edited = plan(client, seed=3, **goal)
     assert status == GoalStatus.STATUS_SUCCEEDED, edited.message
     assert "kept from earlier goals" not in edited.message
+
+
+def test_a_plans_markers_never_overwrite_a_later_edits(client):
+    # a plan's markers follow its result from a background thread (many obstacles: a slow
+    # build), a CLEAR sent right after the result publishes at once: the topic must keep the
+    # CLEAR's (the plan's markers would bring back 1500 removed obstacles)
+    far = {
+        f"pebble{i}": shape(
+            SolidPrimitive.BOX, [0.01, 0.01, 0.01], 3.0 + 0.02 * (i % 50), 3.0 + 0.02 * (i // 50)
+        )
+        for i in range(1500)
+    }
+    assert add(client, "crowd", **far).success
+    status, result = plan(client, scene="crowd")
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.message
+    response = client.edit_scene(scene="crowd", operation=CLEAR)
+    assert response.success, response.message
+    time.sleep(3.0)  # longer than the plan's markers take to build here
+    assert not [m for m in latest_markers(client).markers if m.ns == "obstacles"]
