@@ -33,7 +33,6 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from msv_planner.metric import path_swept_volume
 from msv_planner.planning.query import Planner, PlanQuery
 from msv_planner.planning.rrt import (
     PlanReport,
@@ -41,7 +40,7 @@ from msv_planner.planning.rrt import (
     Tree,
     _Clock,
     checked_endpoints,
-    join_motions,
+    found_path_report,
 )
 from msv_planner.planning.space import MotionSpace
 from msv_planner.planning.validator import MotionValidator
@@ -332,26 +331,21 @@ class PRM(Planner):
         self.query_stats[key] += n
 
     def _report(self, roadmap, status, iterations, clock, vertices, predecessors, s, goal):
-        path, swept, motions = None, float("nan"), None
+        motions = None
         if vertices is not None:
             motions = [roadmap.motion(i, j) for i, j in zip(vertices[:-1], vertices[1:])]
-            path = join_motions(self.space.system.circular, motions, goal)
-            swept = float(path_swept_volume(self.space.system, path))
-        report = PlanReport(
+        report = found_path_report(
+            self.space,
+            motions,
+            goal,
             status=status,
             nodes=len(roadmap),
             iterations=iterations,
             planning_time=clock.elapsed(),
-            path=path,
-            swept_volume=swept,
-            best_distance_to_goal=0.0 if path is not None else float("nan"),
             trees=[_search_tree(roadmap, predecessors, s)],
-            metric=self.space.metric_name,
-            raw_swept_volume=swept,
-            motions=motions,
         )
         length = sum(roadmap.weight[roadmap.edge_id(i, j)] for i, j in _pairs(vertices))
-        clock.report(report.nodes, length if path is not None else np.nan, force=True)
+        clock.report(report.nodes, length if report.solved else np.nan, force=True)
         return report
 
 

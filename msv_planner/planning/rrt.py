@@ -142,14 +142,38 @@ class _GrowingTree:
 
     def path_to(self, i: int) -> list[np.ndarray]:
         """Edge motions from the root to node ``i``, in order."""
-        out = []
-        while self.parents[i] >= 0:
-            out.append(self.edges[i])
-            i = self.parents[i]
-        return out[::-1]
+        return edges_to(self.parents, self.edges, i)
 
     def frozen(self) -> Tree:
         return Tree(self.index.nodes.copy(), np.array(self.parents), list(self.edges))
+
+
+def edges_to(parents: list[int], edges: list[np.ndarray], i: int) -> list[np.ndarray]:
+    """The edge motions from the root (parent -1) of a tree to its node ``i``, in order."""
+    out = []
+    while parents[i] >= 0:
+        out.append(edges[i])
+        i = parents[i]
+    return out[::-1]
+
+
+def found_path_report(space: MotionSpace, motions: list[np.ndarray] | None, goal, **fields):
+    """The :class:`PlanReport` of a search that found ``motions`` (None: no path): the joined
+    path, its swept volume (also ``raw_swept_volume``) and ``best_distance_to_goal`` 0 (NaN
+    without a path); ``fields`` give the rest (status, nodes, iterations, planning_time, ...)."""
+    path, swept = None, float("nan")
+    if motions is not None:
+        path = join_motions(space.system.circular, motions, goal)
+        swept = float(path_swept_volume(space.system, path))
+    fields.setdefault("best_distance_to_goal", 0.0 if path is not None else float("nan"))
+    return PlanReport(
+        path=path,
+        swept_volume=swept,
+        raw_swept_volume=swept,
+        motions=motions,
+        metric=space.metric_name,
+        **fields,
+    )
 
 
 class RRT(Planner):
@@ -286,32 +310,24 @@ class RRT(Planner):
             distance = float(self.space.estimate(tree.node(new)[None], self._goal)[0])
             self._best = min(self._best, distance)
 
-    def _join(self, motions: list[np.ndarray]) -> np.ndarray:
-        return join_motions(self.space.system.circular, motions, self._goal)
-
     # ------------------------------------------------------------------ bookkeeping
     @staticmethod
     def _size(trees: list[_GrowingTree]) -> int:
         return sum(len(t.index) for t in trees)
 
     def _report(self, status, trees, iterations, motions) -> PlanReport:
-        path, swept = None, float("nan")
         if motions is not None:
-            path = self._join(motions)
-            swept = float(path_swept_volume(self.space.system, path))
             self._best = 0.0
-        report = PlanReport(
+        report = found_path_report(
+            self.space,
+            motions,
+            self._goal,
             status=status,
             nodes=self._size(trees),
             iterations=iterations,
             planning_time=self._clock.elapsed(),
-            path=path,
-            swept_volume=float(swept),
             best_distance_to_goal=self._best,
             trees=[t.frozen() for t in trees],
-            metric=self.space.metric_name,
-            raw_swept_volume=swept,
-            motions=motions,
         )
         self._clock.report(report.nodes, report.best_distance_to_goal, force=True)
         return report

@@ -32,7 +32,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from msv_planner.metric import path_swept_volume
 from msv_planner.planning.query import Planner, PlanQuery
 from msv_planner.planning.rrt import (
     RRT,
@@ -41,7 +40,8 @@ from msv_planner.planning.rrt import (
     Tree,
     _Clock,
     checked_endpoints,
-    join_motions,
+    edges_to,
+    found_path_report,
 )
 from msv_planner.planning.simplify import PathSimplifier, SimplifiedPlanner
 from msv_planner.planning.space import MotionSpace
@@ -192,28 +192,21 @@ class RRTStar(Planner):
 
     # ------------------------------------------------------------------ bookkeeping
     def _report(self, tree, status, iterations, clock, goal, history) -> PlanReport:
-        path, swept, motions = None, float("nan"), None
-        best_cost = tree.best_goal_cost()
+        motions, best_cost = None, tree.best_goal_cost()
         if tree.goal_nodes:
-            best = min(tree.goal_nodes, key=lambda i: tree.cost[i])
-            motions = tree.path_to(best)
-            path = join_motions(self.space.system.circular, motions, goal)
-            swept = float(path_swept_volume(self.space.system, path))
-        report = PlanReport(
+            motions = tree.path_to(min(tree.goal_nodes, key=lambda i: tree.cost[i]))
+        report = found_path_report(
+            self.space,
+            motions,
+            goal,
             status=status,
             nodes=len(tree),
             iterations=iterations,
             planning_time=clock.elapsed(),
-            path=path,
-            swept_volume=swept,
-            best_distance_to_goal=0.0 if path is not None else float("nan"),
             trees=[tree.frozen()],
-            metric=self.space.metric_name,
-            raw_swept_volume=swept,
-            motions=motions,
             history=history,
         )
-        clock.report(report.nodes, best_cost if path is not None else np.nan, force=True)
+        clock.report(report.nodes, best_cost if report.solved else np.nan, force=True)
         return report
 
 
@@ -285,11 +278,7 @@ class _CostTree:
         return min((self.cost[i] for i in self.goal_nodes), default=float("inf"))
 
     def path_to(self, i: int) -> list[np.ndarray]:
-        out = []
-        while self.parents[i] >= 0:
-            out.append(self.edges[i])
-            i = self.parents[i]
-        return out[::-1]
+        return edges_to(self.parents, self.edges, i)
 
     def frozen(self) -> Tree:
         return Tree(self.nodes.copy(), np.array(self.parents), list(self.edges))
