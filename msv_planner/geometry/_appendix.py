@@ -101,12 +101,8 @@ def appendix_facet_rates(
 
 
 def appendix_swept_volume_rate(
-    vertices: np.ndarray,
-    faces: Faces,
-    twist: Any,
-    parallel_tol: float = 0.0,
-    cross_denominator: bool = False,
+    vertices: np.ndarray, faces: Faces, twist: Any, **options
 ) -> np.ndarray:
-    """``G_B = 1/2 Σ_i g_i`` by the appendix formula; see :func:`appendix_facet_rates`."""
-    g = appendix_facet_rates(vertices, faces, twist, parallel_tol, cross_denominator)
-    return 0.5 * g.sum(axis=-1)
+    """``G_B = 1/2 Σ_i g_i`` by the appendix formula; ``options`` (``parallel_tol``,
+    ``cross_denominator``) as for :func:`appendix_facet_rates`."""
+    return 0.5 * appendix_facet_rates(vertices, faces, twist, **options).sum(axis=-1)

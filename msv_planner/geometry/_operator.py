@@ -153,3 +153,37 @@ class SimplexOperator:
             gradient += weight * (a @ g)
             hessian += weight * (a @ h @ a.T)
         return value, gradient, hessian
+
+
+class Polytope:
+    """A body with vertices whose swept-volume rate ``G_B`` (eq. GB) is a :class:`SimplexOperator`
+    over its boundary simplices (``_operator``): :class:`~msv_planner.geometry.Polygon` (edges, twists
+    ``[vx, vy, omega]``, m²/s) and :class:`~msv_planner.geometry.Polyhedron` (fan triangles, twists
+    ``[vx, vy, vz, wx, wy, wz]``, m³/s); velocities in m/s and rad/s, body frame."""
+
+    _operator: SimplexOperator
+    _vertices: np.ndarray
+
+    @property
+    def vertices(self) -> np.ndarray:
+        """``(n, 2)`` or ``(n, 3)`` read-only vertices (m); a polygon's counter-clockwise."""
+        return self._vertices
+
+    def swept_volume_rate(self, twist: Any) -> np.ndarray | float:
+        """Exact ``G_B = 1/2 ∫_∂B |<ω × x + u, n>|`` of body-frame twists ``(..., dof)``: an array
+        ``(...)`` (a float for a single twist)."""
+        return self._operator(twist)
+
+    def swept_volume_rate_symbolic(self, twist: Any, smoothing: Any) -> Any:
+        """Smooth CasADi expression of :meth:`swept_volume_rate` for a column ``(dof, 1)`` (a row
+        or a NumPy vector is accepted too): each ``|f|`` becomes ``sqrt(f² + ε²)``, ``smoothing``
+        ε > 0 in m/s (a normal velocity; may be a CasADi scalar, for continuation). The result
+        exceeds the exact value by at most about ``ε`` times half the boundary measure and tends
+        to it as ε -> 0."""
+        return self._operator.symbolic(twist, smoothing)
+
+    def swept_volume_rate_derivatives_symbolic(
+        self, twist: Any, smoothing: Any
+    ) -> tuple[Any, Any, Any]:
+        """(value, gradient, Hessian) in the twist of :meth:`swept_volume_rate_symbolic` (CasADi)."""
+        return self._operator.symbolic_derivatives(twist, smoothing)

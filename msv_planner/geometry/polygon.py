@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from msv_planner.geometry._operator import SimplexOperator
+from msv_planner.geometry._operator import Polytope, SimplexOperator
 
 #: relative tolerance (to the bounding-box size) for repeated vertices and zero area.
 REL_TOL = 1e-12
@@ -38,7 +38,7 @@ def signed_area(vertices: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
-class Polygon:
+class Polygon(Polytope):
     """A simple polygon (convex or concave) in its body frame.
 
     Parameters
@@ -85,11 +85,6 @@ class Polygon:
         self._operator = _edge_operator(self._vertices)
 
     @property
-    def vertices(self) -> np.ndarray:
-        """``(n, 2)`` read-only vertices (m), counter-clockwise."""
-        return self._vertices
-
-    @property
     def area(self) -> float:
         """Enclosed area (m²)."""
         return self._area
@@ -125,40 +120,6 @@ class Polygon:
     def to_shapely(self) -> shapely.Polygon:
         """The polygon as a :class:`shapely.Polygon` (same vertices, counter-clockwise)."""
         return shapely.Polygon(self._vertices)
-
-    def swept_volume_rate(self, twist: Any) -> np.ndarray | float:
-        """Exact local swept-area rate ``G_B`` (m²/s) of body-frame twists ``[vx, vy, omega]``.
-
-        Parameters
-        ----------
-        twist
-            ``(..., 3)``: linear velocity (m/s) in the body frame, then angular velocity (rad/s).
-
-        Returns
-        -------
-        ``(...)`` array (a float for a single twist): ``1/2 ∫_∂B |<ω × x + u, n>| ds``.
-        """
-        return self._operator(twist)
-
-    def swept_volume_rate_symbolic(self, twist: Any, smoothing: Any) -> Any:
-        """Smooth CasADi expression of :meth:`swept_volume_rate`.
-
-        Parameters
-        ----------
-        twist
-            CasADi SX/MX/DM column ``(3, 1)`` (a row or a NumPy vector is accepted too).
-        smoothing
-            ε > 0 in m/s (a normal velocity): ``|f|`` becomes ``sqrt(f² + ε²)`` in the edge formula.
-            The result exceeds the exact value by at most about ``ε · perimeter / 2`` and tends to it
-            as ε -> 0. May be a CasADi scalar parameter (for continuation).
-        """
-        return self._operator.symbolic(twist, smoothing)
-
-    def swept_volume_rate_derivatives_symbolic(
-        self, twist: Any, smoothing: Any
-    ) -> tuple[Any, Any, Any]:
-        """(value, gradient, Hessian) in the twist of :meth:`swept_volume_rate_symbolic` (CasADi)."""
-        return self._operator.symbolic_derivatives(twist, smoothing)
 
 
 def _edge_operator(vertices: np.ndarray) -> SimplexOperator:

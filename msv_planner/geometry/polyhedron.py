@@ -19,13 +19,13 @@ from msv_planner.geometry._mesh import (
     newell_normal,
     signed_volume,
 )
-from msv_planner.geometry._operator import SimplexOperator
+from msv_planner.geometry._operator import Polytope, SimplexOperator
 from msv_planner.geometry.polygon import Polygon, _readonly, as_points
 
 __all__ = ["Polyhedron", "appendix_facet_rates", "appendix_swept_volume_rate"]
 
 
-class Polyhedron:
+class Polyhedron(Polytope):
     """A closed polyhedron (convex or not) in its body frame.
 
     Parameters
@@ -52,6 +52,9 @@ class Polyhedron:
     zero line (:func:`~msv_planner.geometry._kernels.triangle_mean`). This is stable for all twists.
     The paper's APPENDIX formula (:func:`appendix_swept_volume_rate`) agrees with it to rounding
     error away from ω nearly parallel to a facet normal, where it loses accuracy (see that function).
+    Smoothed (:meth:`swept_volume_rate_symbolic`), each triangle's ``|f_i|`` becomes
+    ``a_i = sqrt(f_i² + ε²)`` and the sign products ``s_i s_j`` become ``f_i f_j / (a_i a_j)`` in the
+    exact split formula: smooth for ε > 0, and exact as ε -> 0.
     """
 
     def __init__(self, vertices: Any, faces: Any) -> None:
@@ -120,11 +123,6 @@ class Polyhedron:
 
     # ------------------------------------------------------------------ properties
     @property
-    def vertices(self) -> np.ndarray:
-        """``(n, 3)`` read-only vertices (m)."""
-        return self._vertices
-
-    @property
     def faces(self) -> Faces:
         """Faces as tuples of vertex indices, counter-clockwise about the outward normal."""
         return self._faces
@@ -152,46 +150,16 @@ class Polyhedron:
         )
 
     # ------------------------------------------------------------------ operator
-    def swept_volume_rate(self, twist: Any) -> np.ndarray | float:
-        """Exact local swept-volume rate ``G_B`` (m³/s) of body-frame twists.
-
-        Parameters
-        ----------
-        twist
-            ``(..., 6)``: ``[vx, vy, vz]`` (m/s) then ``[wx, wy, wz]`` (rad/s), body frame.
-
-        Returns
-        -------
-        ``(...)`` array (a float for a single twist): ``1/2 ∫_∂B |<ω × x + u, n>| dS``.
-        """
-        return self._operator(twist)
-
-    def swept_volume_rate_symbolic(self, twist: Any, smoothing: Any) -> Any:
-        """Smooth CasADi expression of :meth:`swept_volume_rate`.
-
-        Parameters
-        ----------
-        twist
-            CasADi SX/MX/DM column ``(6, 1)`` (a row or a NumPy vector is accepted too).
-        smoothing
-            ε > 0 in m/s (a normal velocity). On each fan triangle ``|f_i| -> a_i = sqrt(f_i² + ε²)``
-            and the sign products ``s_i s_j -> f_i f_j / (a_i a_j)`` in the exact split formula;
-            smooth for ε > 0 and converges to the exact value as ε -> 0. May be a CasADi scalar.
-        """
-        return self._operator.symbolic(twist, smoothing)
-
-    def swept_volume_rate_derivatives_symbolic(
-        self, twist: Any, smoothing: Any
-    ) -> tuple[Any, Any, Any]:
-        """(value, gradient, Hessian) in the twist of :meth:`swept_volume_rate_symbolic` (CasADi)."""
-        return self._operator.symbolic_derivatives(twist, smoothing)
-
     def appendix_swept_volume_rate(
         self, twist: Any, parallel_tol: float = 0.0, cross_denominator: bool = False
     ) -> np.ndarray:
         """``G_B`` by the paper's APPENDIX formula (reference only; see :func:`appendix_facet_rates`)."""
         return appendix_swept_volume_rate(
-            self._vertices, self._faces, twist, parallel_tol, cross_denominator
+            self._vertices,
+            self._faces,
+            twist,
+            parallel_tol=parallel_tol,
+            cross_denominator=cross_denominator,
         )
 
 

@@ -10,8 +10,13 @@ from msv_planner.metric.action import GeodesicResult
 from msv_planner.metric.base import Metric, check_metric, metric_names, metric_types
 from msv_planner.systems import BUILTIN_SYSTEMS, KinematicSystem, load_system
 
+SystemLike = KinematicSystem | str
+"""A system, or the name of a built-in system or of a URDF file."""
+MetricLike = str | Metric
+"""A metric, or its name ("msv" or "riemannian")."""
 
-def make_metric(system: KinematicSystem | str, metric: str | Metric = "msv", **options) -> Metric:
+
+def make_metric(system: SystemLike, metric: MetricLike = "msv", **options) -> Metric:
     """The metric named ``metric`` ("msv" or "riemannian") of a system or system name, built once
     per (system, name, options); a metric object of that system is returned as it is."""
     if isinstance(system, str):
@@ -37,48 +42,28 @@ def _cached_metric(system: KinematicSystem, metric: str, options: tuple):
 
 
 def geodesic(
-    system: KinematicSystem | str,
-    start: np.ndarray,
-    goal: np.ndarray,
-    steps: int = 20,
-    metric: str | Metric = "msv",
-    **options,
+    system: SystemLike, start: np.ndarray, goal: np.ndarray, steps: int = 20, **options
 ) -> GeodesicResult:
-    """The geodesic of ``metric`` from ``start`` to ``goal`` with ``steps`` shooting steps."""
-    return make_metric(system, metric, **options).geodesic(start, goal, steps=steps)
+    """The geodesic from ``start`` to ``goal`` with ``steps`` shooting steps; ``metric=``
+    ("msv" by default) and the metric's options go in ``options``."""
+    return make_metric(system, **options).geodesic(start, goal, steps=steps)
 
 
-def distance(
-    system: KinematicSystem | str,
-    start: np.ndarray,
-    goal: np.ndarray,
-    metric: str | Metric = "msv",
-    **options,
-) -> float:
+def distance(system: SystemLike, start: np.ndarray, goal: np.ndarray, **options) -> float:
     """``d'(start, goal)`` (MSV) or the Riemannian distance; RuntimeError if the solver fails."""
-    return make_metric(system, metric, **options).dist(start, goal)
+    return make_metric(system, **options).dist(start, goal)
 
 
 def geodesics(
-    system: KinematicSystem | str,
-    starts: np.ndarray,
-    goals: np.ndarray,
-    steps: int = 20,
-    metric: str | Metric = "msv",
-    **options,
+    system: SystemLike, starts: np.ndarray, goals: np.ndarray, steps: int = 20, **options
 ) -> list[GeodesicResult]:
     """The geodesics of the pairs ``(starts[i], goals[i])`` ``(N, nq)``, solved as one batch."""
-    return make_metric(system, metric, **options).geodesics(starts, goals, steps=steps)
+    return make_metric(system, **options).geodesics(starts, goals, steps=steps)
 
 
 def distances(
-    system: KinematicSystem | str,
-    starts: np.ndarray,
-    goals: np.ndarray,
-    steps: int = 20,
-    metric: str | Metric = "msv",
-    **options,
+    system: SystemLike, starts: np.ndarray, goals: np.ndarray, steps: int = 20, **options
 ) -> np.ndarray:
     """``d'`` of each pair ``(starts[i], goals[i])`` ``(N, nq)`` as an array ``(N,)``, NaN where the
     solver did not converge (one batched solve; a single row broadcasts)."""
-    return make_metric(system, metric, **options).dist_many(starts, goals, steps=steps)
+    return make_metric(system, **options).dist_many(starts, goals, steps=steps)

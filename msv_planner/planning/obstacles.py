@@ -5,7 +5,8 @@ grown shape holds every point within the margin of the original) and reports its
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import ClassVar, Self
 
 import numpy as np
 import pinocchio as pin
@@ -22,27 +23,38 @@ def _finite_positive(name: str, center, lengths: dict[str, float]) -> None:
         raise ValueError(f"{name} needs positive {', '.join(bad)}, got {bad}")
 
 
-@dataclass(frozen=True)
-class Disc:
-    """A disc obstacle in the plane: ``center`` (m, world xy), ``radius`` (m). The footprint of a
-    sphere or of an upright cylinder."""
+class _Round:
+    """What a disc and a sphere share: ``center`` (m, world frame, one value per letter of
+    ``AXES``) and ``radius`` (m)."""
 
-    center: tuple[float, float]
+    AXES: ClassVar[str] = ""
+    center: tuple[float, ...]
     radius: float
 
     def __post_init__(self) -> None:
-        if np.shape(self.center) != (2,):
-            raise ValueError(f"Disc needs an xy centre, got {self.center!r}")
-        _finite_positive("Disc", self.center, {"radius": self.radius})
+        name = type(self).__name__
+        if np.shape(self.center) != (len(self.AXES),):
+            raise ValueError(f"{name} needs an {self.AXES} centre, got {self.center!r}")
+        _finite_positive(name, self.center, {"radius": self.radius})
 
-    def grown(self, margin: float) -> Disc:
-        """The disc with its radius grown by ``margin`` (m)."""
-        return Disc(self.center, self.radius + margin)
+    def grown(self, margin: float) -> Self:
+        """The same shape with its radius grown by ``margin`` (m)."""
+        return replace(self, radius=self.radius + margin)
 
     @property
     def thickness(self) -> float:
         """Smallest width (m)."""
         return 2 * self.radius
+
+
+@dataclass(frozen=True)
+class Disc(_Round):
+    """A disc obstacle in the plane: ``center`` (m, world xy), ``radius`` (m). The footprint of a
+    sphere or of an upright cylinder."""
+
+    AXES: ClassVar[str] = "xy"
+    center: tuple[float, float]
+    radius: float
 
     def outline(self, sides: int = OUTLINE_SIDES) -> np.ndarray:
         """A regular polygon *circumscribing* the disc (so it holds all of it), ``(sides, 2)``."""
@@ -52,25 +64,12 @@ class Disc:
 
 
 @dataclass(frozen=True)
-class Sphere3D:
+class Sphere3D(_Round):
     """A sphere obstacle in space: ``center`` (m, world xyz), ``radius`` (m)."""
 
+    AXES: ClassVar[str] = "xyz"
     center: tuple[float, float, float]
     radius: float
-
-    def __post_init__(self) -> None:
-        if np.shape(self.center) != (3,):
-            raise ValueError(f"Sphere3D needs an xyz centre, got {self.center!r}")
-        _finite_positive("Sphere3D", self.center, {"radius": self.radius})
-
-    def grown(self, margin: float) -> Sphere3D:
-        """The sphere with its radius grown by ``margin`` (m)."""
-        return Sphere3D(self.center, self.radius + margin)
-
-    @property
-    def thickness(self) -> float:
-        """Smallest width (m)."""
-        return 2 * self.radius
 
     @property
     def quaternion(self) -> tuple[float, float, float, float]:

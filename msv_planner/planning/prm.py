@@ -42,8 +42,8 @@ from msv_planner.planning.rrt import (
     checked_endpoints,
     found_path_report,
 )
-from msv_planner.planning.space import MotionSpace
-from msv_planner.planning.validator import MotionValidator
+from msv_planner.planning.space import Configurations, MotionSpace
+from msv_planner.planning.validator import MotionValidator, ValidityChecker
 
 UNKNOWN, VALID, INVALID = 0, 1, -1  # states of a roadmap edge
 MIN_WEIGHT = 1e-12  # csgraph drops zero weights: a zero-length edge is weighed this much
@@ -55,8 +55,7 @@ class Roadmap:
     checked, weighed by its length) or INVALID (dropped from searches)."""
 
     def __init__(self, nq: int) -> None:
-        self._nodes = np.empty((256, nq))
-        self.size = 0
+        self.vertices = Configurations(nq, capacity=256)
         self.a: list[int] = []
         self.b: list[int] = []
         self.weight: list[float] = []
@@ -65,12 +64,12 @@ class Roadmap:
         self._ids: dict[tuple[int, int], int] = {}
 
     def __len__(self) -> int:
-        return self.size
+        return len(self.vertices)
 
     @property
     def nodes(self) -> np.ndarray:
         """The vertices, ``(N, nq)`` (a view)."""
-        return self._nodes[: self.size]
+        return self.vertices.nodes
 
     @property
     def edge_count(self) -> int:
@@ -83,11 +82,8 @@ class Roadmap:
         return int(hits[0]) if len(hits) else None
 
     def add_vertex(self, q: np.ndarray) -> int:
-        if self.size == len(self._nodes):
-            self._nodes = np.concatenate([self._nodes, np.empty_like(self._nodes)])
-        self._nodes[self.size] = q
-        self.size += 1
-        return self.size - 1
+        """Store vertex ``q``; returns its index."""
+        return self.vertices.add(q)
 
     def add_edge(self, a: int, b: int, weight: float) -> None:
         key = (min(a, b), max(a, b))
@@ -109,7 +105,7 @@ class Roadmap:
         keep = state != INVALID
         a, b = np.asarray(self.a, dtype=int)[keep], np.asarray(self.b, dtype=int)[keep]
         w = np.asarray(self.weight, dtype=float)[keep]
-        graph = coo_matrix((w, (a, b)), shape=(self.size, self.size)).tocsr()
+        graph = coo_matrix((w, (a, b)), shape=(len(self), len(self))).tocsr()
         _, predecessors = dijkstra(graph, directed=False, indices=source, return_predecessors=True)
         if target != source and predecessors[target] < 0:
             return None
@@ -130,10 +126,9 @@ class PRM(Planner):
 
     Parameters
     ----------
-    space : MotionSpace
-    checker :
-        The validity checker (``explain(q)``, ``motion_valid(path)``,
-        ``motion_valid_within(path, tolerance)``; ``valid_many(qs)`` is used when present).
+    space, checker : MotionSpace, ValidityChecker
+        As for :class:`~msv_planner.planning.rrt.RRT`; the checker's ``valid_many(qs)`` is used
+        when present.
     k : int
         Nearest vertices (by ``space.estimate``) each new vertex is joined to (OMPL's PRM
         default: 10).
@@ -156,7 +151,7 @@ class PRM(Planner):
     def __init__(
         self,
         space: MotionSpace,
-        checker,
+        checker: ValidityChecker,
         k: int = 10,
         batch: int = 100,
         max_edge: float | None = None,
@@ -334,19 +329,17 @@ class PRM(Planner):
         motions = None
         if vertices is not None:
             motions = [roadmap.motion(i, j) for i, j in zip(vertices[:-1], vertices[1:])]
-        report = found_path_report(
+        length = sum(roadmap.weight[roadmap.edge_id(i, j)] for i, j in _pairs(vertices))
+        return found_path_report(
             self.space,
             motions,
             goal,
+            clock,
+            (len(roadmap), iterations),
+            length if status is PlanStatus.EXACT else np.nan,
             status=status,
-            nodes=len(roadmap),
-            iterations=iterations,
-            planning_time=clock.elapsed(),
             trees=[_search_tree(roadmap, predecessors, s)],
         )
-        length = sum(roadmap.weight[roadmap.edge_id(i, j)] for i, j in _pairs(vertices))
-        clock.report(report.nodes, length if report.solved else np.nan, force=True)
-        return report
 
 
 def _zero_stats() -> dict[str, int]:

@@ -14,27 +14,13 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Protocol
 
 import numpy as np
 
 from msv_planner.metric import path_swept_volume
 from msv_planner.planning.query import Planner, PlanQuery
 from msv_planner.planning.space import MotionSpace
-from msv_planner.planning.validator import MotionValidator
-
-
-class ValidityChecker(Protocol):
-    """What the planner needs from a checker (see :mod:`msv_planner.planning.collision`)."""
-
-    def explain(self, q: np.ndarray) -> str | None:
-        """Why ``q`` is invalid, or None when it is valid."""
-
-    def motion_valid(self, path: np.ndarray) -> bool:
-        """True when the motion along ``path`` ``(K, nq)`` is valid."""
-
-    def motion_valid_within(self, path: np.ndarray, tolerance: float) -> bool:
-        """Whether the motion is valid once obstacles are shrunk by ``tolerance`` (m)."""
+from msv_planner.planning.validator import MotionValidator, ValidityChecker
 
 
 class PlanStatus(StrEnum):
@@ -157,26 +143,60 @@ def edges_to(parents: list[int], edges: list[np.ndarray], i: int) -> list[np.nda
     return out[::-1]
 
 
-def found_path_report(space: MotionSpace, motions: list[np.ndarray] | None, goal, **fields):
-    """The :class:`PlanReport` of a search that found ``motions`` (None: no path): the joined
-    path, its swept volume (also ``raw_swept_volume``) and ``best_distance_to_goal`` 0 (NaN
-    without a path); ``fields`` give the rest (status, nodes, iterations, planning_time, ...)."""
+def found_path_report(
+    space: MotionSpace,
+    motions: list[np.ndarray] | None,
+    goal: np.ndarray,
+    clock: _Clock,
+    sizes: tuple[int, int],
+    progress: float,
+    **fields,
+) -> PlanReport:
+    """The :class:`PlanReport` of a search that found ``motions`` (None: no path), told to the
+    clock's progress callback a last time as ``(nodes, progress)``: the joined path, its swept
+    volume (also ``raw_swept_volume``), ``(nodes, iterations) = sizes``, the clock's elapsed
+    time and ``best_distance_to_goal`` 0 (NaN without a path); ``fields`` give the rest (status,
+    trees, ...)."""
     path, swept = None, float("nan")
     if motions is not None:
         path = join_motions(space.system.circular, motions, goal)
         swept = float(path_swept_volume(space.system, path))
     fields.setdefault("best_distance_to_goal", 0.0 if path is not None else float("nan"))
-    return PlanReport(
+    nodes, iterations = sizes
+    report = PlanReport(
         path=path,
         swept_volume=swept,
         raw_swept_volume=swept,
         motions=motions,
         metric=space.metric_name,
+        nodes=nodes,
+        iterations=iterations,
+        planning_time=clock.elapsed(),
         **fields,
     )
+    clock.report(nodes, progress, force=True)
+    return report
 
 
-class RRT(Planner):
+class TreePlanner(Planner):
+    """What RRT and RRT* share: a space, a checker, its motion validator, and extensions of at most
+    ``step_size`` (metric units) that aim at the goal with probability ``goal_bias``."""
+
+    def __init__(
+        self, space: MotionSpace, checker: ValidityChecker, step_size: float, goal_bias: float
+    ) -> None:
+        if not step_size > 0:
+            raise ValueError(f"step_size must be positive (metric units), got {step_size}")
+        if not 0.0 <= goal_bias <= 1.0:
+            raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
+        self.space = space
+        self.checker = checker
+        self.validator = MotionValidator(space, checker)
+        self.step_size = float(step_size)
+        self.goal_bias = float(goal_bias)
+
+
+class RRT(TreePlanner):
     """Rapidly-exploring random tree (optionally RRT-Connect) with metric-unit steps.
 
     Parameters
@@ -207,15 +227,7 @@ class RRT(Planner):
         connect: bool = False,
         goal_memory: bool = True,
     ) -> None:
-        if not step_size > 0:
-            raise ValueError(f"step_size must be positive (metric units), got {step_size}")
-        if not 0.0 <= goal_bias <= 1.0:
-            raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
-        self.space = space
-        self.checker = checker
-        self.validator = MotionValidator(space, checker)
-        self.step_size = float(step_size)
-        self.goal_bias = float(goal_bias)
+        super().__init__(space, checker, step_size, goal_bias)
         self.connect = bool(connect)
         self.goal_memory = bool(goal_memory)
 
@@ -318,19 +330,17 @@ class RRT(Planner):
     def _report(self, status, trees, iterations, motions) -> PlanReport:
         if motions is not None:
             self._best = 0.0
-        report = found_path_report(
+        return found_path_report(
             self.space,
             motions,
             self._goal,
+            self._clock,
+            (self._size(trees), iterations),
+            self._best,
             status=status,
-            nodes=self._size(trees),
-            iterations=iterations,
-            planning_time=self._clock.elapsed(),
             best_distance_to_goal=self._best,
             trees=[t.frozen() for t in trees],
         )
-        self._clock.report(report.nodes, report.best_distance_to_goal, force=True)
-        return report
 
 
 def checked_endpoints(system, checker, start, goal) -> tuple[np.ndarray, np.ndarray]:

@@ -32,12 +32,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from msv_planner.planning.query import Planner, PlanQuery
+from msv_planner.planning.query import PlanQuery
 from msv_planner.planning.rrt import (
     RRT,
     PlanReport,
     PlanStatus,
     Tree,
+    TreePlanner,
     _Clock,
     checked_endpoints,
     edges_to,
@@ -45,18 +46,16 @@ from msv_planner.planning.rrt import (
 )
 from msv_planner.planning.simplify import PathSimplifier, SimplifiedPlanner
 from msv_planner.planning.space import MotionSpace
-from msv_planner.planning.validator import MotionValidator
+from msv_planner.planning.validator import ValidityChecker
 
 
-class RRTStar(Planner):
+class RRTStar(TreePlanner):
     """RRT* over a :class:`~msv_planner.planning.space.MotionSpace`.
 
     Parameters
     ----------
-    space : MotionSpace
-    checker :
-        The validity checker (``explain(q)``, ``motion_valid(path)``,
-        ``motion_valid_within(path, tolerance)``).
+    space, checker : MotionSpace, ValidityChecker
+        As for :class:`~msv_planner.planning.rrt.RRT`.
     step_size : float
         Longest extension, in the metric's units.
     goal_bias : float
@@ -77,26 +76,18 @@ class RRTStar(Planner):
     def __init__(
         self,
         space: MotionSpace,
-        checker,
+        checker: ValidityChecker,
         step_size: float,
         goal_bias: float = 0.05,
         rewire_factor: float = 1.1,
         warm_start: bool = True,
         shortcut_attempts: int = 100,
     ) -> None:
-        if not step_size > 0:
-            raise ValueError(f"step_size must be positive (metric units), got {step_size}")
-        if not 0.0 <= goal_bias <= 1.0:
-            raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
+        super().__init__(space, checker, step_size, goal_bias)
         if not rewire_factor >= 1.0:
             raise ValueError(f"rewire_factor must be >= 1, got {rewire_factor}")
         self.warm_start = bool(warm_start)
         self.warm_simplifier = PathSimplifier(space, checker, shortcut_attempts)
-        self.space = space
-        self.checker = checker
-        self.validator = MotionValidator(space, checker)
-        self.step_size = float(step_size)
-        self.goal_bias = float(goal_bias)
         dimension = space.system.nv
         self.k_rrt = rewire_factor * math.e * (1.0 + 1.0 / dimension)
 
@@ -195,19 +186,17 @@ class RRTStar(Planner):
         motions, best_cost = None, tree.best_goal_cost()
         if tree.goal_nodes:
             motions = tree.path_to(min(tree.goal_nodes, key=lambda i: tree.cost[i]))
-        report = found_path_report(
+        return found_path_report(
             self.space,
             motions,
             goal,
+            clock,
+            (len(tree), iterations),
+            best_cost if status is PlanStatus.EXACT else np.nan,
             status=status,
-            nodes=len(tree),
-            iterations=iterations,
-            planning_time=clock.elapsed(),
             trees=[tree.frozen()],
             history=history,
         )
-        clock.report(report.nodes, best_cost if report.solved else np.nan, force=True)
-        return report
 
 
 class _CostTree:

@@ -323,17 +323,11 @@ class MotionSpace:
         return NearestNeighbors(self, capacity)
 
 
-class NearestNeighbors:
-    """Tree nodes in a growing array; nearest by the space's estimator, optionally refined.
+class Configurations:
+    """Configurations in a growing array (doubled when full): a tree's or a roadmap's nodes."""
 
-    When the estimator is inexact (``space.refine > 0``), the ``refine`` best estimated nodes whose
-    estimate is within ``(1 + e) / (1 - e)`` of the best (``e`` the estimator's relative error) are
-    re-ranked with true distances; the geodesics solved for that are reused by the steer.
-    """
-
-    def __init__(self, space: MotionSpace, capacity: int = 1024) -> None:
-        self.space = space
-        self._nodes = np.empty((capacity, space.system.nq))
+    def __init__(self, nq: int, capacity: int = 1024) -> None:
+        self._nodes = np.empty((capacity, nq))
         self._size = 0
 
     def __len__(self) -> int:
@@ -351,6 +345,19 @@ class NearestNeighbors:
         self._nodes[self._size] = q
         self._size += 1
         return self._size - 1
+
+
+class NearestNeighbors(Configurations):
+    """Tree nodes in a growing array; nearest by the space's estimator, optionally refined.
+
+    When the estimator is inexact (``space.refine > 0``), the ``refine`` best estimated nodes whose
+    estimate is within ``(1 + e) / (1 - e)`` of the best (``e`` the estimator's relative error) are
+    re-ranked with true distances; the geodesics solved for that are reused by the steer.
+    """
+
+    def __init__(self, space: MotionSpace, capacity: int = 1024) -> None:
+        super().__init__(space.system.nq, capacity)
+        self.space = space
 
     def nearest(self, q: np.ndarray, exclude: np.ndarray | None = None) -> tuple[int, float]:
         """Index of the node nearest to ``q`` and its (estimated or true) distance; nodes where

@@ -10,16 +10,30 @@ already the metric's own geodesics or segments.
 
 from __future__ import annotations
 
+from typing import Protocol
+
 import numpy as np
 
 from msv_planner.planning.space import Edge, MotionSpace
 
 
-class MotionValidator:
-    """Validity of a space's edges under a checker (``motion_valid(path)``,
-    ``motion_valid_within(path, tolerance)``; see :mod:`msv_planner.planning.collision`)."""
+class ValidityChecker(Protocol):
+    """What the planner needs from a checker (see :mod:`msv_planner.planning.collision`)."""
 
-    def __init__(self, space: MotionSpace, checker) -> None:
+    def explain(self, q: np.ndarray) -> str | None:
+        """Why ``q`` is invalid, or None when it is valid."""
+
+    def motion_valid(self, path: np.ndarray) -> bool:
+        """True when the motion along ``path`` ``(K, nq)`` is valid."""
+
+    def motion_valid_within(self, path: np.ndarray, tolerance: float) -> bool:
+        """Whether the motion is valid once obstacles are shrunk by ``tolerance`` (m)."""
+
+
+class MotionValidator:
+    """Validity of a space's edges under a :class:`ValidityChecker`."""
+
+    def __init__(self, space: MotionSpace, checker: ValidityChecker) -> None:
         self.space = space
         self.checker = checker
 

@@ -231,6 +231,16 @@ class Backend:
             )
         return name
 
+    def pair(
+        self, model: str, metric: str, start, goal
+    ) -> tuple[str, KinematicSystem, str, np.ndarray, np.ndarray]:
+        """A distance or geodesic request's ``(model name, system, metric name, start, goal)``,
+        each checked as by :meth:`system`, :meth:`metric_name` and :meth:`configuration`."""
+        name, system = self.system(model)
+        metric = self.metric_name(metric)
+        start = self.configuration(system, start, "start")
+        return name, system, metric, start, self.configuration(system, goal, "goal")
+
     @staticmethod
     def configuration(system: KinematicSystem, values, what: str) -> np.ndarray:
         """A start or goal configuration: INVALID_ROBOT_STATE / INVALID_GOAL_CONSTRAINTS when
@@ -281,8 +291,7 @@ class Backend:
             elif math.isfinite(value) and 0 < value <= 1:
                 out.append(float(value))
             else:
-                raise RequestError(
-                    ErrorCode.INVALID_PLANNER_LIMITS,
+                raise _bad_limit(
                     f"max_{name}_scaling_factor must be in (0, 1] (0: the default {default}), "
                     f"got {value}",
                 )
@@ -317,9 +326,8 @@ class Backend:
         if steps == 0:
             return self.params.geodesic_steps
         if not 2 <= steps <= self.params.geodesic_max_steps:
-            raise RequestError(
-                ErrorCode.INVALID_PLANNER_LIMITS,
-                f"steps must be 0 (default) or in [2, {self.params.geodesic_max_steps}], got {steps}",
+            raise _bad_limit(
+                f"steps must be 0 (default) or in [2, {self.params.geodesic_max_steps}], got {steps}"
             )
         return int(steps)
 
@@ -327,19 +335,15 @@ class Backend:
         """A goal's time limit (s), in ``(0, planner.max_timeout]``."""
         limit = self.params.planner_max_timeout
         if not (math.isfinite(timeout) and 0 < timeout <= limit):
-            raise RequestError(
-                ErrorCode.INVALID_PLANNER_LIMITS,
-                f"timeout must be in (0, {limit}] s, got {timeout}",
-            )
+            raise _bad_limit(f"timeout must be in (0, {limit}] s, got {timeout}")
         return float(timeout)
 
     def max_nodes(self, max_nodes: int) -> int:
         """A goal's tree size limit, in ``[2, planner.max_nodes_limit]``."""
         limit = self.params.planner_max_nodes_limit
         if not 2 <= max_nodes <= limit:
-            raise RequestError(
-                ErrorCode.INVALID_PLANNER_LIMITS,
-                f"max_nodes must be in [2, {limit}] (start node included), got {max_nodes}",
+            raise _bad_limit(
+                f"max_nodes must be in [2, {limit}] (start node included), got {max_nodes}"
             )
         return int(max_nodes)
 
@@ -384,3 +388,8 @@ class Backend:
         metric_object, lock = self.metric(model, metric)
         with lock:
             return metric_object.geodesic(start, goal, steps=steps)
+
+
+def _bad_limit(message: str) -> RequestError:
+    """INVALID_PLANNER_LIMITS: a request's steps, timeout, node limit or scaling is out of range."""
+    return RequestError(ErrorCode.INVALID_PLANNER_LIMITS, message)

@@ -47,10 +47,9 @@ def compute_distance(
     """Fill ``response`` with the distance between the request's start and goal."""
 
     def work() -> None:
-        name, system = backend.system(request.model)
-        metric = backend.metric_name(request.metric)
-        start = backend.configuration(system, request.start, "start")
-        goal = backend.configuration(system, request.goal, "goal")
+        name, system, metric, start, goal = backend.pair(
+            request.model, request.metric, request.start, request.goal
+        )
         outcome = backend.distance(name, metric, start, goal)
         response.distance = outcome.distance
         response.compute_time = outcome.compute_time
@@ -69,10 +68,9 @@ def compute_geodesic(
     """Fill ``response`` with the geodesic (path as a trajectory) between start and goal."""
 
     def work() -> None:
-        name, system = backend.system(request.model)
-        metric = backend.metric_name(request.metric)
-        start = backend.configuration(system, request.start, "start")
-        goal = backend.configuration(system, request.goal, "goal")
+        name, system, metric, start, goal = backend.pair(
+            request.model, request.metric, request.start, request.goal
+        )
         steps = backend.steps(request.steps)
         scaling = backend.scaling(
             request.max_velocity_scaling_factor, request.max_acceleration_scaling_factor

@@ -3,7 +3,7 @@ of :mod:`msv_planner.ros.primitives`, which checks them and makes planning-layer
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 from geometry_msgs.msg import Pose
 from shape_msgs.msg import SolidPrimitive
@@ -35,13 +35,8 @@ def pose_values(poses: Sequence[Pose]) -> tuple[tuple[float, ...], ...]:
 
 
 def obstacles_from_messages(
-    primitives: Sequence[SolidPrimitive],
-    poses: Sequence[Pose],
-    spatial: bool = False,
-    stop: Callable[[], bool] | None = None,
-    names: Sequence | None = None,
+    primitives: Sequence[SolidPrimitive], poses: Sequence[Pose], **options
 ) -> tuple:
-    """:func:`~msv_planner.ros.primitives.obstacles_from_values` of messages."""
-    return obstacles_from_values(
-        primitive_values(primitives), pose_values(poses), spatial, stop, names
-    )
+    """:func:`~msv_planner.ros.primitives.obstacles_from_values` of messages (``options``:
+    ``spatial``, ``stop``, ``names`` as there)."""
+    return obstacles_from_values(primitive_values(primitives), pose_values(poses), **options)

@@ -476,13 +476,7 @@ class _NodeParametersMethods:
         reasons = [f"unknown parameter {name!r}" for name in values if name not in SPEC_BY_NAME]
         kwargs: dict[str, Any] = {}
         for spec in SPECS:
-            raw = values.get(spec.name, spec.default)
-            try:
-                value = coerce(spec, raw)
-            except ValueError as error:
-                reasons.append(f"{spec.name}: {error}")
-                continue
-            reason = spec.check(value) if spec.check else None
+            value, reason = checked(spec, values.get(spec.name, spec.default))
             if reason:
                 reasons.append(f"{spec.name}: {reason}")
             kwargs[spec.field] = value
@@ -559,6 +553,16 @@ def coerce(spec: Spec, value: Any) -> Any:
     raise ValueError(f"expected {kind}, got {type(value).__name__} {shown}")
 
 
+def checked(spec: Spec, raw: Any) -> tuple[Any, str | None]:
+    """``(value, None)`` for a valid ``raw`` value of ``spec``, else ``(value or None, reason)``:
+    the wrong type (:func:`coerce`) or the spec's range check."""
+    try:
+        value = coerce(spec, raw)
+    except ValueError as error:
+        return None, str(error)
+    return value, spec.check(value) if spec.check else None
+
+
 # --------------------------------------------------------------------------- rclpy side
 #: rcl_interfaces/ParameterType of each spec type (the descriptors' ``type``)
 ROS_TYPES = {"bool": 1, "int": 2, "float": 3, "str": 4, "float_list": 8, "str_list": 9}
@@ -602,12 +606,7 @@ def declare_parameters(node) -> NodeParameters:
     declare = []
     for spec in SPECS:
         given = node._parameter_overrides.get(spec.name)  # noqa: SLF001 - what was given
-        try:
-            value = coerce(spec, spec.default if given is None else given.value)
-        except ValueError as error:
-            reasons.append(f"{spec.name}: {error}")
-            continue
-        reason = spec.check(value) if spec.check else None
+        value, reason = checked(spec, spec.default if given is None else given.value)
         if reason:
             reasons.append(f"{spec.name}: {reason}")
         declare.append((spec, value))

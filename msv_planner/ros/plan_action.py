@@ -46,21 +46,28 @@ class PlanMessages:
 def plan_request(goal: Plan.Goal) -> planning_job.PlanRequest:
     """A Plan goal message as the plain values of a :class:`~msv_planner.ros.planning_job.
     PlanRequest`."""
+    plain = {field: getattr(goal, field) for field in _PLAIN_GOAL_FIELDS}
     return planning_job.PlanRequest(
-        model=goal.model,
-        scene=goal.scene,
-        metric=goal.metric,
-        planner_id=goal.planner_id,
+        **plain,
         start=tuple(goal.start),
         goal=tuple(goal.goal),
-        timeout=goal.timeout,
-        max_nodes=goal.max_nodes,
-        seed=goal.seed,
-        max_velocity_scaling_factor=goal.max_velocity_scaling_factor,
-        max_acceleration_scaling_factor=goal.max_acceleration_scaling_factor,
         obstacles=primitive_values(goal.obstacles),
         obstacle_poses=pose_values(goal.obstacle_poses),
     )
+
+
+#: The Plan goal's fields that :class:`~msv_planner.ros.planning_job.PlanRequest` takes as they are.
+_PLAIN_GOAL_FIELDS = (
+    "model",
+    "scene",
+    "metric",
+    "planner_id",
+    "timeout",
+    "max_nodes",
+    "seed",
+    "max_velocity_scaling_factor",
+    "max_acceleration_scaling_factor",
+)
 
 
 def execute(node, goal_handle) -> Plan.Result:
