@@ -44,6 +44,10 @@ SOLVER_CACHE_ENV = "MSV_PLANNER_SOLVER_CACHE"
 COMPILER_ENV = "CC"
 _DRIVER = Path(__file__).with_name("newton_driver.c")
 _LOCK = threading.Lock()
+# characters of generated C below which the solver is compiled with -O2 (1.1-1.4x faster solves
+# than -O1 for the planar systems and rod3d); above, -O1 (a UR5 solver, 6 MB, is no faster at -O2
+# and compiles in 33 s instead of 67 s); docs/measurements.md
+OPTIMIZE_BELOW = 2_000_000
 _LOG = logging.getLogger(__name__)
 _DOUBLE_P = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 _INT_P = np.ctypeslib.ndpointer(dtype=np.int32, flags="C_CONTIGUOUS")
@@ -122,8 +126,9 @@ def step_derivatives(system: KinematicSystem) -> tuple[ca.SX, ca.SX, ca.SX, ca.S
 
 def _generated_source(system: KinematicSystem) -> str:
     z, p, phi, gradient, hessian = step_derivatives(system)
-    value = ca.Function("step_val", [z, p], [phi])
-    full = ca.Function("step_hes", [z, p], [phi, gradient, ca.densify(hessian)])
+    options = {"cse": True}  # common subexpressions shared: 16-35 % fewer instructions
+    value = ca.Function("step_val", [z, p], [phi], options)
+    full = ca.Function("step_hes", [z, p], [phi, gradient, ca.densify(hessian)], options)
     generator = ca.CodeGenerator(
         "msv_step.c", {"with_header": False, "casadi_int": "long long int"}
     )
@@ -197,8 +202,8 @@ def _library(system: KinematicSystem) -> Path:
                 c_file = Path(work) / "geodesic.c"
                 c_file.write_text(source)
                 out = Path(work) / "geodesic.so"
-                # -O1: as fast as -O2 here and compiles faster (docs/measurements.md)
-                cmd = [compiler, "-O1", "-shared", "-fPIC", "-o", str(out), str(c_file), "-lm"]
+                level = "-O2" if len(source) < OPTIMIZE_BELOW else "-O1"
+                cmd = [compiler, level, "-shared", "-fPIC", "-o", str(out), str(c_file), "-lm"]
                 done = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
                 if done.returncode != 0:
                     raise RuntimeError(done.stderr.strip()[-2000:])
