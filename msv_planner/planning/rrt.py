@@ -183,11 +183,7 @@ class TreePlanner(Planner):
     ``step_size`` (metric units) that aim at the goal with probability ``goal_bias``."""
 
     def __init__(
-        self,
-        space: MotionSpace,
-        checker: ValidityChecker,
-        step_size: float,
-        goal_bias: float = 0.05,
+        self, space: MotionSpace, checker: ValidityChecker, step_size: float, goal_bias: float
     ) -> None:
         if not step_size > 0:
             raise ValueError(f"step_size must be positive (metric units), got {step_size}")

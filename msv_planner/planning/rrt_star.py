@@ -58,14 +58,14 @@ class RRTStar(TreePlanner):
         As for :class:`~msv_planner.planning.rrt.RRT`.
     step_size : float
         Longest extension, in the metric's units.
+    goal_bias : float
+        Probability of steering toward the goal.
     rewire_factor : float
         Scales ``k_rrt`` (OMPL's ``rewire_factor``, default 1.1).
     warm_start : bool
         Start from an RRT-Connect solution (see the module docstring).
     shortcut_attempts : int
         Shortcut attempts on the warm start's RRT-Connect path (0: the tree's path as found).
-    tree_options
-        ``goal_bias``: probability of steering toward the goal (:class:`TreePlanner`, 0.05).
 
     The report's ``history`` is the anytime curve: ``(elapsed s, cost of the best path)`` at each
     improvement (metric units; under MSV the swept volume).
@@ -79,12 +79,12 @@ class RRTStar(TreePlanner):
         checker: ValidityChecker,
         step_size: float,
         *,
+        goal_bias: float = 0.05,
         rewire_factor: float = 1.1,
         warm_start: bool = True,
         shortcut_attempts: int = 100,
-        **tree_options: float,
     ) -> None:
-        super().__init__(space, checker, step_size, **tree_options)
+        super().__init__(space, checker, step_size, goal_bias)
         if not rewire_factor >= 1.0:
             raise ValueError(f"rewire_factor must be >= 1, got {rewire_factor}")
         self.warm_start = bool(warm_start)
