@@ -7,7 +7,8 @@ Hessian is block tridiagonal and a Newton step costs ``O(M nq^3)``. ``L_k`` is t
 volume with |.| smoothed by ``eps``: ``F_eps(w_k)`` with ``w_k = Log(q_k^-1 q_{k+1})`` for free
 bodies (exact: F is constant along the step), and the ``action.ARM_QUADRATURE``-point Gauss-Legendre rule
 of ``F_eps(q(t), q_{k+1} - q_k)`` along the joint segment for arms (the midpoint rule understates
-the action of the returned path, and the optimiser exploits it). ``s`` is 1
+the action of the returned path, and the optimiser exploits it); planar arms screen their
+candidates with the cheaper :data:`SCREEN_QUADRATURE`-point rule. ``s`` is 1
 for planar systems and the volume scale of :func:`shooting_se3._volume_scale` in 3D.
 
 Why C: the solve is dominated by fixed per-call costs, not arithmetic (a rigid step term and its
@@ -35,7 +36,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from msv_planner.metric.action import gauss_legendre
+from msv_planner.metric.action import ARM_QUADRATURE, gauss_legendre
 from msv_planner.metric.shooting import se2_log
 from msv_planner.metric.shooting_se3 import _volume_scale, se3_log
 from msv_planner.systems import KinematicSystem
@@ -48,15 +49,23 @@ _LOCK = threading.Lock()
 # than -O1 for the planar systems and rod3d); above, -O1 (a UR5 solver, 6 MB, is no faster at -O2
 # and compiles in 33 s instead of 67 s); docs/measurements.md
 OPTIMIZE_BELOW = 2_000_000
+# Gauss-Legendre points of the planar arms' screening problems (``solve(..., screening=True)``):
+# they only rank candidates, whose actions are then computed with the full rule; 1.2-1.4x faster
+# geodesics, d' unchanged. 3D arms keep the full rule: on the UR5 the coarser rules moved 1-3 of 10
+# pairs' d' by up to +2.5 % (docs/measurements.md)
+SCREEN_QUADRATURE = 2
 _LOG = logging.getLogger(__name__)
 _DOUBLE_P = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 _INT_P = np.ctypeslib.ndpointer(dtype=np.int32, flags="C_CONTIGUOUS")
 
 
-def _link_twist_terms(system: KinematicSystem, z: ca.SX) -> tuple[list, ca.SX]:
+def _link_twist_terms(
+    system: KinematicSystem, z: ca.SX, points: int = ARM_QUADRATURE
+) -> tuple[list, ca.SX]:
     """The twists the step's swept volume is made of: ``([(weight, shape, twist(z)), ...], w)``.
 
-    ``L = sum weight * G_shape(twist)``; ``w`` is the step's tangent vector (regulariser).
+    ``L = sum weight * G_shape(twist)``; ``w`` is the step's tangent vector (regulariser); arms
+    integrate along the joint segment with the ``points``-point Gauss-Legendre rule.
     """
     n = system.nv
     qa, qb = z[:n], z[n:]
@@ -67,7 +76,7 @@ def _link_twist_terms(system: KinematicSystem, z: ca.SX) -> tuple[list, ca.SX]:
 
     w = qb - qa
     terms = []
-    nodes, weights = gauss_legendre()
+    nodes, weights = gauss_legendre(points)
     for t, weight in zip(nodes, weights):
         for body, twist in zip(system.bodies, arm_link_twists(system, qa + t * w, w)):
             if system.planar:
@@ -76,9 +85,12 @@ def _link_twist_terms(system: KinematicSystem, z: ca.SX) -> tuple[list, ca.SX]:
     return terms, w
 
 
-def step_derivatives(system: KinematicSystem) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
+def step_derivatives(
+    system: KinematicSystem, points: int = ARM_QUADRATURE
+) -> tuple[ca.SX, ca.SX, ca.SX, ca.SX, ca.SX]:
     """``(z, p, phi, gradient, Hessian)`` of the step term, ``z = [q_k, q_{k+1}]`` (chart),
-    ``p = [eps, reg, M]``, ``phi = M ((L / s)^2 + reg |w|^2)``.
+    ``p = [eps, reg, M]``, ``phi = M ((L / s)^2 + reg |w|^2)`` (arms: ``L`` by the ``points``-point
+    Gauss-Legendre rule).
 
     The Hessian is assembled by the chain rule through the link twists ``xi_j(z)``:
     ``d2L = sum_j c_j (J_j^T d2G_j J_j + d2(dG_j . xi_j))``, the second term differentiating the
@@ -90,7 +102,7 @@ def step_derivatives(system: KinematicSystem) -> tuple[ca.SX, ca.SX, ca.SX, ca.S
     z, p = ca.SX.sym("z", 2 * n), ca.SX.sym("p", 3)
     eps, reg, steps = p[0], p[1], p[2]
     scale = 1.0 if system.planar else _volume_scale(system)
-    terms, w = _link_twist_terms(system, z)
+    terms, w = _link_twist_terms(system, z, points)
     length, gradient, hessian = 0, ca.SX.zeros(2 * n), ca.SX.zeros(2 * n, 2 * n)
     slopes, twists = [], []
     operators = {}
@@ -125,16 +137,23 @@ def step_derivatives(system: KinematicSystem) -> tuple[ca.SX, ca.SX, ca.SX, ca.S
 
 
 def _generated_source(system: KinematicSystem) -> str:
-    z, p, phi, gradient, hessian = step_derivatives(system)
-    options = {"cse": True}  # common subexpressions shared: 16-35 % fewer instructions
-    value = ca.Function("step_val", [z, p], [phi], options)
-    full = ca.Function("step_hes", [z, p], [phi, gradient, ca.densify(hessian)], options)
+    """C of the step functions ``step_val`` and ``step_hes`` (and, for planar arms,
+    ``screen_val`` and ``screen_hes`` with the :data:`SCREEN_QUADRATURE`-point rule) followed by
+    the driver."""
     generator = ca.CodeGenerator(
         "msv_step.c", {"with_header": False, "casadi_int": "long long int"}
     )
-    generator.add(value)
-    generator.add(full)
-    return generator.dump() + "\n" + _DRIVER.read_text()
+    rules = [("step", ARM_QUADRATURE)]
+    if system.planar and not system.is_rigid_body:
+        rules.append(("screen", SCREEN_QUADRATURE))
+    for prefix, points in rules:
+        z, p, phi, gradient, hessian = step_derivatives(system, points)
+        options = {"cse": True}  # common subexpressions shared: 16-35 % fewer instructions
+        generator.add(ca.Function(f"{prefix}_val", [z, p], [phi], options))
+        outputs = [phi, gradient, ca.densify(hessian)]
+        generator.add(ca.Function(f"{prefix}_hes", [z, p], outputs, options))
+    screen = "#define MSV_SCREEN_RULE 1\n" if len(rules) > 1 else ""
+    return generator.dump() + "\n" + screen + _DRIVER.read_text()
 
 
 def solver_folder() -> Path:
@@ -240,6 +259,7 @@ class NewtonSolver:
             ctypes.c_int,
             ctypes.c_int,
             ctypes.c_int,
+            ctypes.c_int,
             _DOUBLE_P,
             _DOUBLE_P,
             ctypes.c_int,
@@ -269,8 +289,11 @@ class NewtonSolver:
         paths: np.ndarray,
         scale: np.ndarray,
         stages: tuple[tuple[float, float, int, float], ...],
+        screening: bool = False,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Returns ``(paths, converged (B,) bool, iterations (B,), energy (B,))``."""
+        """Returns ``(paths, converged (B,) bool, iterations (B,), energy (B,))``; ``screening``:
+        planar arms integrate each step with the :data:`SCREEN_QUADRATURE`-point rule (other
+        systems have one rule)."""
         paths = np.ascontiguousarray(paths, dtype=np.float64).copy()
         batch, nodes, n = paths.shape
         if n != self.system.nv:
@@ -289,6 +312,7 @@ class NewtonSolver:
             batch,
             nodes - 1,
             n,
+            int(screening),
             paths,
             scale,
             len(stages),

@@ -3,6 +3,8 @@
  * Appended by msv_planner/metric/newton.py to the CasADi-generated C code of two step functions
  *   step_val (z, p) -> phi                       z = [q_k, q_{k+1}] (2n), p = [eps, reg, M]
  *   step_hes (z, p) -> phi, dphi/dz, d2phi/dz2   (dense, column-major)
+ * and, for planar arms (MSV_SCREEN_RULE defined), screen_val and screen_hes: the same terms with a
+ * coarser quadrature along each step, used by the screening problems (rule = 1 in msv_solve),
  * and compiled into one shared library. The objective of one problem is J(x) = sum_k phi(q_k, q_{k+1})
  * over the M steps of a path whose ends q_0, q_M are fixed; the unknowns are the interior nodes, so
  * the Hessian is block tridiagonal ((M-1) blocks of n x n) and a Newton step is a block Cholesky
@@ -22,22 +24,40 @@
 
 #define MSV_NMAX 8
 
+typedef int (*msv_step_fn)(const casadi_real** arg, casadi_real** res, casadi_int* iw,
+                           casadi_real* w, int mem);
+typedef int (*msv_work_fn)(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
+                           casadi_int* sz_w);
+
 typedef struct {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
   casadi_int* iw;
   casadi_real* w;
   const casadi_real* arg[16];
   casadi_real* res[16];
+  msv_step_fn val, hes; /* the step functions of the rule in use */
 } msv_work;
 
-static void msv_work_init(msv_work* k) {
-  casadi_int a, r, i, w;
+static void msv_work_init(msv_work* k, int rule) {
+  casadi_int a, r, i, w, f;
+#ifdef MSV_SCREEN_RULE
+  msv_work_fn sizes[4] = {step_val_work, step_hes_work, screen_val_work, screen_hes_work};
+  int count = 4;
+  k->val = rule ? screen_val : step_val;
+  k->hes = rule ? screen_hes : step_hes;
+#else
+  msv_work_fn sizes[2] = {step_val_work, step_hes_work};
+  int count = 2;
+  (void)rule; /* one rule (free bodies: F is constant along a step; 3D arms) */
+  k->val = step_val;
+  k->hes = step_hes;
+#endif
   k->sz_arg = k->sz_res = k->sz_iw = k->sz_w = 0;
-  step_val_work(&a, &r, &i, &w);
-  k->sz_iw = i; k->sz_w = w;
-  step_hes_work(&a, &r, &i, &w);
-  if (i > k->sz_iw) k->sz_iw = i;
-  if (w > k->sz_w) k->sz_w = w;
+  for (f = 0; f < count; ++f) {
+    sizes[f](&a, &r, &i, &w);
+    if (i > k->sz_iw) k->sz_iw = i;
+    if (w > k->sz_w) k->sz_w = w;
+  }
   k->iw = (casadi_int*)malloc(sizeof(casadi_int) * (k->sz_iw + 1));
   k->w = (casadi_real*)malloc(sizeof(casadi_real) * (k->sz_w + 1));
 }
@@ -63,11 +83,11 @@ static double msv_eval(msv_work* k, const double* path, int M, int n, const doub
     k->arg[1] = p;
     k->res[0] = &val;
     if (!g) {
-      step_val(k->arg, k->res, k->iw, k->w, 0);
+      k->val(k->arg, k->res, k->iw, k->w, 0);
     } else {
       k->res[1] = grad;
       k->res[2] = hes;
-      step_hes(k->arg, k->res, k->iw, k->w, 0);
+      k->hes(k->arg, k->res, k->iw, k->w, 0);
       /* node s is interior index s-1, node s+1 is interior index s */
       if (s >= 1) {
         for (i = 0; i < n; ++i) {
@@ -198,17 +218,18 @@ static double msv_quadratic(const double* D, const double* C, const double* d, i
 }
 
 /* Solve B problems. paths (B, M+1, n): initial guesses in, solutions out (ends untouched).
+ * rule: 0 the step functions, 1 the screening ones (planar arms; the same as 0 for the others).
  * scale (B): the smoothing reference s_ref of each problem (eps = eps_rel * s_ref).
  * Stage s: eps_rel[s], reg[s], at most maxit[s] iterations, until the Newton decrement is below
  * ftol[s] * J. Outputs per problem: converged (1 when
  * the last stage met its tolerance), iterations (all stages), energy (J at the end). */
-int msv_solve(int B, int M, int n, double* paths, const double* scale, int nstages,
+int msv_solve(int B, int M, int n, int rule, double* paths, const double* scale, int nstages,
               const double* eps_rel, const double* reg, const int* maxit, const double* lower,
               const double* upper, const double* ftol, int* converged, int* iterations, double* energy) {
   int m = M - 1, size = m * n, nn = n * n, b, s, it, i;
   if (n > MSV_NMAX || M < 2) return -1;
   msv_work k;
-  msv_work_init(&k);
+  msv_work_init(&k, rule);
   double* g = (double*)malloc(sizeof(double) * size);
   double* D = (double*)malloc(sizeof(double) * m * nn);
   double* C = (double*)malloc(sizeof(double) * (m > 1 ? m - 1 : 1) * nn);
@@ -310,7 +331,7 @@ int msv_actions(int B, int M, int n, const double* paths, double* actions) {
   double z[2 * MSV_NMAX], val;
   int b, s;
   if (n > MSV_NMAX || M < 1) return -1;
-  msv_work_init(&k);
+  msv_work_init(&k, 0);
   for (b = 0; b < B; ++b) {
     const double* x = paths + (size_t)b * (M + 1) * n;
     double p[3] = {1e-150, 0.0, 1.0}, total = 0.0;
@@ -319,7 +340,7 @@ int msv_actions(int B, int M, int n, const double* paths, double* actions) {
       k.arg[0] = z;
       k.arg[1] = p;
       k.res[0] = &val;
-      step_val(k.arg, k.res, k.iw, k.w, 0);
+      k.val(k.arg, k.res, k.iw, k.w, 0);
       total += sqrt(fmax(val, 0.0));
     }
     actions[b] = total;

@@ -330,7 +330,7 @@ class SweptVolumeMetric:
                 owners.append((i, li, name, lifted, scale))
         scales = np.array([o[4] for o in owners])
         stages = NEWTON_SCREEN if self.system.planar else NEWTON_SPATIAL_SCREEN
-        paths, _, iters, _ = self._newton.solve(np.array(screen), scales, stages)
+        paths, _, iters, _ = self._newton.solve(np.array(screen), scales, stages, screening=True)
         actions = self._chart_actions(paths)
         lift_floors = np.array([floors[o[0], o[1]] for o in owners])
         chosen = _refined_candidates(owners, actions, self.refine, floors=lift_floors)
