@@ -99,6 +99,10 @@ NEWTON_ARM_SCREENING_STEPS = 12  # planar arms: at M = 8 a straight line can fal
 # refine a lift when its best screened action is within this factor of the best: every lift (a
 # finite margin left translation triplets flagged not converged; docs/measurements.md)
 LIFT_MARGIN = np.inf
+# arms: a lift (the goal's joints turned by multiples of 2 pi) whose best screened action is over
+# this factor of the pair's best is not refined; on 400 random triple-pendulum pairs no d' changed
+# and geodesics were 1.2x faster (docs/measurements.md)
+ARM_LIFT_MARGIN = 1.25
 # a lift whose turning lower bound exceeds an action already found, times this, is skipped (the
 # slack covers the Gauss-Legendre error of arm actions, well under 0.1 %)
 LIFT_SLACK = 1.02
@@ -333,7 +337,8 @@ class SweptVolumeMetric:
         paths, _, iters, _ = self._newton.solve(np.array(screen), scales, stages, screening=True)
         actions = self._chart_actions(paths)
         lift_floors = np.array([floors[o[0], o[1]] for o in owners])
-        chosen = _refined_candidates(owners, actions, self.refine, floors=lift_floors)
+        margin = LIFT_MARGIN if self.system.is_rigid_body else ARM_LIFT_MARGIN
+        chosen = _refined_candidates(owners, actions, self.refine, margin, lift_floors)
         fine = np.array([_resample(paths[c], steps) for c in chosen])
         fine, converged, more, fine_actions = self._refine(
             fine, scales[chosen], [owners[c][0] for c in chosen]
