@@ -330,16 +330,9 @@ class PRM(Planner):
         if vertices is not None:
             motions = [roadmap.motion(i, j) for i, j in zip(vertices[:-1], vertices[1:])]
         length = sum(roadmap.weight[roadmap.edge_id(i, j)] for i, j in _pairs(vertices))
-        return found_path_report(
-            self.space,
-            motions,
-            goal,
-            clock,
-            (len(roadmap), iterations),
-            length if status is PlanStatus.EXACT else np.nan,
-            status=status,
-            trees=[_search_tree(roadmap, predecessors, s)],
-        )
+        cost = length if status is PlanStatus.EXACT else np.nan  # the progress told last
+        sizes, trees = (len(roadmap), iterations), [_search_tree(roadmap, predecessors, s)]
+        return found_path_report(self.space, motions, goal, clock, sizes, cost, status, trees)
 
 
 def _zero_stats() -> dict[str, int]:

@@ -150,13 +150,15 @@ def found_path_report(
     clock: _Clock,
     sizes: tuple[int, int],
     progress: float,
+    status: PlanStatus,
+    trees: list,
     **fields,
 ) -> PlanReport:
     """The :class:`PlanReport` of a search that found ``motions`` (None: no path), told to the
     clock's progress callback a last time as ``(nodes, progress)``: the joined path, its swept
-    volume (also ``raw_swept_volume``), ``(nodes, iterations) = sizes``, the clock's elapsed
-    time and ``best_distance_to_goal`` 0 (NaN without a path); ``fields`` give the rest (status,
-    trees, ...)."""
+    volume (also ``raw_swept_volume``), ``(nodes, iterations) = sizes``, how it ended
+    (``status``), the searched ``trees``, the clock's elapsed time and ``best_distance_to_goal``
+    0 (NaN without a path); ``fields`` give the rest (``history``, ...)."""
     path, swept = None, float("nan")
     if motions is not None:
         path = join_motions(space.system.circular, motions, goal)
@@ -172,30 +174,36 @@ def found_path_report(
         nodes=nodes,
         iterations=iterations,
         planning_time=clock.elapsed(),
+        status=status,
+        trees=trees,
         **fields,
     )
     clock.report(nodes, progress, force=True)
     return report
 
 
+@dataclass(eq=False)
 class TreePlanner(Planner):
     """What RRT and RRT* share: a space, a checker, its motion validator, and extensions of at most
-    ``step_size`` (metric units) that aim at the goal with probability ``goal_bias``."""
+    ``step_size`` (metric units) that aim at the goal with probability ``goal_bias``. A dataclass:
+    each planner adds its options as fields, checked in ``__post_init__``."""
 
-    def __init__(
-        self, space: MotionSpace, checker: ValidityChecker, step_size: float, goal_bias: float
-    ) -> None:
-        if not step_size > 0:
-            raise ValueError(f"step_size must be positive (metric units), got {step_size}")
-        if not 0.0 <= goal_bias <= 1.0:
-            raise ValueError(f"goal_bias must be in [0, 1], got {goal_bias}")
-        self.space = space
-        self.checker = checker
-        self.validator = MotionValidator(space, checker)
-        self.step_size = float(step_size)
-        self.goal_bias = float(goal_bias)
+    space: MotionSpace
+    checker: ValidityChecker
+    step_size: float
+    goal_bias: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not self.step_size > 0:
+            raise ValueError(f"step_size must be positive (metric units), got {self.step_size}")
+        if not 0.0 <= self.goal_bias <= 1.0:
+            raise ValueError(f"goal_bias must be in [0, 1], got {self.goal_bias}")
+        self.step_size = float(self.step_size)
+        self.goal_bias = float(self.goal_bias)
+        self.validator = MotionValidator(self.space, self.checker)
 
 
+@dataclass(eq=False)
 class RRT(TreePlanner):
     """Rapidly-exploring random tree (optionally RRT-Connect) with metric-unit steps.
 
@@ -218,18 +226,13 @@ class RRT(TreePlanner):
         RRT, which always steers from the nearest node.
     """
 
-    def __init__(
-        self,
-        space: MotionSpace,
-        checker: ValidityChecker,
-        step_size: float,
-        goal_bias: float = 0.05,
-        connect: bool = False,
-        goal_memory: bool = True,
-    ) -> None:
-        super().__init__(space, checker, step_size, goal_bias)
-        self.connect = bool(connect)
-        self.goal_memory = bool(goal_memory)
+    connect: bool = False
+    goal_memory: bool = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self.connect = bool(self.connect)
+        self.goal_memory = bool(self.goal_memory)
 
     def plan(self, query: PlanQuery) -> PlanReport:
         """Plan from ``query.start`` to ``query.goal``; ``max_nodes`` bounds the nodes of both
@@ -337,9 +340,9 @@ class RRT(TreePlanner):
             self._clock,
             (self._size(trees), iterations),
             self._best,
-            status=status,
+            status,
+            [t.frozen() for t in trees],
             best_distance_to_goal=self._best,
-            trees=[t.frozen() for t in trees],
         )
 
 

@@ -28,7 +28,7 @@ it only calls the space, the state checker and a
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -46,9 +46,9 @@ from msv_planner.planning.rrt import (
 )
 from msv_planner.planning.simplify import PathSimplifier, SimplifiedPlanner
 from msv_planner.planning.space import MotionSpace
-from msv_planner.planning.validator import ValidityChecker
 
 
+@dataclass(eq=False, kw_only=True)
 class RRTStar(TreePlanner):
     """RRT* over a :class:`~msv_planner.planning.space.MotionSpace`.
 
@@ -72,25 +72,18 @@ class RRTStar(TreePlanner):
     """
 
     anytime = True
+    rewire_factor: float = 1.1
+    warm_start: bool = True
+    shortcut_attempts: int = 100
 
-    def __init__(
-        self,
-        space: MotionSpace,
-        checker: ValidityChecker,
-        step_size: float,
-        *,
-        goal_bias: float = 0.05,
-        rewire_factor: float = 1.1,
-        warm_start: bool = True,
-        shortcut_attempts: int = 100,
-    ) -> None:
-        super().__init__(space, checker, step_size, goal_bias)
-        if not rewire_factor >= 1.0:
-            raise ValueError(f"rewire_factor must be >= 1, got {rewire_factor}")
-        self.warm_start = bool(warm_start)
-        self.warm_simplifier = PathSimplifier(space, checker, shortcut_attempts)
-        dimension = space.system.nv
-        self.k_rrt = rewire_factor * math.e * (1.0 + 1.0 / dimension)
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not self.rewire_factor >= 1.0:
+            raise ValueError(f"rewire_factor must be >= 1, got {self.rewire_factor}")
+        self.warm_start = bool(self.warm_start)
+        self.warm_simplifier = PathSimplifier(self.space, self.checker, self.shortcut_attempts)
+        dimension = self.space.system.nv
+        self.k_rrt = self.rewire_factor * math.e * (1.0 + 1.0 / dimension)
 
     def plan(self, query: PlanQuery) -> PlanReport:
         """Grow the tree until a limit and return the cheapest path to the goal found (anytime).
@@ -187,17 +180,11 @@ class RRTStar(TreePlanner):
         motions, best_cost = None, tree.best_goal_cost()
         if tree.goal_nodes:
             motions = tree.path_to(min(tree.goal_nodes, key=lambda i: tree.cost[i]))
-        return found_path_report(
-            self.space,
-            motions,
-            goal,
-            clock,
-            (len(tree), iterations),
-            best_cost if status is PlanStatus.EXACT else np.nan,
-            status=status,
-            trees=[tree.frozen()],
-            history=history,
-        )
+        cost = best_cost if status is PlanStatus.EXACT else np.nan  # the progress told last
+        sizes, trees = (len(tree), iterations), [tree.frozen()]
+        report = found_path_report(self.space, motions, goal, clock, sizes, cost, status, trees)
+        report.history = history
+        return report
 
 
 class _CostTree:
