@@ -167,3 +167,62 @@ def test_the_layers_load_no_optional_stack():
     loaded = set(json.loads(out.stdout))
     heavy = {"rclpy", "dask", "distributed", "matplotlib", "ompl", "toppra", "msv_planner_msgs"}
     assert not loaded & heavy, f"import msv_planner loads {sorted(loaded & heavy)}"
+
+
+def module_imports(root: Path) -> dict[str, set[str]]:
+    """``{module: modules of the package it imports at module level}`` (imports inside functions
+    and ``if TYPE_CHECKING:`` blocks left out; ``from pkg import name`` counts as an import of
+    ``pkg.name`` when that is a module, else of ``pkg``)."""
+    files = {}
+    for path in root.rglob("*.py"):
+        parts = list(path.relative_to(root.parent).with_suffix("").parts)
+        files[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+
+    def imported(body: list[ast.stmt], name: str, package: bool) -> set[str]:
+        found = set()
+        for node in body:
+            if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+                continue
+            if isinstance(node, (ast.If, ast.Try)):
+                nested = [*node.body, *node.orelse, *getattr(node, "finalbody", [])]
+                nested += [s for handler in getattr(node, "handlers", []) for s in handler.body]
+                found |= imported(nested, name, package)
+            elif isinstance(node, ast.Import):
+                found |= {alias.name for alias in node.names}
+            elif isinstance(node, ast.ImportFrom):
+                base = node.module or ""
+                if node.level:
+                    parent = name.split(".")[: len(name.split(".")) - node.level + package]
+                    base = ".".join(parent + ([node.module] if node.module else []))
+                for alias in node.names:
+                    found.add(f"{base}.{alias.name}" if f"{base}.{alias.name}" in files else base)
+        return found
+
+    return {
+        name: imported(ast.parse(path.read_text()).body, name, path.name == "__init__.py")
+        & set(files) - {name}
+        for name, path in files.items()
+    }
+
+
+def test_no_module_level_import_cycle():
+    import graphlib
+
+    graph = module_imports(ROOT / "msv_planner")
+    assert len(graph) > 50 and graph["msv_planner.metric.swept_volume"]  # the walk sees imports
+    try:
+        list(graphlib.TopologicalSorter(graph).static_order())
+    except graphlib.CycleError as error:
+        pytest.fail(f"module-level import cycle: {' -> '.join(error.args[1])}")
+
+
+def test_the_cycle_check_finds_a_cycle(tmp_path):
+    package = tmp_path / "pkg"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "a.py").write_text("from pkg.b import g\n\ndef f():\n    import pkg.c\n")
+    (package / "b.py").write_text("from . import a\n")
+    (package / "c.py").write_text("import pkg.a\n")
+    graph = module_imports(package)
+    assert graph["pkg.a"] == {"pkg.b"} and graph["pkg.b"] == {"pkg.a"}  # f's import left out
+    assert graph["pkg.c"] == {"pkg.a"}
