@@ -152,3 +152,37 @@ def test_planners_return_the_trees_path_and_the_caller_shortcuts_it(empty):
 def _joined(motions):
     """The motions' rows as one path, each shared end once."""
     return np.vstack([motions[0]] + [m[1:] for m in motions[1:]])
+
+
+def test_geodesic_shortcuts_sweep_less_than_straight_edges(
+    cache, assert_collision_free, assert_ends
+):
+    # a space that steers by straight joint segments (as the UR5's does): shortcuts along solved
+    # geodesics afterwards sweep less, keep the path valid and its ends, and are deterministic
+    scene = load_scene("arm_tight")
+    metric = planning_metric(scene.system, "msv")
+    estimator = make_estimator(scene.system, metric, TableGrid.coarse(), cache, progress=False)
+    space = scene.space(metric, estimator=estimator, steering="line")
+    checker = scene.checker()
+    found = RRT(space, checker, scene.step_size(metric), connect=True).solve(
+        scene.start, scene.goal, seed=3
+    )
+    assert found.solved
+    query = PlanQuery(scene.start, scene.goal, seed=3)
+    lines = PathSimplifier(space, checker, 40).simplify(found, query)
+    both = PathSimplifier(space, checker, 40, geodesic_attempts=12)
+    short = both.simplify(found, query)
+    assert both.geodesic_space.steering == "geodesic" and not both.geodesic_space.tabulated_edges
+    assert both.geodesic_space.stats["solved"] > 0  # geodesics were solved for its attempts
+    assert short.shortcuts > lines.shortcuts
+    assert short.swept_volume < lines.swept_volume  # each shortcut taken sweeps less
+    assert_ends(scene, short.path)
+    assert assert_collision_free(scene, short.path) > len(short.path)
+    np.testing.assert_array_equal(both.simplify(found, query).path, short.path)
+    with pytest.raises(ValueError, match="geodesic_attempts"):
+        PathSimplifier(space, checker, 10, geodesic_attempts=-1)
+    # the scene's planner takes the count, and plans with it end where they should
+    planner = scene.planner(
+        metric, connect=True, space=space, shortcut_attempts=40, geodesic_shortcut_attempts=12
+    )
+    np.testing.assert_array_equal(planner.plan(query).path, short.path)

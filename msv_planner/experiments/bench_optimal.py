@@ -177,21 +177,30 @@ def _ompl_swept(scene: Scene, setup, to_q) -> float:
     return float(path_swept_volume(scene.system, _ompl_path(scene, setup, to_q)))
 
 
-def ours_run(scene: Scene, name: str, seed: int, budget: float, spaces: dict):
-    """One query of our planners under MSV (one motion space per scene, tables reused)."""
+def ours_run(scene: Scene, name: str, seed: int, budget: float, spaces: dict, geodesic: int = 0):
+    """One query of our planners under MSV (one motion space per scene, tables reused), with
+    ``geodesic`` more shortcut attempts along solved geodesics after the straight ones."""
     key = scene.name
     if key not in spaces:
         spaces[key] = scene.space("msv")
     space = spaces[key]
     curve: list[tuple[float, float]] = []
     if name == "msv rrt_star":
-        planner = scene.planner("msv", algorithm="rrt_star", space=space)
+        planner = scene.planner(
+            "msv", algorithm="rrt_star", space=space, geodesic_shortcut_attempts=geodesic
+        )
         report = planner.solve(
             scene.start, scene.goal, seed=seed, time_limit=budget, max_nodes=10**7
         )
         curve = list(report.history)
     else:
-        planner = scene.planner("msv", connect=True, shortcut_attempts=100, space=space)
+        planner = scene.planner(
+            "msv",
+            connect=True,
+            shortcut_attempts=100,
+            space=space,
+            geodesic_shortcut_attempts=geodesic,
+        )
         report = planner.solve(scene.start, scene.goal, seed=seed, time_limit=budget)
     swept = report.swept_volume if report.solved else np.nan
     path = report.path if report.solved else None
@@ -206,6 +215,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--interval", type=float, default=5.0, help="s between curve samples")
     parser.add_argument("--planners", nargs="+", default=list(PLANNERS), choices=PLANNERS)
     parser.add_argument("--ompl-seed", type=int, default=1)
+    parser.add_argument(
+        "--geodesic-shortcuts",
+        type=int,
+        default=0,
+        help="our planners: shortcut attempts along solved geodesics after the straight ones",
+    )
     parser.add_argument("--out", type=Path, default=Path("results/bench_optimal"))
     parser.add_argument(
         "--merge",
@@ -237,7 +252,9 @@ def main(argv: list[str] | None = None) -> None:
             for name in args.planners:
                 cpu = time.process_time()
                 if name.startswith("msv"):
-                    row, curve, path = ours_run(scene, name, seed, args.time_limit, spaces)
+                    row, curve, path = ours_run(
+                        scene, name, seed, args.time_limit, spaces, args.geodesic_shortcuts
+                    )
                 else:
                     row, curve, path = ompl_run(scene, name, args.time_limit, args.interval)
                 # budgets are wall time: on a loaded machine a run gets less CPU than its budget

@@ -138,7 +138,8 @@ class Scene:
         ``shortcut_attempts`` (default 0, RRT*: 100) > 0 returns the planner followed by a
         :class:`~msv_planner.planning.simplify.PathSimplifier` of that many attempts (a
         :class:`~msv_planner.planning.simplify.SimplifiedPlanner`; RRT* also shortcuts its
-        RRT-Connect warm start with it)."""
+        RRT-Connect warm start with it); ``geodesic_shortcut_attempts`` (default 0) more along
+        solved geodesics after those (see :class:`~msv_planner.planning.simplify.PathSimplifier`)."""
         algorithm = algorithm or ("rrt_connect" if connect else "rrt")
         if algorithm not in ALGORITHMS:
             raise ValueError(f"unknown algorithm {algorithm!r}: expected one of {ALGORITHMS}")
@@ -147,7 +148,8 @@ class Scene:
         step = kw.pop("step_size", self.step_size(metric))
         checker = kw.pop("checker", None) or self.checker()
         attempts = kw.pop("shortcut_attempts", 100 if algorithm == "rrt_star" else 0)
-        simplifier = PathSimplifier(space, checker, attempts)
+        geodesic_attempts = kw.pop("geodesic_shortcut_attempts", 0)
+        simplifier = PathSimplifier(space, checker, attempts, geodesic_attempts)
         if algorithm == "rrt_star":
             kw["shortcut_attempts"] = attempts
             planner = RRTStar(space, checker, step, goal_bias=goal_bias, **kw)
@@ -156,7 +158,7 @@ class Scene:
         else:
             connect = algorithm == "rrt_connect"
             planner = RRT(space, checker, step, goal_bias=goal_bias, connect=connect, **kw)
-        return SimplifiedPlanner(planner, simplifier) if simplifier.attempts else planner
+        return SimplifiedPlanner(planner, simplifier) if simplifier.active else planner
 
 
 def scene_dir() -> Path:

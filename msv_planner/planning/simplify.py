@@ -110,13 +110,48 @@ class PathSimplifier:
     checker :
         The validity checker (``motion_valid(path)``).
     attempts : int
-        Random shortcut attempts per path (0: paths are returned as found).
+        Random shortcut attempts per path along the space's edges (0: none).
+    geodesic_attempts : int
+        Further attempts, after those, along *solved* geodesics of the space's metric (no table,
+        no straight segments): for spaces that steer by straight segments (the UR5), whose
+        geodesics are too slow to grow a tree with (about 0.6 s each) but sweep less. On
+        ur5_boxes 20 of them took 9-10 s and cut the swept volume of RRT-Connect + 100 shortcuts
+        by 9-14 % (README). 0: none (the default).
     """
 
-    def __init__(self, space: MotionSpace, checker, attempts: int = 100) -> None:
-        if int(attempts) != attempts or attempts < 0:
-            raise ValueError(f"shortcut_attempts must be an integer >= 0, got {attempts}")
+    def __init__(
+        self, space: MotionSpace, checker, attempts: int = 100, geodesic_attempts: int = 0
+    ) -> None:
+        for name, value in (
+            ("shortcut_attempts", attempts),
+            ("geodesic_attempts", geodesic_attempts),
+        ):
+            if int(value) != value or value < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {value}")
         self.space, self.checker, self.attempts = space, checker, int(attempts)
+        self.geodesic_attempts = int(geodesic_attempts)
+        self._geodesic_space: MotionSpace | None = None
+
+    @property
+    def active(self) -> bool:
+        """Whether it shortcuts at all."""
+        return self.attempts + self.geodesic_attempts > 0
+
+    @property
+    def geodesic_space(self) -> MotionSpace:
+        """The space's metric and box with every edge a solved geodesic (built on first use)."""
+        if self._geodesic_space is None:
+            space = self.space
+            self._geodesic_space = MotionSpace(
+                space.system,
+                space.metric,
+                space.lower,
+                space.upper,
+                estimator=space.estimator,
+                steering="geodesic",
+                tabulated_edges=False,
+            )
+        return self._geodesic_space
 
     def simplify(
         self, report: PlanReport, query: PlanQuery, started: float | None = None
@@ -130,7 +165,7 @@ class PathSimplifier:
         gains the shortened path's length and its progress callback hears it.
         """
         started = time.perf_counter() if started is None else started
-        if report.motions is None or self.attempts == 0:
+        if report.motions is None or not self.active:
             return report
 
         def should_stop() -> bool:
@@ -142,6 +177,13 @@ class PathSimplifier:
         motions, taken = shortcut(
             self.space, self.checker, report.motions, rng, self.attempts, should_stop
         )
+        if self.geodesic_attempts:
+            geodesic_space = self.geodesic_space
+            geodesic_space.clear()  # like a planner's space: no edges kept from an earlier query
+            motions, more = shortcut(
+                geodesic_space, self.checker, motions, rng, self.geodesic_attempts, should_stop
+            )
+            taken += more
         now = time.perf_counter()
         out = replace(
             report,
@@ -184,7 +226,7 @@ class SimplifiedPlanner(Planner):
     def plan(self, query: PlanQuery) -> PlanReport:
         started = time.perf_counter()
         search = query
-        if self.anytime and self.simplifier.attempts:
+        if self.anytime and self.simplifier.active:
             search = replace(query, time_limit=query.time_limit * (1.0 - ANYTIME_SHARE))
         report = self.planner.plan(search)
         return self.simplifier.simplify(report, query, started)

@@ -264,6 +264,15 @@ SPECS: tuple[Spec, ...] = (
         _between(0, 10000),
     ),
     Spec(
+        "planner.geodesic_shortcut_attempts",
+        "int",
+        0,
+        "Further shortcut attempts after those, along solved geodesics of the metric (msv on the "
+        "ur5, whose tree edges are straight joint segments: about 0.5 s each, and on ur5_boxes 20 "
+        "of them cut the swept volume by 9-14 %), in [0, 1000]; 0: none.",
+        _between(0, 1000),
+    ),
+    Spec(
         "planner.goal_memory",
         "bool",
         True,

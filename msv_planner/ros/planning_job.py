@@ -304,7 +304,10 @@ def run(
             if kept:
                 job.reused = f"roadmap of {outcome.nodes} vertices kept from earlier goals"
             return outcome
-    options = {"shortcut_attempts": backend.params.planner_shortcut_attempts}
+    options = {
+        "shortcut_attempts": backend.params.planner_shortcut_attempts,
+        "geodesic_shortcut_attempts": backend.params.planner_geodesic_shortcut_attempts,
+    }
     if job.planner_id != "rrt_star":
         options["goal_memory"] = backend.params.planner_goal_memory
     planner = job.scene.planner(
