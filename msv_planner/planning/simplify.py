@@ -37,6 +37,9 @@ from msv_planner.planning.space import MotionSpace
 RANGE_RATIO = 0.33  # a shortcut spans at most this share of the motions (OMPL's rangeRatio)
 GAIN = 0.999  # a shortcut is taken when it is shorter than this share of what it replaces
 ANYTIME_SHARE = 0.1  # of an anytime planner's time limit, kept for simplifying its path
+# the same with geodesic shortcuts (each a solved geodesic, about 0.5 s on the UR5, where RRT*'s
+# rewiring found nothing below its warm start in 36 s of 40: README, issue 17)
+GEODESIC_ANYTIME_SHARE = 0.5
 SEED_STREAM = 1  # the simplifier's draws: np.random.default_rng((query.seed, SEED_STREAM))
 
 
@@ -210,7 +213,8 @@ class SimplifiedPlanner(Planner):
     """A planner whose paths a :class:`PathSimplifier` shortens (OMPL's ``SimpleSetup``).
 
     An anytime planner (``planner.anytime``, RRT*) searches for ``1 - ANYTIME_SHARE`` of the
-    query's time, so that the simplifier has the rest; the others stop when they find a path and
+    query's time (``1 - GEODESIC_ANYTIME_SHARE`` with geodesic shortcuts), so that the simplifier
+    has the rest; the others stop when they find a path and
     the simplifier takes what is left.
     """
 
@@ -227,6 +231,7 @@ class SimplifiedPlanner(Planner):
         started = time.perf_counter()
         search = query
         if self.anytime and self.simplifier.active:
-            search = replace(query, time_limit=query.time_limit * (1.0 - ANYTIME_SHARE))
+            share = GEODESIC_ANYTIME_SHARE if self.simplifier.geodesic_attempts else ANYTIME_SHARE
+            search = replace(query, time_limit=query.time_limit * (1.0 - share))
         report = self.planner.plan(search)
         return self.simplifier.simplify(report, query, started)
