@@ -19,7 +19,8 @@ msv_planner:
       max_timeout: 300.0         # s, largest time limit a goal may ask for (goals must set one)
       max_nodes_limit: 200000    # largest tree size limit a goal may ask for (goals must set one)
       shortcut_attempts: 100     # shortcut attempts on each found plan (0: the tree's path as found)
-      geodesic_shortcut_attempts: 0  # then along solved geodesics (ur5: ~0.5 s each, 9-14 % less sweep)
+      geodesic_shortcut_attempts: 0  # then along solved geodesics (ur5: ~0.5 s each, 9-14 % less
+                                     # sweep, but curved: trajectories stop at every row, 6 s -> 45 s)
       goal_memory: true          # RRT: each node steps toward the goal once (false: textbook RRT)
       edge_deviation: 0.03       # m: a tabulated msv edge colliding by less is solved and re-checked
       # Scene-less goals only (a scene brings its own step size, goal bias and resolution):
