@@ -231,7 +231,8 @@ def test_lift_pruning_keeps_d_prime_and_bounds_the_winning_lift(name, monkeypatc
     for result in pruned:  # the path's own net turning (its lift), in user coordinates
         floor = rates.lower_bounds(result.path[0], result.path[-1])[0]
         assert 0 < floor <= result.length * (1 + 1e-9)
-    monkeypatch.setattr(swept_volume, "LIFT_SLACK", np.inf)  # every lift screened and refined
+    monkeypatch.setattr(swept_volume, "LIFT_SLACK", np.inf)  # every lift screened and refined,
+    monkeypatch.setattr(swept_volume, "ARM_LIFT_MARGIN", np.inf)  # arms' far lifts included
     exhaustive = SweptVolumeMetric(system).geodesics(starts, goals)
     for kept, every in zip(pruned, exhaustive):
         assert kept.length == pytest.approx(every.length, rel=1e-9)
@@ -247,3 +248,23 @@ def test_the_global_minima_check_compares_with_a_wider_search(capsys):
     assert "rod" in capsys.readouterr().out
     with pytest.raises(SystemExit):
         global_minima.main(["--pairs", "0"])
+
+
+@pytest.mark.parametrize("name", ["rod", "double_pendulum", "ur5"])
+def test_screening_rule_is_coarser_for_planar_arms_only(name):
+    # planar arms screen with the 2-point rule (a different problem: other iterates), the others
+    # with their one rule (the same iterates); either way the paths keep their ends
+    system = load_system(name)
+    metric = SweptVolumeMetric(system)
+    solver = NewtonSolver(system)
+    a, b = _random_pair(system, 4)
+    start, goal = metric.chart.endpoints(a, b)
+    line = metric.chart.line(start, goal, 8)
+    bump = np.sin(np.pi * np.linspace(0.0, 1.0, 9))[:, None] * 0.3
+    paths = np.array([line, np.clip(line + bump, system.lower, system.upper)])
+    stage = ((1e-1, 1e-2, 5, 1e-5),)
+    fine, _, _, _ = solver.solve(paths, 0.1, stage)
+    coarse, _, _, _ = solver.solve(paths, 0.1, stage, screening=True)
+    np.testing.assert_array_equal(coarse[:, [0, -1]], paths[:, [0, -1]])
+    differs = not np.allclose(fine, coarse, rtol=0, atol=1e-12)
+    assert differs == (system.planar and not system.is_rigid_body)
