@@ -47,12 +47,13 @@ _DRIVER = Path(__file__).with_name("newton_driver.c")
 _LOCK = threading.Lock()
 # characters of generated C below which the solver is compiled with -O2 (1.1-1.4x faster solves
 # than -O1 for the planar systems and rod3d); above, -O1 (a UR5 solver, 6 MB, is no faster at -O2
-# and compiles in 33 s instead of 67 s); docs/measurements.md
+# and compiled in half the time: 33 s against 67 s); docs/measurements.md
 OPTIMIZE_BELOW = 2_000_000
 # Gauss-Legendre points of the planar arms' screening problems (``solve(..., screening=True)``):
 # they only rank candidates, whose actions are then computed with the full rule; 1.2-1.4x faster
-# geodesics, d' unchanged. 3D arms keep the full rule: on the UR5 the coarser rules moved 1-3 of 10
-# pairs' d' by up to +2.5 % (docs/measurements.md)
+# geodesics, as global on random pairs as the full rule (a few pairs' basins change either way).
+# 3D arms keep the full rule: on the UR5 the coarser rules moved 1-3 of 10 pairs' d' by up to
+# +2.5 % (docs/measurements.md)
 SCREEN_QUADRATURE = 2
 _LOG = logging.getLogger(__name__)
 _DOUBLE_P = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
