@@ -250,10 +250,10 @@ def test_the_global_minima_check_compares_with_a_wider_search(capsys):
         global_minima.main(["--pairs", "0"])
 
 
-@pytest.mark.parametrize("name", ["rod", "double_pendulum", "ur5"])
-def test_screening_rule_is_coarser_for_planar_arms_only(name):
-    # planar arms screen with the 2-point rule (a different problem: other iterates), the others
-    # with their one rule (the same iterates); either way the paths keep their ends
+@pytest.mark.parametrize("name", ["rod", "double_pendulum", "triple_pendulum", "ur5"])
+def test_screening_rule_is_coarser_for_two_joint_planar_arms_only(name):
+    # two-joint planar arms screen with the 2-point rule (a different problem: other iterates), the
+    # others with their one rule (the same iterates); either way the paths keep their ends
     system = load_system(name)
     metric = SweptVolumeMetric(system)
     solver = NewtonSolver(system)
@@ -267,4 +267,4 @@ def test_screening_rule_is_coarser_for_planar_arms_only(name):
     coarse, _, _, _ = solver.solve(paths, 0.1, stage, screening=True)
     np.testing.assert_array_equal(coarse[:, [0, -1]], paths[:, [0, -1]])
     differs = not np.allclose(fine, coarse, rtol=0, atol=1e-12)
-    assert differs == (system.planar and not system.is_rigid_body)
+    assert differs == (system.planar and not system.is_rigid_body and system.nv <= 2)

@@ -7,8 +7,8 @@ Hessian is block tridiagonal and a Newton step costs ``O(M nq^3)``. ``L_k`` is t
 volume with |.| smoothed by ``eps``: ``F_eps(w_k)`` with ``w_k = Log(q_k^-1 q_{k+1})`` for free
 bodies (exact: F is constant along the step), and the ``action.ARM_QUADRATURE``-point Gauss-Legendre rule
 of ``F_eps(q(t), q_{k+1} - q_k)`` along the joint segment for arms (the midpoint rule understates
-the action of the returned path, and the optimiser exploits it); planar arms screen their
-candidates with the cheaper :data:`SCREEN_QUADRATURE`-point rule. ``s`` is 1
+the action of the returned path, and the optimiser exploits it); two-joint planar arms screen
+their candidates with the cheaper :data:`SCREEN_QUADRATURE`-point rule. ``s`` is 1
 for planar systems and the volume scale of :func:`shooting_se3._volume_scale` in 3D.
 
 Why C: the solve is dominated by fixed per-call costs, not arithmetic (a rigid step term and its
@@ -49,12 +49,14 @@ _LOCK = threading.Lock()
 # than -O1 for the planar systems and rod3d); above, -O1 (a UR5 solver, 6 MB, is no faster at -O2
 # and compiled in half the time: 33 s against 67 s); docs/measurements.md
 OPTIMIZE_BELOW = 2_000_000
-# Gauss-Legendre points of the planar arms' screening problems (``solve(..., screening=True)``):
-# they only rank candidates, whose actions are then computed with the full rule; 1.2-1.4x faster
-# geodesics, as global on random pairs as the full rule (a few pairs' basins change either way).
-# 3D arms keep the full rule: on the UR5 the coarser rules moved 1-3 of 10 pairs' d' by up to
-# +2.5 % (docs/measurements.md)
+# Gauss-Legendre points of the screening problems of planar arms of at most SCREEN_MAX_JOINTS
+# joints (``solve(..., screening=True)``): they only rank candidates, whose actions are then
+# computed with the full rule; the double pendulum 1.2x faster, d' unchanged on 600 random pairs.
+# The others keep the full rule: the triple pendulum's screening ranked a basin away (one pair of
+# 100 +13.8 %, with 2 or 3 points), the UR5's moved 1-3 of 10 pairs by up to +2.5 %
+# (docs/measurements.md)
 SCREEN_QUADRATURE = 2
+SCREEN_MAX_JOINTS = 2
 _LOG = logging.getLogger(__name__)
 _DOUBLE_P = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
 _INT_P = np.ctypeslib.ndpointer(dtype=np.int32, flags="C_CONTIGUOUS")
@@ -138,14 +140,14 @@ def step_derivatives(
 
 
 def _generated_source(system: KinematicSystem) -> str:
-    """C of the step functions ``step_val`` and ``step_hes`` (and, for planar arms,
-    ``screen_val`` and ``screen_hes`` with the :data:`SCREEN_QUADRATURE`-point rule) followed by
-    the driver."""
+    """C of the step functions ``step_val`` and ``step_hes`` (and, for planar arms of at most
+    :data:`SCREEN_MAX_JOINTS` joints, ``screen_val`` and ``screen_hes`` with the
+    :data:`SCREEN_QUADRATURE`-point rule) followed by the driver."""
     generator = ca.CodeGenerator(
         "msv_step.c", {"with_header": False, "casadi_int": "long long int"}
     )
     rules = [("step", ARM_QUADRATURE)]
-    if system.planar and not system.is_rigid_body:
+    if system.planar and not system.is_rigid_body and system.nv <= SCREEN_MAX_JOINTS:
         rules.append(("screen", SCREEN_QUADRATURE))
     for prefix, points in rules:
         z, p, phi, gradient, hessian = step_derivatives(system, points)
@@ -293,8 +295,8 @@ class NewtonSolver:
         screening: bool = False,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Returns ``(paths, converged (B,) bool, iterations (B,), energy (B,))``; ``screening``:
-        planar arms integrate each step with the :data:`SCREEN_QUADRATURE`-point rule (other
-        systems have one rule)."""
+        planar arms of at most :data:`SCREEN_MAX_JOINTS` joints integrate each step with the
+        :data:`SCREEN_QUADRATURE`-point rule (other systems have one rule)."""
         paths = np.ascontiguousarray(paths, dtype=np.float64).copy()
         batch, nodes, n = paths.shape
         if n != self.system.nv:

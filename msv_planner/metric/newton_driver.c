@@ -3,8 +3,8 @@
  * Appended by msv_planner/metric/newton.py to the CasADi-generated C code of two step functions
  *   step_val (z, p) -> phi                       z = [q_k, q_{k+1}] (2n), p = [eps, reg, M]
  *   step_hes (z, p) -> phi, dphi/dz, d2phi/dz2   (dense, column-major)
- * and, for planar arms (MSV_SCREEN_RULE defined), screen_val and screen_hes: the same terms with a
- * coarser quadrature along each step, used by the screening problems (rule = 1 in msv_solve),
+ * and, for two-joint planar arms (MSV_SCREEN_RULE defined), screen_val and screen_hes: the same terms
+ * with a coarser quadrature along each step, used by the screening problems (rule = 1 in msv_solve),
  * and compiled into one shared library. The objective of one problem is J(x) = sum_k phi(q_k, q_{k+1})
  * over the M steps of a path whose ends q_0, q_M are fixed; the unknowns are the interior nodes, so
  * the Hessian is block tridiagonal ((M-1) blocks of n x n) and a Newton step is a block Cholesky
@@ -48,7 +48,7 @@ static void msv_work_init(msv_work* k, int rule) {
 #else
   msv_work_fn sizes[2] = {step_val_work, step_hes_work};
   int count = 2;
-  (void)rule; /* one rule (free bodies: F is constant along a step; 3D arms) */
+  (void)rule; /* one rule (free bodies: F is constant along a step; other arms) */
   k->val = step_val;
   k->hes = step_hes;
 #endif
@@ -218,7 +218,7 @@ static double msv_quadratic(const double* D, const double* C, const double* d, i
 }
 
 /* Solve B problems. paths (B, M+1, n): initial guesses in, solutions out (ends untouched).
- * rule: 0 the step functions, 1 the screening ones (planar arms; the same as 0 for the others).
+ * rule: 0 the step functions, 1 the screening ones (two-joint planar arms; the same as 0 for the others).
  * scale (B): the smoothing reference s_ref of each problem (eps = eps_rel * s_ref).
  * Stage s: eps_rel[s], reg[s], at most maxit[s] iterations, until the Newton decrement is below
  * ftol[s] * J. Outputs per problem: converged (1 when
