@@ -238,6 +238,20 @@ def test_lift_pruning_keeps_d_prime_and_bounds_the_winning_lift(name, monkeypatc
         assert kept.length == pytest.approx(every.length, rel=1e-9)
 
 
+@pytest.mark.parametrize("name", ["rod", "triple_pendulum"])
+def test_the_second_screening_round_skips_lifts_the_first_round_rules_out(name, monkeypatch):
+    system = load_system(name)
+    pairs = [_random_pair(system, seed) for seed in range(8)]
+    starts, goals = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+    two_rounds = SweptVolumeMetric(system).geodesics(starts, goals)
+    every_lift_first = lambda lifts, sweeps: {(i, li) for i, li, _ in lifts}  # noqa: E731
+    monkeypatch.setattr(swept_volume, "_most_promising_lifts", every_lift_first)
+    one_round = SweptVolumeMetric(system).geodesics(starts, goals)
+    for two, one in zip(two_rounds, one_round):
+        assert two.length == one.length  # each problem is solved on its own: bit for bit
+    assert sum(len(r.candidates) for r in two_rounds) < sum(len(r.candidates) for r in one_round)
+
+
 def test_the_global_minima_check_compares_with_a_wider_search(capsys):
     from msv_planner.experiments import global_minima
 

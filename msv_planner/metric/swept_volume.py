@@ -9,10 +9,11 @@ Two solvers (``solver=``):
 - ``"newton"`` (default): the batched damped-Newton solver of :mod:`msv_planner.metric.newton`
   (block-tridiagonal Hessian, compiled C), with the structured guesses of
   :mod:`msv_planner.metric.guesses` (heading bumps, turnpikes, folded arms) besides the straight line
-  and random perturbations. Every (lift, guess) candidate of every pair of a batch is screened in
-  one call on a coarse problem (``NEWTON_SCREENING_STEPS``, planar arms
-  ``NEWTON_ARM_SCREENING_STEPS``)
-  with the first, strongly smoothed continuation stage (3D systems: the first two); then
+  and random perturbations. Every (lift, guess) candidate of every pair of a batch is screened on
+  a coarse problem (``NEWTON_SCREENING_STEPS``, planar arms ``NEWTON_ARM_SCREENING_STEPS``)
+  with the first, strongly smoothed continuation stage (3D systems: the first two), in two calls:
+  each pair's most promising lift first, then the lifts whose lower bound its best action does not
+  rule out; then
   the best candidate *of each lift* and the ``refine`` best overall are resampled to M and solved
   through the continuation down to ``eps = 1e-3 s_ref``, and those within ``REFINE_MARGIN`` of
   their pair's best on down to ``eps = 1e-6 s_ref`` (no smoothing floor).
@@ -332,11 +333,13 @@ class SweptVolumeMetric:
             ):
                 screen.append(path)
                 owners.append((i, li, name, lifted, scale))
-        scales = np.array([o[4] for o in owners])
-        stages = NEWTON_SCREEN if self.system.planar else NEWTON_SPATIAL_SCREEN
-        paths, _, iters, _ = self._newton.solve(np.array(screen), scales, stages, screening=True)
-        actions = self._chart_actions(paths)
         lift_floors = np.array([floors[o[0], o[1]] for o in owners])
+        first = _most_promising_lifts(lifts, speeds)  # s_ref is the line's action, scaled
+        kept, paths, iters, actions = self._screen(
+            np.array(screen), owners, lift_floors, [(o[0], o[1]) in first for o in owners]
+        )
+        owners, lift_floors = [owners[k] for k in kept], lift_floors[kept]
+        scales = np.array([o[4] for o in owners])
         margin = LIFT_MARGIN if self.system.is_rigid_body else ARM_LIFT_MARGIN
         chosen = _refined_candidates(owners, actions, self.refine, margin, lift_floors)
         fine = np.array([_resample(paths[c], steps) for c in chosen])
@@ -372,6 +375,40 @@ class SweptVolumeMetric:
                 )
             )
         return results
+
+    def _screen(
+        self, screen: np.ndarray, owners: list, floors: np.ndarray, first: list[bool]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Screen candidates ``screen (C, K, n)`` in two rounds: the ``first`` ones (every guess of
+        each pair's most promising lift), then the others whose lift's lower bound (``floors``)
+        does not exceed, up to :data:`LIFT_SLACK`, the least action of their pair's first round:
+        a lift above it cannot hold the geodesic (exact pruning, as :meth:`_hopeful_lifts`, with a
+        lower bar; each problem is solved on its own, so the kept ones come out bit for bit as in
+        one round). Returns ``(kept, paths, iterations, actions)`` of the kept candidates, in
+        their original order."""
+        scales = np.array([o[4] for o in owners])
+        stages = NEWTON_SCREEN if self.system.planar else NEWTON_SPATIAL_SCREEN
+        first = np.asarray(first, dtype=bool)
+        pair_of = np.array([o[0] for o in owners])
+        if not floors.any():  # no lower bounds (3D): nothing to prune, one round
+            first[:] = True
+        rounds = [np.flatnonzero(first)]
+        paths = np.empty_like(screen)
+        iters = np.zeros(len(screen), dtype=int)
+        actions = np.full(len(screen), np.inf)
+        for _ in range(2):
+            chosen = rounds[-1]
+            if len(chosen):
+                solved, _, more, _ = self._newton.solve(
+                    screen[chosen], scales[chosen], stages, screening=True
+                )
+                paths[chosen], iters[chosen] = solved, more
+                actions[chosen] = self._chart_actions(solved)
+            best = np.full(pair_of.max() + 1, np.inf)
+            np.minimum.at(best, pair_of, actions)
+            rounds.append(np.flatnonzero(~first & (floors <= LIFT_SLACK * best[pair_of])))
+        kept = np.sort(np.concatenate(rounds[:2]))
+        return kept, paths[kept], iters[kept], actions[kept]
 
     def _refine(self, paths: np.ndarray, scales: np.ndarray, pair_of: list[int]):
         """The refinement continuation of candidates ``paths (R, M+1, n)`` of pairs ``pair_of``:
@@ -600,6 +637,16 @@ def _resample(path: np.ndarray, steps: int) -> np.ndarray:
     old = np.linspace(0.0, 1.0, len(path))
     new = np.linspace(0.0, 1.0, steps + 1)
     return np.column_stack([np.interp(new, old, column) for column in path.T])
+
+
+def _most_promising_lifts(lifts: list, sweeps: np.ndarray) -> set[tuple[int, int]]:
+    """``(pair, lift)`` of each pair's lift whose straight line sweeps least (``sweeps``: per
+    lift, anything increasing with its straight line's action)."""
+    best: dict[int, tuple[float, int]] = {}
+    for (i, li, _), action in zip(lifts, sweeps):
+        if i not in best or action < best[i][0]:
+            best[i] = (action, li)
+    return {(i, li) for i, (_, li) in best.items()}
 
 
 def _refined_candidates(
