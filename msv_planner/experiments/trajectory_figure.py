@@ -6,9 +6,11 @@ Usage::
 
 Plans ``ur5_boxes`` under msv (seed 0, shortcut as the node does), time-parameterises the path as
 the node does (URDF velocity limits, ``trajectory.max_acceleration`` = 3 rad/s^2, both scaled by
-``--scaling``) and draws each joint's velocity and acceleration with the limits dashed; the plan's
-waypoints, where the arm is at rest, are marked. Prints the duration and each joint's peak as a
-fraction of its limit.
+``--scaling``; corners blended within ``trajectory.blend_tolerance``, each blend re-checked with the
+scene's checker) and draws each joint's velocity and acceleration with the limits dashed; the
+points where the arm is at rest are marked. Prints the duration (and that of the exact trajectory,
+at rest at every corner), the deviation from the path and each joint's peak as a fraction of its
+limit.
 """
 
 from __future__ import annotations
@@ -19,7 +21,12 @@ from pathlib import Path
 import numpy as np
 
 from msv_planner.planning import load_scene, make_estimator, planning_metric
-from msv_planner.planning.trajectory import motion_limits, time_parameterize, trajectory_problems
+from msv_planner.planning.trajectory import (
+    motion_limits,
+    path_deviation,
+    time_parameterize,
+    trajectory_problems,
+)
 from msv_planner.ros.parameters import NodeParameters
 
 
@@ -27,6 +34,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--scaling", type=float, default=1.0, help="both scaling factors")
+    parser.add_argument(
+        "--blend-tolerance",
+        type=float,
+        default=None,
+        help="rad (default: the node's trajectory.blend_tolerance; 0: rest at every corner)",
+    )
     parser.add_argument("--out", type=Path, default=Path("docs/figures/ur5_trajectory.png"))
     return parser.parse_args(argv)
 
@@ -52,7 +65,18 @@ def main(argv: list[str] | None = None) -> int:
     limits = motion_limits(
         scene.system, defaults.trajectory_max_acceleration, defaults.trajectory_default_max_velocity
     ).scaled(args.scaling, args.scaling)
-    timed = time_parameterize(scene.system, report.path, limits, defaults.trajectory_time_step)
+    tolerance = (
+        defaults.trajectory_blend_tolerance
+        if args.blend_tolerance is None
+        else args.blend_tolerance
+    )
+    step = defaults.trajectory_time_step
+    exact = time_parameterize(scene.system, report.path, limits, step)
+    checker = scene.checker()
+    timed = time_parameterize(
+        scene.system, report.path, limits, step, tolerance, checker.motion_valid
+    )
+    deviation = path_deviation(scene.system, timed.positions, report.path)
     problems = trajectory_problems(
         scene.system, timed.times, timed.positions, timed.velocities, timed.accelerations, limits
     )
@@ -60,7 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     peaks_a = np.max(np.abs(timed.accelerations), axis=0) / limits.acceleration
     print(
         f"[trajectory_figure] {report.message}; {len(report.path)} waypoints, "
-        f"{len(timed.times)} points, duration {timed.duration:.2f} s; "
+        f"{len(timed.times)} points, duration {timed.duration:.2f} s (at rest at every corner: "
+        f"{exact.duration:.2f} s), at rest at {len(timed.waypoints)} points, deviation from the "
+        f"path {deviation:.4f} rad (blend tolerance {tolerance:g}); "
         f"peak |v| / limit {np.round(peaks_v, 3).tolist()}, "
         f"peak |a| / limit {np.round(peaks_a, 3).tolist()}; problems: {problems or 'none'}"
     )
@@ -80,10 +106,10 @@ def main(argv: list[str] | None = None) -> int:
             ax.axvline(t, color="0.8", lw=0.6, zorder=0)
         ax.set_ylabel(unit)
     axes[0].legend(ncol=6, fontsize=7, loc="upper center", bbox_to_anchor=(0.5, 1.22))
-    axes[1].set_xlabel("time (s); grey: waypoints of the path (at rest)")
+    axes[1].set_xlabel("time (s); grey: where the arm is at rest")
     figure.suptitle(
-        f"UR5 on ur5_boxes (msv, seed {args.seed}): toppra along the unchanged path, "
-        f"limits x {args.scaling:g} dashed",
+        f"UR5 on ur5_boxes (msv, seed {args.seed}): toppra along the path, corners blended "
+        f"within {tolerance:g} rad, limits x {args.scaling:g} dashed",
         fontsize=9,
         y=0.995,
     )

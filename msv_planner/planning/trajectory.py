@@ -1,36 +1,37 @@
 """Time parameterisation of a planned path: a trajectory a joint trajectory controller can run.
 
-The geometric path is kept exactly: between waypoints ``q_k`` and ``q_{k+1}`` the motion is the
-one the planner checked, ``q(u) = integrate(q_k, h(u) xi_k)`` with ``xi_k = difference(q_k,
-q_{k+1})`` (a straight joint segment for arms, a one-parameter subgroup for free bodies) and
-``u`` in ``[0, 1]``. The timing along it is time-optimal under velocity and acceleration limits,
-computed by TOPP-RA (the ``toppra`` library, reachability analysis on a grid of the path
-parameter; Pham & Pham 2018).
+Two ways along a path, both time-optimal under velocity and acceleration limits
+(:class:`MotionLimits`):
 
-Why the motion comes to rest at every corner (a waypoint where the direction changes; waypoints
-inside a straight run are passed at speed): a path with a corner (two segments of different
-direction) cannot be followed at non-zero speed with bounded acceleration. The segments are
-therefore parameterised by the smoothstep ``h(u) = 3u^2 - 2u^3`` (``h'(0) = h'(1) = 0``), which
-leaves the geometric path unchanged and makes it differentiable, so that TOPP-RA itself finds the
-stop at each corner and the fastest motion in between; velocities at the waypoints are exactly 0.
+- **exactly**, at rest at every corner (a waypoint where the direction changes; waypoints inside a
+  straight run are passed at speed): between waypoints ``q_k`` and ``q_{k+1}`` the motion is the
+  one the planner checked, ``q(u) = integrate(q_k, u xi_k)`` with ``xi_k = difference(q_k,
+  q_{k+1})`` (a straight joint segment for arms, a one-parameter subgroup for free bodies). A
+  path with a corner cannot be followed at non-zero speed with bounded acceleration, and each
+  segment is a rest-to-rest motion along a fixed direction, so its timing is the trapezoidal
+  (or triangular) profile of ``u`` under the tightest limit: exact, no grid.
+- **blended** (arms, ``blend_tolerance > 0``): each corner is rounded by a circular arc within the
+  tolerance (:mod:`msv_planner.planning.blends`, MoveIt's TOTG scheme), re-checked by the caller's
+  ``motion_valid`` and left sharp where it collides; the C^1 path from rest to rest is timed by
+  TOPP-RA (the ``toppra`` library, reachability analysis on a grid of the arc length; Pham & Pham
+  2018). A curved path (a solved geodesic, every row a corner) is then run without stopping.
 
-Limits (:class:`MotionLimits`): arms per joint coordinate (rad/s, rad/s^2; m for prismatic
-joints); free bodies on the speed of the body origin (m/s, m/s^2) and the rotation rate (rad/s,
-rad/s^2). Free-body velocities are body twists (linear part first, docs/design.md); accelerations
-are their time derivatives.
+Limits: arms per joint coordinate (rad/s, rad/s^2; m for prismatic joints); free bodies on the
+speed of the body origin (m/s, m/s^2) and the rotation rate (rad/s, rad/s^2). Free-body velocities
+are body twists (linear part first, docs/design.md); accelerations are their time derivatives.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+from msv_planner.planning.blends import Section, blended_sections
 from msv_planner.systems import KinematicSystem
 
 LIMIT_SLACK = 1e-9  # relative excess of a limit tolerated in the returned samples (rounding)
-GRID_POINTS = 2000  # path-parameter grid points of TOPP-RA, spread over the segments
-MIN_SEGMENT_POINTS, MAX_SEGMENT_POINTS = 8, 40  # grid points per segment
 
 
 class TrajectoryError(ValueError):
@@ -101,8 +102,9 @@ class Trajectory:
     """A timed path: ``K`` samples of time (s), configuration, velocity and acceleration.
 
     ``velocities`` / ``accelerations`` are ``(K, nv)`` tangent vectors (joint rates; body twists
-    for free bodies). ``waypoints`` are the sample indices of the path's corners (where the
-    motion is at rest); the samples between them are at most ``time_step`` apart."""
+    for free bodies). ``waypoints`` are the sample indices where the motion is at rest (both
+    ends, and every corner of the path unless it was blended), there exactly at the path's
+    waypoints; the samples between them are at most ``time_step`` apart."""
 
     times: np.ndarray
     positions: np.ndarray
@@ -127,53 +129,10 @@ def limited_quantities(system: KinematicSystem, tangents: np.ndarray) -> np.ndar
     return np.stack([np.linalg.norm(tangents[..., part], axis=-1) for part in parts], axis=-1)
 
 
-def smoothstep(u: np.ndarray, order: int = 0) -> np.ndarray:
-    """``h(u) = 3u^2 - 2u^3`` and its derivatives (``h'(0) = h'(1) = 0``)."""
-    u = np.asarray(u, dtype=float)
-    if order == 0:
-        return u * u * (3 - 2 * u)
-    if order == 1:
-        return 6 * u * (1 - u)
-    return 6 - 12 * u
-
-
-class _SegmentPath:
-    """The limited quantities along the path, as a function of the path parameter ``s`` in
-    ``[0, m]`` (segment ``k`` is ``s`` in ``[k, k+1]``): a ``toppra`` geometric path."""
-
-    def __init__(self, extents: np.ndarray) -> None:
-        self.extents = extents  # (m, d): |limited quantity| swept by each segment
-        self.breaks = np.vstack([np.zeros(extents.shape[1]), np.cumsum(extents, axis=0)])
-
-    def locate(self, s) -> tuple[np.ndarray, np.ndarray]:
-        s = np.atleast_1d(np.asarray(s, dtype=float))
-        k = np.clip(np.floor(s).astype(int), 0, len(self.extents) - 1)
-        return k, s - k
-
-    def __call__(self, s, order: int = 0) -> np.ndarray:
-        k, u = self.locate(s)
-        out = self.extents[k] * smoothstep(u, order)[:, None]
-        if order == 0:
-            out = out + self.breaks[k]
-        return out[0] if np.ndim(s) == 0 else out
-
-    @property
-    def dof(self) -> int:
-        return self.extents.shape[1]
-
-    @property
-    def path_interval(self) -> np.ndarray:
-        return np.array([0.0, float(len(self.extents))])
-
-    @property
-    def waypoints(self):
-        return None
-
-
 class _ParameterPath:
     """``s`` itself, so that toppra's parameterisation can be evaluated for ``s(t)``."""
 
-    def __init__(self, segments: int) -> None:
+    def __init__(self, segments: float) -> None:
         self.segments = segments
 
     def __call__(self, s, order: int = 0) -> np.ndarray:
@@ -188,6 +147,30 @@ class _ParameterPath:
     @property
     def path_interval(self) -> np.ndarray:
         return np.array([0.0, float(self.segments)])
+
+    @property
+    def waypoints(self):
+        return None
+
+
+class _SectionPath:
+    """A blended :class:`~msv_planner.planning.blends.Section` (joint space, arc length) as a
+    ``toppra`` geometric path."""
+
+    def __init__(self, section: Section) -> None:
+        self.section = section
+
+    def __call__(self, s, order: int = 0) -> np.ndarray:
+        out = self.section(s, order)
+        return out[0] if np.ndim(s) == 0 else out
+
+    @property
+    def dof(self) -> int:
+        return self.section.origin.shape[1]
+
+    @property
+    def path_interval(self) -> np.ndarray:
+        return np.array([0.0, self.section.length])
 
     @property
     def waypoints(self):
@@ -224,35 +207,101 @@ def time_parameterize(
     path: np.ndarray,
     limits: MotionLimits,
     time_step: float = 0.05,
+    blend_tolerance: float = 0.0,
+    motion_valid: Callable[[np.ndarray], bool] | None = None,
 ) -> Trajectory:
-    """The time-optimal trajectory along ``path`` ``(N, nq)`` under ``limits``, at rest at every
-    corner of the path (:func:`corner_waypoints`), sampled at the corners and at most
-    ``time_step`` s apart in between.
+    """The time-optimal trajectory along ``path`` ``(N, nq)`` under ``limits``, sampled at the
+    points where it rests and at most ``time_step`` s apart in between.
+
+    ``blend_tolerance = 0``: exactly the path, at rest at every corner (:func:`corner_waypoints`).
+    ``blend_tolerance > 0`` (rad, arms only; free bodies always rest at their corners): each corner
+    is rounded by a circular arc passing within that joint-space distance of it
+    (:mod:`~msv_planner.planning.blends`), kept where ``motion_valid(configurations (K, nq))``
+    accepts it (the planner's collision checker; None accepts every arc), so the motion rests
+    only at the ends and at the corners left sharp (should toppra find no timing of the blended
+    path, the exact one is returned).
 
     Raises TrajectoryError when the path is malformed or toppra finds no parameterisation."""
-    import toppra
-    import toppra.algorithm
-    import toppra.constraint
-    from toppra.parametrizer import ParametrizeConstAccel
-
     path = np.atleast_2d(np.asarray(path, dtype=float))
     if path.ndim != 2 or path.shape[1] != system.nq or not np.all(np.isfinite(path)):
         raise TrajectoryError(f"path must be finite of shape (N, {system.nq}), got {path.shape}")
     if not (np.isfinite(time_step) and time_step > 0):
         raise TrajectoryError(f"time_step must be positive (s), got {time_step}")
+    if not (np.isfinite(blend_tolerance) and blend_tolerance >= 0):
+        raise TrajectoryError(f"blend_tolerance must be >= 0 (rad), got {blend_tolerance}")
     waypoints, tangents = _corners(system, path)
     if len(waypoints) == 1:  # nothing to move: one sample at rest
         zero = np.zeros((1, system.nv))
         return Trajectory(np.zeros(1), waypoints, zero, zero, np.zeros(1, int), limits)
-    segments = len(tangents)
-    extents = limited_quantities(system, tangents)
-    if system.space.twist_parts is None:
-        extents = tangents  # signed joint displacements
-    per_segment = int(np.clip(GRID_POINTS // segments, MIN_SEGMENT_POINTS, MAX_SEGMENT_POINTS))
-    grid = np.unique(
-        np.concatenate([k + np.linspace(0, 1, per_segment + 1) for k in range(segments)])
+    if blend_tolerance > 0 and system.space.twist_parts is None and len(waypoints) > 2:
+        try:
+            return _blended(
+                system, waypoints, tangents, limits, time_step, blend_tolerance, motion_valid
+            )
+        except TrajectoryError:  # toppra's grid badly conditioned: the exact timing always exists
+            pass
+    return _rest_to_rest(system, waypoints, tangents, limits, time_step)
+
+
+def _rest_to_rest(system, waypoints, tangents, limits, time_step) -> Trajectory:
+    """At rest at every corner: each segment ``q(u) = integrate(q_k, u xi_k)``, ``u`` in [0, 1],
+    is one straight (one-parameter subgroup) motion from rest to rest, so its time-optimal
+    timing is the trapezoidal (or triangular) profile of ``u`` under the tightest of the limits
+    divided by the segment's extent in each limited quantity: exact, no grid."""
+    extents = limited_quantities(system, tangents)  # (m, d) per unit of u
+    with np.errstate(divide="ignore"):
+        speed = np.min(np.where(extents > 0, limits.velocity / extents, np.inf), axis=1)
+        accel = np.min(np.where(extents > 0, limits.acceleration / extents, np.inf), axis=1)
+    speed, accel = speed * (1 - LIMIT_SLACK), accel * (1 - LIMIT_SLACK)  # rounding: within
+    ramp = np.minimum(speed / accel, np.sqrt(1.0 / accel))  # s of acceleration (triangle: half)
+    peak = accel * ramp  # largest du/dt
+    durations = 2 * ramp + (1.0 - peak * ramp) / peak
+    corner_times = np.r_[0.0, np.cumsum(durations)]
+    total = float(corner_times[-1])
+    uniform = np.linspace(0, total, int(np.ceil(total / time_step - 1e-9)) + 1)
+    times = np.unique(np.r_[uniform, corner_times])
+    times = times[np.r_[True, np.diff(times) > 1e-9]]
+    times[-1] = total
+    at_corner = np.isclose(times[:, None], corner_times[None], rtol=0, atol=1e-9)
+    corner = np.where(at_corner.any(1), at_corner.argmax(1), -1)
+    k = np.clip(np.searchsorted(corner_times, times, side="right") - 1, 0, len(tangents) - 1)
+    k = np.where(corner >= 0, np.minimum(corner, len(tangents) - 1), k)  # a corner leaves
+    t = np.clip(times - corner_times[k], 0.0, durations[k])
+    r, v, a, T = ramp[k], peak[k], accel[k], durations[k]
+    rising, falling = t < r, t > T - r
+    u = np.where(
+        rising,
+        0.5 * a * t**2,
+        np.where(falling, 1 - 0.5 * a * (T - t) ** 2, 0.5 * v * r + v * (t - r)),
     )
-    quantities = _SegmentPath(extents)
+    u_dot = np.where(rising, a * t, np.where(falling, a * (T - t), v))
+    u_ddot = np.where(rising, a, np.where(falling, -a, 0.0))
+    u = np.where(corner == len(tangents), 1.0, np.clip(u, 0.0, 1.0))
+    xi = tangents[k]
+    velocities = xi * u_dot[:, None]
+    accelerations = xi * u_ddot[:, None]
+    positions = np.array(
+        [
+            waypoints[c] if c >= 0 else system.integrate(waypoints[j], w * x)
+            for c, j, w, x in zip(corner, k, u, xi)
+        ]
+    )
+    velocities[corner >= 0] = 0.0
+    ends = (corner == 0) | (corner == len(tangents))
+    accelerations[ends] = 0.0  # at rest at both ends
+    index = np.flatnonzero(corner >= 0)
+    return Trajectory(times, positions, velocities, accelerations, index, limits)
+
+
+def _time_optimal(quantities, grid: np.ndarray, limits: MotionLimits, end: float):
+    """TOPP-RA on the path ``quantities`` (parameter in ``[0, end]``), at rest at both ends:
+    ``(timing, grid_times)``, ``timing(t, order)`` the path parameter and its derivatives at
+    toppra's times ``t`` (s) and ``grid_times`` the times of the grid points."""
+    import toppra
+    import toppra.algorithm
+    import toppra.constraint
+    from toppra.parametrizer import ParametrizeConstAccel
+
     toppra.setup_logging("WARNING")
     constraints = [
         toppra.constraint.JointVelocityConstraint(np.c_[-limits.velocity, limits.velocity]),
@@ -264,71 +313,134 @@ def time_parameterize(
     _, sd, _ = instance.compute_parameterization(0.0, 0.0)[:3]
     if sd is None or not np.all(np.isfinite(sd)):
         raise TrajectoryError(
-            f"toppra found no time parameterisation of the {segments}-segment path"
+            f"toppra found no time parameterisation of the path ({len(grid)} grid points)"
         )
     sd = np.maximum(sd, 0.0)
-    timing = ParametrizeConstAccel(_ParameterPath(segments), grid, sd)
+    timing = ParametrizeConstAccel(_ParameterPath(end), grid, sd)
     # gridpoint times, as toppra's constant-acceleration parametrizer computes them
     steps = 2 * np.diff(grid) / np.maximum(sd[:-1] + sd[1:], 1e-300)
-    grid_times = np.r_[0.0, np.cumsum(steps)]
-    corner_times = grid_times[np.searchsorted(grid, np.arange(segments + 1))]
-    duration = float(grid_times[-1])
+    return timing, np.r_[0.0, np.cumsum(steps)]
+
+
+def _samples(system, timing, marks, end, time_step, limits, states):
+    """Samples at most ``time_step`` apart and at the times ``marks`` (s; ``marks[-1]`` the
+    duration), slowed down uniformly until every sample is within the limits (toppra enforces
+    them on its grid; between grid points the constant path acceleration may exceed them a
+    little). ``states(s, s_dot, s_ddot, mark)`` gives the configurations, velocities and
+    accelerations at path parameters ``s`` (``mark``: index into ``marks``, -1 elsewhere).
+    Returns ``(times, mark, (positions, velocities, accelerations))``."""
+    duration = float(marks[-1])
 
     def sample(stretch: float):
-        """Samples of the trajectory slowed down by ``stretch`` (>= 1): times (s), states."""
         total = duration * stretch
         uniform = np.linspace(0, total, int(np.ceil(total / time_step - 1e-9)) + 1)
-        times = np.unique(np.r_[uniform, corner_times * stretch])
+        times = np.unique(np.r_[uniform, marks * stretch])
         times = times[np.r_[True, np.diff(times) > 1e-9]]  # strictly increasing
         times[-1] = total
         tau = np.minimum(times / stretch, duration)  # toppra's own time
-        s = np.clip(timing(tau, 0)[:, 0], 0, segments)
+        s = np.clip(timing(tau, 0)[:, 0], 0, end)
         s_dot = timing(tau, 1)[:, 0] / stretch
         s_ddot = timing(tau, 2)[:, 0] / stretch**2
-        at_corner = np.isclose(times[:, None], corner_times[None] * stretch, rtol=0, atol=1e-9)
-        corner = np.where(at_corner.any(1), at_corner.argmax(1), -1)
-        states = _states(system, waypoints, tangents, s, s_dot, s_ddot, corner)
-        return times, corner, states
+        at_mark = np.isclose(times[:, None], marks[None] * stretch, rtol=0, atol=1e-9)
+        mark = np.where(at_mark.any(1), at_mark.argmax(1), -1)
+        return times, mark, states(s, s_dot, s_ddot, mark)
 
-    # toppra enforces the limits on its grid; between grid points the constant path acceleration
-    # may exceed them a little: slow down uniformly until every sample is within them
     stretch = 1.0
     for _ in range(5):
-        times, corner, (positions, velocities, accelerations) = sample(stretch)
+        times, mark, (positions, velocities, accelerations) = sample(stretch)
         excess = max(
             float(np.max(limited_quantities(system, velocities) / limits.velocity)),
             float(np.sqrt(np.max(limited_quantities(system, accelerations) / limits.acceleration))),
         )
         if excess <= 1 + LIMIT_SLACK:
-            break
+            return times, mark, (positions, velocities, accelerations)
         stretch *= excess * (1 + 1e-6)
-    else:
-        raise TrajectoryError(f"the samples exceed the limits by a factor {excess:.6g}")
-    index = np.flatnonzero(corner >= 0)
-    return Trajectory(times, positions, velocities, accelerations, index, limits)
+    raise TrajectoryError(f"the samples exceed the limits by a factor {excess:.6g}")
 
 
-def _states(system, waypoints, tangents, s, s_dot, s_ddot, corner):
-    """Configurations, velocities and accelerations at path parameters ``s`` (waypoints exactly
-    where ``corner >= 0``; the acceleration at a corner is the one leaving it)."""
-    segments = len(tangents)
-    k = np.clip(np.floor(s).astype(int), 0, segments - 1)
-    k = np.where(corner >= 0, np.minimum(corner, segments - 1), k)
-    u = np.where(corner >= 0, (corner == segments).astype(float), s - k)
-    xi = tangents[k]
-    h1, h2 = smoothstep(u, 1), smoothstep(u, 2)
-    velocities = xi * (h1 * s_dot)[:, None]
-    accelerations = xi * (h2 * s_dot**2 + h1 * s_ddot)[:, None]
-    positions = np.array(
-        [
-            waypoints[c] if c >= 0 else system.integrate(waypoints[j], smoothstep(w) * x)
-            for c, j, w, x in zip(corner, k, u, xi)
-        ]
-    )
-    velocities[corner >= 0] = 0.0
-    ends = (corner == 0) | (corner == segments)
-    accelerations[ends] = 0.0  # at rest at both ends, h'' s_dot^2 = 0 there
-    return positions, velocities, accelerations
+# toppra's grid on a blended section: at most BLEND_GRID_STEP rad of arc length apart, at least
+# BLEND_ARC_INTERVALS per arc and BLEND_LINE_INTERVALS per straight piece. toppra enforces the
+# limits at its grid points only, and the samples are then slowed down uniformly until within
+# them, so a coarse grid on the arcs (where the acceleration turns) costs speed everywhere: a
+# ur5_boxes plan took 4.47 s with 0.02 rad and 4 points per piece, 3.27 s with this grid (the
+# acceleration limit reached), 6.39 s at rest at every corner
+BLEND_GRID_STEP = 0.005
+BLEND_ARC_INTERVALS = 8
+BLEND_LINE_INTERVALS = 4
+
+
+def _blended(system, waypoints, tangents, limits, time_step, tolerance, motion_valid) -> Trajectory:
+    """:func:`time_parameterize` with blended corners (arms): one toppra problem per section
+    (rest to rest), the samples joined end to end."""
+    chart = np.vstack([np.zeros(system.nv), np.cumsum(tangents, axis=0)])  # joint values - q_0
+
+    def configurations(points: np.ndarray) -> np.ndarray:
+        return np.array([system.integrate(waypoints[0], x) for x in points])
+
+    check = None if motion_valid is None else (lambda x: motion_valid(configurations(x)))
+    sections = blended_sections(chart, tolerance, check)
+    offset, parts, rests = 0.0, [], [0]
+    for section in sections:
+        grid = section.grid(BLEND_GRID_STEP, BLEND_ARC_INTERVALS, BLEND_LINE_INTERVALS)
+        timing, grid_times = _time_optimal(_SectionPath(section), grid, limits, section.length)
+
+        def states(s, s_dot, s_ddot, mark, section=section):
+            tangent, curvature = section(s, 1), section(s, 2)
+            velocities = tangent * s_dot[:, None]
+            accelerations = tangent * s_ddot[:, None] + curvature * (s_dot**2)[:, None]
+            rest = mark >= 0  # the section's two ends: exactly at rest
+            velocities[rest], accelerations[rest] = 0.0, 0.0
+            return section(s, 0), velocities, accelerations
+
+        marks = grid_times[[0, -1]]
+        times, _, (points, velocities, accelerations) = _samples(
+            system, timing, marks, section.length, time_step, limits, states
+        )
+        first = 0 if not parts else 1  # a section starts where the previous one rests
+        parts.append(
+            (times[first:] + offset, points[first:], velocities[first:], accelerations[first:])
+        )
+        offset += float(times[-1])
+        rests.append(rests[-1] + len(times) - first)
+    times, points, velocities, accelerations = (np.concatenate(c) for c in zip(*parts))
+    positions = configurations(points)
+    rests = np.array(rests[1:]) - 1
+    rests = np.r_[0, rests]
+    positions[rests] = waypoints[_rest_corners(sections, chart)]
+    return Trajectory(times, positions, velocities, accelerations, rests, limits)
+
+
+def _rest_corners(sections: list[Section], chart: np.ndarray) -> np.ndarray:
+    """Indices of the corners (rows of ``chart``) where the blended sections rest: 0, the ends
+    of the sections."""
+    ends = [0]
+    for section in sections:
+        end = section(section.length, 0)[0]
+        ends.append(int(np.argmin(np.linalg.norm(chart - end, axis=1))))
+    return np.array(ends)
+
+
+def path_deviation(system: KinematicSystem, positions: np.ndarray, path: np.ndarray) -> float:
+    """Largest joint-space distance (rad) of ``positions (K, nq)`` (a trajectory's samples, from
+    ``path[0]``) from the polyline through the rows of ``path (N, nq)``: how far a blended
+    trajectory strays from its planned path (at most the blend tolerance). Arms only; circular
+    joints are unwrapped along each sequence."""
+    if system.space.twist_parts is not None:
+        raise TrajectoryError("path_deviation is defined for arms (joint space) only")
+
+    def unwrapped(rows: np.ndarray) -> np.ndarray:
+        rows = np.atleast_2d(np.asarray(rows, dtype=float))
+        steps = system.difference_many(rows[:-1], rows[1:]).reshape(-1, system.nv)
+        return rows[0] + np.vstack([np.zeros(system.nv), np.cumsum(steps, axis=0)])
+
+    points, corners = unwrapped(positions), unwrapped(path)
+    points = points - points[0] + corners[0]
+    best = np.linalg.norm(points - corners[0], axis=1)
+    for a, b in zip(corners[:-1], corners[1:]):
+        d = b - a
+        t = np.clip((points - a) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - (a + t[:, None] * d), axis=1))
+    return float(best.max())
 
 
 def trajectory_problems(

@@ -310,12 +310,26 @@ class Backend:
         return limits.scaled(*scaling)
 
     def timed(
-        self, system: KinematicSystem, path: np.ndarray, scaling: tuple[float, float]
+        self,
+        system: KinematicSystem,
+        path: np.ndarray,
+        scaling: tuple[float, float],
+        motion_valid: Callable[[np.ndarray], bool] | None = None,
     ) -> Trajectory:
-        """The time-parameterised ``path``; RequestError(PLANNING_FAILED) if toppra fails."""
+        """The time-parameterised ``path``, its corners blended within
+        ``trajectory.blend_tolerance`` where ``motion_valid`` (the plan's collision checker; None:
+        no obstacles) accepts the blend; RequestError(PLANNING_FAILED) if toppra fails."""
+        p = self.params
         try:
             limits = self.motion_limits(system, scaling)
-            return time_parameterize(system, path, limits, self.params.trajectory_time_step)
+            return time_parameterize(
+                system,
+                path,
+                limits,
+                p.trajectory_time_step,
+                p.trajectory_blend_tolerance,
+                motion_valid,
+            )
         except TrajectoryError as error:
             raise RequestError(
                 ErrorCode.PLANNING_FAILED, f"time parameterisation failed: {error}"

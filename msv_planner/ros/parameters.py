@@ -378,6 +378,16 @@ SPECS: tuple[Spec, ...] = (
         _between(0.001, 3600.0),
     ),
     Spec(
+        "trajectory.blend_tolerance",
+        "float",
+        0.05,
+        "Arms: joint-space distance (rad) within which a trajectory may round a corner of the "
+        "path by a circular blend instead of stopping there, in [0, 1]; each blend is re-checked "
+        "for collision with the plan's checker and left sharp (a stop) if it collides. 0: stop at "
+        "every corner, exactly on the planned path. Free bodies always stop at their corners.",
+        _between(0.0, 1.0),
+    ),
+    Spec(
         "trajectory.max_acceleration",
         "float_list",
         [3.0],

@@ -194,7 +194,7 @@ def fill_result(
         result.message += f" ({about})"
         return None
     system = job.scene.system
-    timed = node.backend.timed(system, report.path, job.scaling)
+    timed = node.backend.timed(system, report.path, job.scaling, job.checker.motion_valid)
     header = node.header()
     joint, multi_dof = trajectories(timed, system.space, system.joint_names, job.model, header)
     result.joint_trajectory, result.multi_dof_joint_trajectory = joint, multi_dof

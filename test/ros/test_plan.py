@@ -18,7 +18,7 @@ from visualization_msgs.msg import MarkerArray
 
 from msv_planner.metric.base import metric_types
 from msv_planner.planning import PLANNING_METRIC_OPTIONS, TableGrid, load_scene, make_estimator
-from msv_planner.planning.trajectory import corner_waypoints
+from msv_planner.planning.trajectory import corner_waypoints, path_deviation
 from msv_planner.ros.conversions import (
     joint_trajectory_arrays,
     multi_dof_trajectory_arrays,
@@ -82,9 +82,16 @@ def test_arm_plan_equals_core(client):
     assert result.nodes == expected.nodes
     assert result.swept_volume == pytest.approx(expected.swept_volume, rel=1e-9)
     assert list(result.joint_trajectory.joint_names) == ["joint1", "joint2"]
-    path = resting_positions(joint_trajectory_arrays(result.joint_trajectory))
+    arrays = joint_trajectory_arrays(result.joint_trajectory)
     system = load_scene("arm_tight").system
-    np.testing.assert_allclose(path, corner_waypoints(system, expected.path))
+    corners = corner_waypoints(system, expected.path)
+    rests = resting_positions(arrays)  # the ends and the corners whose blend collided
+    np.testing.assert_allclose(rests[[0, -1]], corners[[0, -1]])
+    assert all(np.min(np.abs(corners - q).max(axis=1)) < 1e-9 for q in rests)
+    # blended corners: the trajectory stays within trajectory.blend_tolerance of the core's path
+    tolerance = NodeParameters.defaults().trajectory_blend_tolerance
+    assert path_deviation(system, arrays["positions"], expected.path) <= tolerance + 1e-9
+    assert len(rests) < len(corners)  # the curved MSV path is not run stop-and-go
     assert not result.multi_dof_joint_trajectory.points
 
 

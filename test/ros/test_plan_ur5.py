@@ -26,7 +26,7 @@ from msv_planner.planning import (
     make_checker,
     make_estimator,
 )
-from msv_planner.planning.trajectory import corner_waypoints
+from msv_planner.planning.trajectory import path_deviation
 from msv_planner.ros.conversions import joint_trajectory_arrays, resting_positions
 from msv_planner.ros.parameters import NodeParameters
 from msv_planner_msgs.action import Plan
@@ -56,11 +56,13 @@ def plan(client, **fields):
 
 
 def returned_path(result, scene, start, goal) -> np.ndarray:
-    """The result's path (its waypoints: the points at rest); it must start at ``start`` and end
-    exactly at ``goal``."""
+    """The positions the result's trajectory passes through (corners blended, so every sample,
+    not only the points at rest); it must start at ``start`` and end exactly at ``goal``."""
     assert list(result.joint_trajectory.joint_names) == UR5_JOINTS
     assert not result.multi_dof_joint_trajectory.points
-    path = resting_positions(joint_trajectory_arrays(result.joint_trajectory))
+    arrays = joint_trajectory_arrays(result.joint_trajectory)
+    path = arrays["positions"]
+    np.testing.assert_array_equal(resting_positions(arrays)[[0, -1]], path[[0, -1]])
     assert path.shape[1] == 6 and len(path) >= 2
     np.testing.assert_allclose(path[0], start, atol=1e-9)
     np.testing.assert_array_equal(path[-1], goal)  # bounded joints: exactly, never goal + 2 pi
@@ -100,7 +102,7 @@ def test_ur5_plan_on_ur5_boxes_is_collision_free(client, scene, metric, seed):
     assert result.success and result.error_code == ErrorCodes.SUCCESS
     path = returned_path(result, scene, scene.start, scene.goal)
     checked = assert_collision_free(scene.system, scene.obstacles, scene.bounds, path)
-    assert checked > 5 * len(path)
+    assert checked > 2 * len(path)  # subdivided at FINE between the trajectory's samples
     print(f"ur5_boxes {metric}: {result.message}, {result.swept_volume:.4f} m^3, {checked} checks")
     # the node plans exactly as the planning layer does
     core_metric = metric_types()[metric](scene.system, **PLANNING_METRIC_OPTIONS[metric])
@@ -110,7 +112,8 @@ def test_ur5_plan_on_ur5_boxes_is_collision_free(client, scene, metric, seed):
         scene.start, scene.goal, seed=seed, time_limit=60.0, max_nodes=20000
     )
     assert result.nodes == expected.nodes
-    np.testing.assert_allclose(path, corner_waypoints(scene.system, expected.path), atol=1e-12)
+    tolerance = NodeParameters.defaults().trajectory_blend_tolerance
+    assert path_deviation(scene.system, path, expected.path) <= tolerance + 1e-9
     assert result.swept_volume == pytest.approx(expected.swept_volume, rel=1e-9)
 
 

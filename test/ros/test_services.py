@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 
 from msv_planner.metric import make_metric
-from msv_planner.planning.trajectory import corner_waypoints
+from msv_planner.planning.trajectory import corner_waypoints, path_deviation
 from msv_planner.ros.conversions import (
     joint_trajectory_arrays,
     multi_dof_trajectory_arrays,
     resting_positions,
 )
+from msv_planner.ros.parameters import NodeParameters
 from msv_planner.systems import load_system, wrap_angle
 from msv_planner_msgs.msg import ErrorCodes
 
@@ -58,8 +59,11 @@ def test_geodesic_equals_core(client, model, metric, start, goal):
     if system.kind == "arm":
         assert list(response.joint_trajectory.joint_names) == system.joint_names
         assert not response.multi_dof_joint_trajectory.points
-        path = resting_positions(joint_trajectory_arrays(response.joint_trajectory))
-        np.testing.assert_allclose(path, corner_waypoints(system, expected.path), atol=1e-12)
+        arrays = joint_trajectory_arrays(response.joint_trajectory)
+        rests = resting_positions(arrays)  # the ends (no obstacles: every corner blended)
+        np.testing.assert_allclose(rests, expected.path[[0, -1]], atol=1e-12)
+        tolerance = NodeParameters.defaults().trajectory_blend_tolerance
+        assert path_deviation(system, arrays["positions"], expected.path) <= tolerance + 1e-9
     else:
         assert response.multi_dof_joint_trajectory.joint_names == [model]
         assert not response.joint_trajectory.points
