@@ -67,3 +67,14 @@ def test_pool_run_solves_each_pair_once_and_resumes(tmp_path):
     assert int(rate["triplets"]) == 4 and float(rate["rate_percent"]) == 100.0
     with pytest.raises(SystemExit, match="pool made with"):  # another seed would mix two pools
         triangle.main([*args, "--pool", "4", "--seed", "1"])
+
+
+def test_the_trajectory_table_blends_a_curved_arm_plan(capsys):
+    from msv_planner.experiments import trajectory_figure
+
+    assert trajectory_figure.main(["--table", "arm_tight"]) == 0
+    row = capsys.readouterr().out.strip().splitlines()[-1].split(", ")
+    name, rows, exact, blended, rests, deviation = row
+    assert name == "arm_tight" and int(rows) > 2
+    assert float(blended) < float(exact) and int(rests) < int(rows)
+    assert 0 < float(deviation) <= 0.05 + 1e-9

@@ -11,6 +11,11 @@ scene's checker) and draws each joint's velocity and acceleration with the limit
 points where the arm is at rest are marked. Prints the duration (and that of the exact trajectory,
 at rest at every corner), the deviation from the path and each joint's peak as a fraction of its
 limit.
+
+``--table SCENE ...`` instead prints, for each scene's plan (msv, the same settings), the duration
+at rest at every corner and blended, the points at rest and the deviation from the path::
+
+    python -m msv_planner.experiments.trajectory_figure --table ur5_boxes arm_tight arm_cluttered
 """
 
 from __future__ import annotations
@@ -41,7 +46,34 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         help="rad (default: the node's trajectory.blend_tolerance; 0: rest at every corner)",
     )
     parser.add_argument("--out", type=Path, default=Path("docs/figures/ur5_trajectory.png"))
+    parser.add_argument("--table", nargs="+", metavar="SCENE", help="print durations instead")
     return parser.parse_args(argv)
+
+
+def planned_trajectories(name: str, args: argparse.Namespace, tolerance: float):
+    """``(report, exact, blended, deviation, limits)`` of scene ``name``'s msv plan as the node
+    makes it, or None (printed) when no plan is found."""
+    defaults = NodeParameters.defaults()
+    scene = load_scene(name)
+    metric = planning_metric(scene.system, "msv")
+    space = scene.space(metric, estimator=make_estimator(scene.system, metric, progress=False))
+    planner = scene.planner(
+        metric, space=space, shortcut_attempts=defaults.planner_shortcut_attempts
+    )
+    report = planner.solve(scene.start, scene.goal, seed=args.seed, time_limit=120.0)
+    if not report.solved:
+        print(f"[trajectory_figure] no plan on {name}: {report.message}")
+        return None
+    limits = motion_limits(
+        scene.system, defaults.trajectory_max_acceleration, defaults.trajectory_default_max_velocity
+    ).scaled(args.scaling, args.scaling)
+    step = defaults.trajectory_time_step
+    exact = time_parameterize(scene.system, report.path, limits, step)
+    checker = scene.checker()
+    timed = time_parameterize(
+        scene.system, report.path, limits, step, tolerance, checker.motion_valid
+    )
+    return report, exact, timed, path_deviation(scene.system, timed.positions, report.path), limits
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -52,31 +84,28 @@ def main(argv: list[str] | None = None) -> int:
     import matplotlib.pyplot as plt
 
     defaults = NodeParameters.defaults()
-    scene = load_scene("ur5_boxes")
-    metric = planning_metric(scene.system, "msv")
-    space = scene.space(metric, estimator=make_estimator(scene.system, metric, progress=False))
-    planner = scene.planner(
-        metric, space=space, shortcut_attempts=defaults.planner_shortcut_attempts
-    )
-    report = planner.solve(scene.start, scene.goal, seed=args.seed, time_limit=120.0)
-    if not report.solved:
-        print(f"[trajectory_figure] no plan: {report.message}")
-        return 1
-    limits = motion_limits(
-        scene.system, defaults.trajectory_max_acceleration, defaults.trajectory_default_max_velocity
-    ).scaled(args.scaling, args.scaling)
     tolerance = (
         defaults.trajectory_blend_tolerance
         if args.blend_tolerance is None
         else args.blend_tolerance
     )
-    step = defaults.trajectory_time_step
-    exact = time_parameterize(scene.system, report.path, limits, step)
-    checker = scene.checker()
-    timed = time_parameterize(
-        scene.system, report.path, limits, step, tolerance, checker.motion_valid
-    )
-    deviation = path_deviation(scene.system, timed.positions, report.path)
+    if args.table:
+        print("scene, rows, s at rest at every corner, s blended, points at rest, deviation (rad)")
+        for name in args.table:
+            planned = planned_trajectories(name, args, tolerance)
+            if planned is None:
+                return 1
+            report, exact, timed, deviation, _ = planned
+            print(
+                f"{name}, {len(report.path)}, {exact.duration:.2f}, {timed.duration:.2f}, "
+                f"{len(timed.waypoints)}, {deviation:.4f}"
+            )
+        return 0
+    planned = planned_trajectories("ur5_boxes", args, tolerance)
+    if planned is None:
+        return 1
+    report, exact, timed, deviation, limits = planned
+    scene = load_scene("ur5_boxes")
     problems = trajectory_problems(
         scene.system, timed.times, timed.positions, timed.velocities, timed.accelerations, limits
     )

@@ -269,9 +269,9 @@ SPECS: tuple[Spec, ...] = (
         0,
         "Further shortcut attempts after those, along solved geodesics of the metric (msv on the "
         "ur5, whose tree edges are straight joint segments: about 0.5 s each, and on ur5_boxes 20 "
-        "of them cut the swept volume by 9-14 %), in [0, 1000]; 0: none. A geodesic is curved and "
-        "the trajectory stops at every corner, so it takes longer to run (a ur5_boxes plan: 6 s "
-        "-> 45 s).",
+        "of them cut the swept volume by 9-14 %), in [0, 1000]; 0: none. A geodesic is curved, so "
+        "the trajectory takes longer to run even with blended corners (a ur5_boxes plan: 3.0 s "
+        "-> 8.0 s).",
         _between(0, 1000),
     ),
     Spec(
