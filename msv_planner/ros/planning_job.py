@@ -28,6 +28,7 @@ from msv_planner.planning import (
     make_estimator,
 )
 from msv_planner.planning.collision import SetupCancelled
+from msv_planner.planning.simplify import PathSimplifier, SimplifiedPlanner
 from msv_planner.ros import tables
 from msv_planner.ros.backend import Backend
 from msv_planner.ros.errors import ErrorCode, RequestError
@@ -296,18 +297,20 @@ def run(
     space = job.scene.space(
         metric, estimator=estimate, edge_deviation=backend.params.planner_edge_deviation
     )
+    attempts = backend.params.planner_shortcut_attempts
+    geodesic_attempts = backend.params.planner_geodesic_shortcut_attempts
     if job.planner_id == "prm":
-        planner, lock = roadmap_planner(backend, job, space)
+        prm, lock = roadmap_planner(backend, job, space)
+        # the roadmap's path shortened as every planner's is (on the roadmap's space and checker)
+        simplifier = PathSimplifier(prm.space, prm.checker, attempts, geodesic_attempts)
+        planner = SimplifiedPlanner(prm, simplifier) if simplifier.active else prm
         with lock:  # one goal at a time on a roadmap
-            kept = planner.roadmap is not None
+            kept = prm.roadmap is not None
             outcome = _solve(planner, backend, job, should_stop, progress, started, deadline)
             if kept:
                 job.reused = f"roadmap of {outcome.nodes} vertices kept from earlier goals"
             return outcome
-    options = {
-        "shortcut_attempts": backend.params.planner_shortcut_attempts,
-        "geodesic_shortcut_attempts": backend.params.planner_geodesic_shortcut_attempts,
-    }
+    options = {"shortcut_attempts": attempts, "geodesic_shortcut_attempts": geodesic_attempts}
     if job.planner_id != "rrt_star":
         options["goal_memory"] = backend.params.planner_goal_memory
     planner = job.scene.planner(

@@ -173,6 +173,27 @@ def test_a_prm_roadmap_is_kept_for_the_next_goal_on_the_same_obstacles(client):
     assert second.nodes >= first.nodes  # the same roadmap, grown by the new ends at most
 
 
+def test_prm_paths_are_shortcut_as_every_planners_are(client):
+    from msv_planner.planning import make_estimator, planning_metric
+    from msv_planner.ros.parameters import NodeParameters
+
+    status, result = plan(client, scene="arm_tight", metric="riemannian", seed=2, planner_id="prm")
+    assert status == GoalStatus.STATUS_SUCCEEDED, result.message
+    scene = load_scene("arm_tight")
+    metric = planning_metric(scene.system, "riemannian")
+    space = scene.space(metric, estimator=make_estimator(scene.system, metric))
+    attempts = NodeParameters.defaults().planner_shortcut_attempts
+    shortcut, raw = (
+        scene.planner(metric, algorithm="prm", space=space, shortcut_attempts=n).solve(
+            scene.start, scene.goal, seed=2, time_limit=60.0, max_nodes=20000
+        )
+        for n in (attempts, 0)
+    )
+    assert result.nodes == shortcut.nodes == raw.nodes  # the same roadmap
+    assert result.swept_volume == pytest.approx(shortcut.swept_volume, rel=1e-9)
+    assert result.swept_volume < raw.swept_volume
+
+
 def test_rrt_connect_is_the_planning_layers_rrt_connect(client):
     from msv_planner.planning import make_estimator, planning_metric
 
