@@ -47,13 +47,12 @@ msv_planner:
     # Names of config/scenes/<name>.yaml, or YAML paths.
     scenes: [narrow_passage, crossroad, random_boxes, arm_tight, arm_cluttered, ur5_boxes]
 
-    # Returned and published trajectories: time-optimal (toppra) along the path. Arms round its
-    # corners by collision-checked circular blends (blend_tolerance) and rest only at the ends and
-    # at corners whose blend collides; free bodies rest at each corner. Arms: URDF velocity
-    # limits; free bodies: the limits below.
+    # Returned and published trajectories: time-optimal along the path, its corners rounded by
+    # collision-checked circular blends (blend_tolerance), at rest only at the ends and at corners
+    # whose blend collides. Arms: URDF velocity limits; free bodies: the limits below.
     trajectory:
       time_step: 0.05            # s, largest time between consecutive trajectory points
-      blend_tolerance: 0.05      # rad, arms round corners within this (re-checked); 0: stop at each
+      blend_tolerance: 0.05      # round corners within this (rad; free bodies m+rad); 0: stop at each
       max_acceleration: [3.0]    # rad/s^2, one value for all joints or one per joint
       default_max_velocity: 1.0  # rad/s, joints without a URDF velocity limit (planar arms)
       max_linear_velocity: 1.0   # m/s, free bodies (speed of the body origin)

@@ -1,6 +1,6 @@
 """Blended corners (msv_planner.planning.blends) and blended trajectories: the path stays within
 the tolerance of its corners, is C^1, passes no corner its checker refuses, and the motion rests
-only at the ends and at the corners left sharp."""
+only at the ends and at the corners left sharp; arms and free bodies."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import pytest
 from msv_planner.metric import SweptVolumeMetric
 from msv_planner.planning.blends import blended_sections
 from msv_planner.planning.trajectory import (
-    TrajectoryError,
     motion_limits,
     path_deviation,
     time_parameterize,
@@ -19,6 +18,13 @@ from msv_planner.planning.trajectory import (
 from msv_planner.systems import load_system
 
 L_PATH = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [2.0, 1.0]])
+L_STEPS = np.diff(L_PATH, axis=0)
+
+
+def section_points(section, corners: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Points of a section of a Euclidean path (each piece in the frame of its corner)."""
+    k, _ = section.locate(s)
+    return corners[section.frames[k]] + section.local(s, 0)
 
 
 def polyline_distance(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
@@ -32,50 +38,56 @@ def polyline_distance(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
 
 
 def test_a_blend_passes_at_the_tolerance_from_its_corner_and_is_tangent_to_both_segments():
-    (section,) = blended_sections(L_PATH, 0.05)
+    (section,) = blended_sections(L_STEPS, 0.05)
     assert section.arcs == 2
-    np.testing.assert_allclose(section(0.0, 0)[0], L_PATH[0])
-    np.testing.assert_allclose(section(section.length, 0)[0], L_PATH[-1], atol=1e-12)
+    np.testing.assert_allclose(section_points(section, L_PATH, [0.0])[0], L_PATH[0])
+    end = section_points(section, L_PATH, [section.length])[0]
+    np.testing.assert_allclose(end, L_PATH[-1], atol=1e-12)
     s = np.linspace(0.0, section.length, 4001)
-    points = section(s, 0)
+    points = section_points(section, L_PATH, s)
     for corner in L_PATH[1:-1]:  # the nearest point of the path to the corner: the tolerance
         assert np.min(np.linalg.norm(points - corner, axis=1)) == pytest.approx(0.05, rel=1e-3)
     assert polyline_distance(points, L_PATH).max() <= 0.05 + 1e-9
     # C^1: unit tangents, continuous across piece boundaries, and the points' finite differences
-    tangents = section(s, 1)
+    tangents = section.local(s, 1)
     np.testing.assert_allclose(np.linalg.norm(tangents, axis=1), 1.0)
     for boundary in section.starts[1:]:
         np.testing.assert_allclose(
-            section(boundary - 1e-9, 1), section(boundary + 1e-9, 1), atol=1e-6
+            section.local(boundary - 1e-9, 1), section.local(boundary + 1e-9, 1), atol=1e-6
         )
     np.testing.assert_allclose(
-        np.diff(points, axis=0) / np.diff(s)[:, None], section((s[:-1] + s[1:]) / 2, 1), atol=1e-3
+        np.diff(points, axis=0) / np.diff(s)[:, None],
+        section.local((s[:-1] + s[1:]) / 2, 1),
+        atol=1e-3,
     )
 
 
 def test_blends_never_take_more_than_half_a_segment():
-    (section,) = blended_sections(L_PATH, 10.0)  # tolerance far beyond the segments
+    (section,) = blended_sections(L_STEPS, 10.0)  # tolerance far beyond the segments
     lines = section.lengths[np.isinf(section.radius)]
     assert np.all(lines >= -1e-12)
-    assert polyline_distance(section(np.linspace(0, section.length, 2001), 0), L_PATH).max() < 0.3
+    points = section_points(section, L_PATH, np.linspace(0, section.length, 2001))
+    assert polyline_distance(points, L_PATH).max() < 0.3
 
 
 def test_a_refused_blend_is_retried_smaller_then_left_sharp():
     asked = []
 
-    def only_small(points):
-        asked.append(len(points))
-        return np.linalg.norm(points - L_PATH[1], axis=1).min() < 0.02  # near corner 1 only
+    def only_small(k, points):  # the arc's points relative to its corner
+        asked.append(k)
+        return k == 1 and np.linalg.norm(points, axis=1).min() < 0.02
 
-    sections = blended_sections(L_PATH, 0.05, only_small)
+    sections = blended_sections(L_STEPS, 0.05, only_small)
     # corner 1: 0.05 refused, then 0.025 refused, 0.0125 accepted; corner 2 never accepted: a rest
+    assert asked == [1, 1, 1, 2, 2, 2, 2]
     assert len(sections) == 2 and [s.arcs for s in sections] == [1, 0]
-    points = sections[0](np.linspace(0, sections[0].length, 2001), 0)
+    points = section_points(sections[0], L_PATH, np.linspace(0, sections[0].length, 2001))
     assert np.min(np.linalg.norm(points - L_PATH[1], axis=1)) == pytest.approx(0.0125, rel=1e-3)
-    np.testing.assert_allclose(sections[0](sections[0].length, 0)[0], L_PATH[2], atol=1e-12)
-    assert len(blended_sections(L_PATH, 0.0)) == 3  # no blends: a rest at every corner
+    end = section_points(sections[0], L_PATH, [sections[0].length])[0]
+    np.testing.assert_allclose(end, L_PATH[2], atol=1e-12)
+    assert len(blended_sections(L_STEPS, 0.0)) == 3  # no blends: a rest at every corner
     with pytest.raises(ValueError, match="tolerance"):
-        blended_sections(L_PATH, -1.0)
+        blended_sections(L_STEPS, -1.0)
 
 
 def test_a_curved_arm_geodesic_is_run_without_stopping_and_within_the_tolerance():
@@ -135,10 +147,32 @@ def test_blends_are_checked_with_the_configurations_the_arm_passes_through():
     assert list(timed.waypoints) == [0, len(timed.times) - 1]
 
 
-def test_free_bodies_keep_their_corners():
-    rod = load_system("rod")
-    path = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.5]])
-    timed = time_parameterize(rod, path, motion_limits(rod, [1.0]), blend_tolerance=0.1)
-    np.testing.assert_array_equal(timed.positions[timed.waypoints], path)
-    with pytest.raises(TrajectoryError, match="arms"):
-        path_deviation(rod, timed.positions, path)
+@pytest.mark.parametrize("name", ["rod", "rod3d"])
+def test_a_free_body_geodesic_is_run_without_stopping_within_the_tolerance(name):
+    system = load_system(name)
+    if name == "rod":
+        a, b = np.array([0.0, 0.0, 0.0]), np.array([1.0, 0.6, 2.0])
+    else:
+        a = np.array([0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0])
+        b = np.array([0.8, 0.3, 0.2, 0.0, 0.38268343, 0.0, 0.92387953])  # 45 deg about y
+    path = SweptVolumeMetric(system).geodesic(a, b).path
+    limits = motion_limits(system, [1.0])
+    exact = time_parameterize(system, path, limits)
+    t = time_parameterize(system, path, limits, blend_tolerance=0.05)
+    problems = trajectory_problems(
+        system, t.times, t.positions, t.velocities, t.accelerations, limits
+    )
+    assert problems == []
+    assert len(exact.waypoints) > 2 and list(t.waypoints) == [0, len(t.times) - 1]
+    np.testing.assert_array_equal(t.positions[[0, -1]], path[[0, -1]])
+    assert t.duration < 0.8 * exact.duration
+    assert path_deviation(system, t.positions, path) <= 0.05 + 1e-6
+    assert path_deviation(system, exact.positions, path) < 1e-9
+    # time-optimal: a speed or an acceleration reaches its limit (the polytope costs at most 6 %)
+    from msv_planner.planning.trajectory import limited_quantities
+
+    peak = max(
+        np.max(limited_quantities(system, t.velocities) / limits.velocity),
+        np.max(limited_quantities(system, t.accelerations) / limits.acceleration),
+    )
+    assert peak > 0.93

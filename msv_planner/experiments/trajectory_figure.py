@@ -65,7 +65,11 @@ def planned_trajectories(name: str, args: argparse.Namespace, tolerance: float):
         print(f"[trajectory_figure] no plan on {name}: {report.message}")
         return None
     limits = motion_limits(
-        scene.system, defaults.trajectory_max_acceleration, defaults.trajectory_default_max_velocity
+        scene.system,
+        defaults.trajectory_max_acceleration,
+        defaults.trajectory_default_max_velocity,
+        (defaults.trajectory_max_linear_velocity, defaults.trajectory_max_linear_acceleration),
+        (defaults.trajectory_max_angular_velocity, defaults.trajectory_max_angular_acceleration),
     ).scaled(args.scaling, args.scaling)
     step = defaults.trajectory_time_step
     exact = time_parameterize(scene.system, report.path, limits, step)

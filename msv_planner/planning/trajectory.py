@@ -10,11 +10,13 @@ Two ways along a path, both time-optimal under velocity and acceleration limits
   path with a corner cannot be followed at non-zero speed with bounded acceleration, and each
   segment is a rest-to-rest motion along a fixed direction, so its timing is the trapezoidal
   (or triangular) profile of ``u`` under the tightest limit: exact, no grid.
-- **blended** (arms, ``blend_tolerance > 0``): each corner is rounded by a circular arc within the
-  tolerance (:mod:`msv_planner.planning.blends`, MoveIt's TOTG scheme), re-checked by the caller's
+- **blended** (``blend_tolerance > 0``): each corner is rounded by a circular arc within the
+  tolerance in the tangent space at the corner (:mod:`msv_planner.planning.blends`, MoveIt's TOTG
+  scheme; for free bodies the segments are lines there too), re-checked by the caller's
   ``motion_valid`` and left sharp where it collides; the C^1 path from rest to rest is timed by
   TOPP-RA (the ``toppra`` library, reachability analysis on a grid of the arc length; Pham & Pham
-  2018). A curved path (a solved geodesic, every row a corner) is then run without stopping.
+  2018; the limits as :mod:`msv_planner.planning.blended_timing` states them). A curved path (a
+  solved geodesic, every row a corner) is then run without stopping.
 
 Limits: arms per joint coordinate (rad/s, rad/s^2; m for prismatic joints); free bodies on the
 speed of the body origin (m/s, m/s^2) and the rotation rate (rad/s, rad/s^2). Free-body velocities
@@ -28,7 +30,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from msv_planner.planning.blends import Section, blended_sections
 from msv_planner.systems import KinematicSystem
 
 LIMIT_SLACK = 1e-9  # relative excess of a limit tolerated in the returned samples (rounding)
@@ -153,30 +154,6 @@ class _ParameterPath:
         return None
 
 
-class _SectionPath:
-    """A blended :class:`~msv_planner.planning.blends.Section` (joint space, arc length) as a
-    ``toppra`` geometric path."""
-
-    def __init__(self, section: Section) -> None:
-        self.section = section
-
-    def __call__(self, s, order: int = 0) -> np.ndarray:
-        out = self.section(s, order)
-        return out[0] if np.ndim(s) == 0 else out
-
-    @property
-    def dof(self) -> int:
-        return self.section.origin.shape[1]
-
-    @property
-    def path_interval(self) -> np.ndarray:
-        return np.array([0.0, self.section.length])
-
-    @property
-    def waypoints(self):
-        return None
-
-
 def corner_waypoints(system: KinematicSystem, path: np.ndarray) -> np.ndarray:
     """The waypoints where a path turns (its ends included): repeated waypoints and those inside
     a straight run (consecutive tangents with the same direction, within 1e-9) are dropped. The
@@ -214,8 +191,8 @@ def time_parameterize(
     points where it rests and at most ``time_step`` s apart in between.
 
     ``blend_tolerance = 0``: exactly the path, at rest at every corner (:func:`corner_waypoints`).
-    ``blend_tolerance > 0`` (rad, arms only; free bodies always rest at their corners): each corner
-    is rounded by a circular arc passing within that joint-space distance of it
+    ``blend_tolerance > 0`` (tangent coordinates: rad for joints, m and rad together for a free
+    body's twist): each corner is rounded by a circular arc passing within that distance of it
     (:mod:`~msv_planner.planning.blends`), kept where ``motion_valid(configurations (K, nq))``
     accepts it (the planner's collision checker; None accepts every arc), so the motion rests
     only at the ends and at the corners left sharp (should toppra find no timing of the blended
@@ -233,7 +210,7 @@ def time_parameterize(
     if len(waypoints) == 1:  # nothing to move: one sample at rest
         zero = np.zeros((1, system.nv))
         return Trajectory(np.zeros(1), waypoints, zero, zero, np.zeros(1, int), limits)
-    if blend_tolerance > 0 and system.space.twist_parts is None and len(waypoints) > 2:
+    if blend_tolerance > 0 and len(waypoints) > 2:
         try:
             return _blended(
                 system, waypoints, tangents, limits, time_step, blend_tolerance, motion_valid
@@ -293,23 +270,19 @@ def _rest_to_rest(system, waypoints, tangents, limits, time_step) -> Trajectory:
     return Trajectory(times, positions, velocities, accelerations, index, limits)
 
 
-def _time_optimal(quantities, grid: np.ndarray, limits: MotionLimits, end: float):
-    """TOPP-RA on the path ``quantities`` (parameter in ``[0, end]``), at rest at both ends:
-    ``(timing, grid_times)``, ``timing(t, order)`` the path parameter and its derivatives at
-    toppra's times ``t`` (s) and ``grid_times`` the times of the grid points."""
+def _time_optimal(motion, limits: MotionLimits, grid: np.ndarray, end: float):
+    """TOPP-RA on the blended section ``motion`` (parameter in ``[0, end]``), at rest at both
+    ends: ``(timing, grid_times)``, ``timing(t, order)`` the path parameter and its derivatives
+    at toppra's times ``t`` (s) and ``grid_times`` the times of the grid points."""
     import toppra
     import toppra.algorithm
-    import toppra.constraint
     from toppra.parametrizer import ParametrizeConstAccel
 
+    from msv_planner.planning.blended_timing import twist_limits
+
     toppra.setup_logging("WARNING")
-    constraints = [
-        toppra.constraint.JointVelocityConstraint(np.c_[-limits.velocity, limits.velocity]),
-        toppra.constraint.JointAccelerationConstraint(
-            np.c_[-limits.acceleration, limits.acceleration]
-        ),
-    ]
-    instance = toppra.algorithm.TOPPRA(constraints, quantities, gridpoints=grid)
+    constraint = twist_limits(motion.system, motion, limits)
+    instance = toppra.algorithm.TOPPRA([constraint], motion, gridpoints=grid)
     _, sd, _ = instance.compute_parameterization(0.0, 0.0)[:3]
     if sd is None or not np.all(np.isfinite(sd)):
         raise TrajectoryError(
@@ -370,76 +343,63 @@ BLEND_LINE_INTERVALS = 4
 
 
 def _blended(system, waypoints, tangents, limits, time_step, tolerance, motion_valid) -> Trajectory:
-    """:func:`time_parameterize` with blended corners (arms): one toppra problem per section
-    (rest to rest), the samples joined end to end."""
-    chart = np.vstack([np.zeros(system.nv), np.cumsum(tangents, axis=0)])  # joint values - q_0
+    """:func:`time_parameterize` with blended corners: one toppra problem per section (rest to
+    rest), the samples joined end to end."""
+    from msv_planner.planning.blended_timing import SectionMotion
+    from msv_planner.planning.blends import blended_sections
 
-    def configurations(points: np.ndarray) -> np.ndarray:
-        return np.array([system.integrate(waypoints[0], x) for x in points])
+    def arc_valid(k: int, points: np.ndarray) -> bool:
+        corner = np.broadcast_to(waypoints[k], (len(points), system.nq))
+        return motion_valid(system.integrate_many(corner, points))
 
-    check = None if motion_valid is None else (lambda x: motion_valid(configurations(x)))
-    sections = blended_sections(chart, tolerance, check)
-    offset, parts, rests = 0.0, [], [0]
+    sections = blended_sections(tangents, tolerance, None if motion_valid is None else arc_valid)
+    offset, parts, rests, corners, count = 0.0, [], [0], [0], 0
     for section in sections:
+        motion = SectionMotion(system, waypoints, section)
         grid = section.grid(BLEND_GRID_STEP, BLEND_ARC_INTERVALS, BLEND_LINE_INTERVALS)
-        timing, grid_times = _time_optimal(_SectionPath(section), grid, limits, section.length)
+        timing, grid_times = _time_optimal(motion, limits, grid, section.length)
 
-        def states(s, s_dot, s_ddot, mark, section=section):
-            tangent, curvature = section(s, 1), section(s, 2)
-            velocities = tangent * s_dot[:, None]
-            accelerations = tangent * s_ddot[:, None] + curvature * (s_dot**2)[:, None]
+        def states(s, s_dot, s_ddot, mark, motion=motion):
+            a, b = motion.rates(s)
+            velocities = a * s_dot[:, None]
+            accelerations = a * s_ddot[:, None] + b * (s_dot**2)[:, None]
             rest = mark >= 0  # the section's two ends: exactly at rest
             velocities[rest], accelerations[rest] = 0.0, 0.0
-            return section(s, 0), velocities, accelerations
+            return motion.configurations(s), velocities, accelerations
 
-        marks = grid_times[[0, -1]]
-        times, _, (points, velocities, accelerations) = _samples(
-            system, timing, marks, section.length, time_step, limits, states
+        times, _, (positions, velocities, accelerations) = _samples(
+            system, timing, grid_times[[0, -1]], section.length, time_step, limits, states
         )
+        end = int(section.frames[-1]) + 1  # the corner where this section rests
+        positions[0], positions[-1] = waypoints[corners[-1]], waypoints[end]
         first = 0 if not parts else 1  # a section starts where the previous one rests
         parts.append(
-            (times[first:] + offset, points[first:], velocities[first:], accelerations[first:])
+            (times[first:] + offset, positions[first:], velocities[first:], accelerations[first:])
         )
         offset += float(times[-1])
-        rests.append(rests[-1] + len(times) - first)
-    times, points, velocities, accelerations = (np.concatenate(c) for c in zip(*parts))
-    positions = configurations(points)
-    rests = np.array(rests[1:]) - 1
-    rests = np.r_[0, rests]
-    positions[rests] = waypoints[_rest_corners(sections, chart)]
-    return Trajectory(times, positions, velocities, accelerations, rests, limits)
-
-
-def _rest_corners(sections: list[Section], chart: np.ndarray) -> np.ndarray:
-    """Indices of the corners (rows of ``chart``) where the blended sections rest: 0, the ends
-    of the sections."""
-    ends = [0]
-    for section in sections:
-        end = section(section.length, 0)[0]
-        ends.append(int(np.argmin(np.linalg.norm(chart - end, axis=1))))
-    return np.array(ends)
+        count += len(times) - first
+        rests.append(count - 1)
+        corners.append(end)
+    times, positions, velocities, accelerations = (np.concatenate(c) for c in zip(*parts))
+    return Trajectory(times, positions, velocities, accelerations, np.array(rests), limits)
 
 
 def path_deviation(system: KinematicSystem, positions: np.ndarray, path: np.ndarray) -> float:
-    """Largest joint-space distance (rad) of ``positions (K, nq)`` (a trajectory's samples, from
-    ``path[0]``) from the polyline through the rows of ``path (N, nq)``: how far a blended
-    trajectory strays from its planned path (at most the blend tolerance). Arms only; circular
-    joints are unwrapped along each sequence."""
-    if system.space.twist_parts is not None:
-        raise TrajectoryError("path_deviation is defined for arms (joint space) only")
-
-    def unwrapped(rows: np.ndarray) -> np.ndarray:
-        rows = np.atleast_2d(np.asarray(rows, dtype=float))
-        steps = system.difference_many(rows[:-1], rows[1:]).reshape(-1, system.nv)
-        return rows[0] + np.vstack([np.zeros(system.nv), np.cumsum(steps, axis=0)])
-
-    points, corners = unwrapped(positions), unwrapped(path)
-    points = points - points[0] + corners[0]
-    best = np.linalg.norm(points - corners[0], axis=1)
-    for a, b in zip(corners[:-1], corners[1:]):
-        d = b - a
-        t = np.clip((points - a) @ d / max(float(d @ d), 1e-300), 0.0, 1.0)
-        best = np.minimum(best, np.linalg.norm(points - (a + t[:, None] * d), axis=1))
+    """Largest distance of ``positions (K, nq)`` (a trajectory's samples) from the path through
+    the rows of ``path``: per sample, the least distance, in the tangent coordinates at a corner
+    (``difference(c_k, q)``: rad for joints, m and rad together for a free body's twist), to the
+    path's segments at that corner (the lines ``t xi_k`` and ``-t xi_{k-1}``); for arms the
+    joint-space distance to the polyline. How far a blended trajectory strays from its planned
+    path (at most the blend tolerance)."""
+    corners, tangents = _corners(system, np.atleast_2d(np.asarray(path, dtype=float)))
+    positions = np.atleast_2d(np.asarray(positions, dtype=float))
+    best = np.full(len(positions), np.inf)
+    for k, corner in enumerate(corners):
+        local = system.difference_many(np.broadcast_to(corner, positions.shape), positions)
+        best = np.minimum(best, np.linalg.norm(local, axis=1))
+        for d in ([tangents[k]] if k < len(tangents) else []) + ([-tangents[k - 1]] if k else []):
+            t = np.clip(local @ d / float(d @ d), 0.0, 1.0)
+            best = np.minimum(best, np.linalg.norm(local - t[:, None] * d, axis=1))
     return float(best.max())
 
 

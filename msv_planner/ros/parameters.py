@@ -381,10 +381,11 @@ SPECS: tuple[Spec, ...] = (
         "trajectory.blend_tolerance",
         "float",
         0.05,
-        "Arms: joint-space distance (rad) within which a trajectory may round a corner of the "
-        "path by a circular blend instead of stopping there, in [0, 1]; each blend is re-checked "
-        "for collision with the plan's checker and left sharp (a stop) if it collides. 0: stop at "
-        "every corner, exactly on the planned path. Free bodies always stop at their corners.",
+        "Distance within which a trajectory may round a corner of the path by a circular blend "
+        "instead of stopping there, in [0, 1], in the tangent coordinates at the corner (arms: "
+        "rad of joint space; free bodies: m and rad of the body twist together); each blend is "
+        "re-checked for collision with the plan's checker and left sharp (a stop) if it "
+        "collides. 0: stop at every corner, exactly on the planned path.",
         _between(0.0, 1.0),
     ),
     Spec(

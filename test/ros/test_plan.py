@@ -59,13 +59,15 @@ def test_free_body_plan_equals_core_and_feedback_arrives(client):
     expected = core_plan("narrow_passage", "riemannian", seed=0)
     assert result.nodes == expected.nodes
     assert result.swept_volume == pytest.approx(expected.swept_volume, rel=1e-9)
-    path = resting_positions(
-        multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, SE2Space())
-    )
-    expected_path = corner_waypoints(load_scene("narrow_passage").system, expected.path)
-    assert path.shape == expected_path.shape
-    np.testing.assert_allclose(path[:, :2], expected_path[:, :2], atol=1e-9)
-    np.testing.assert_allclose(wrap_angle(path[:, 2] - expected_path[:, 2]), 0, atol=1e-9)
+    arrays = multi_dof_trajectory_arrays(result.multi_dof_joint_trajectory, SE2Space())
+    system = load_scene("narrow_passage").system
+    rests = resting_positions(arrays)  # the ends and the corners whose blend collided
+    corners = corner_waypoints(system, expected.path)
+    for got, want in ((rests[0], corners[0]), (rests[-1], corners[-1])):
+        np.testing.assert_allclose(got[:2], want[:2], atol=1e-9)
+        np.testing.assert_allclose(wrap_angle(got[2] - want[2]), 0, atol=1e-9)
+    tolerance = NodeParameters.defaults().trajectory_blend_tolerance
+    assert path_deviation(system, arrays["positions"], expected.path) <= tolerance + 1e-6
     assert not result.joint_trajectory.points
     assert len(feedback) >= 2
     nodes = [f.nodes for f in feedback]

@@ -68,8 +68,8 @@ def test_geodesic_equals_core(client, model, metric, start, goal):
         assert response.multi_dof_joint_trajectory.joint_names == [model]
         assert not response.joint_trajectory.points
         arrays = multi_dof_trajectory_arrays(response.multi_dof_joint_trajectory, system.space)
-        path = resting_positions(arrays)
-        corners = corner_waypoints(system, expected.path)
+        path = resting_positions(arrays)  # the ends (no obstacles: every corner blended)
+        corners = corner_waypoints(system, expected.path)[[0, -1]]
         assert path.shape == corners.shape and expected.path.shape == (11, system.nq)
         if system.kind == "se2":
             np.testing.assert_allclose(path[:, :2], corners[:, :2], atol=1e-9)
@@ -78,6 +78,8 @@ def test_geodesic_equals_core(client, model, metric, start, goal):
             np.testing.assert_allclose(path[:, :3], corners[:, :3], atol=1e-9)
             dots = np.abs(np.sum(path[:, 3:] * corners[:, 3:], axis=1))
             np.testing.assert_allclose(dots, 1.0, atol=1e-9)
+        tolerance = NodeParameters.defaults().trajectory_blend_tolerance
+        assert path_deviation(system, arrays["positions"], expected.path) <= tolerance + 1e-6
     header = response.joint_trajectory.header
     assert header.frame_id == "map"
 

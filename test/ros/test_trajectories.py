@@ -173,20 +173,26 @@ def test_a_prm_roadmap_is_kept_for_the_next_goal_on_the_same_obstacles(client):
     assert second.nodes >= first.nodes  # the same roadmap, grown by the new ends at most
 
 
-def test_prm_paths_are_shortcut_as_every_planners_are(client):
+def core_plan(scene_name: str, metric_name: str, seed: int, **planner_options):
+    """The planning layer's plan of a scene, as the node makes it (estimator, limits)."""
     from msv_planner.planning import make_estimator, planning_metric
+
+    scene = load_scene(scene_name)
+    metric = planning_metric(scene.system, metric_name)
+    space = scene.space(metric, estimator=make_estimator(scene.system, metric))
+    return scene.planner(metric, space=space, **planner_options).solve(
+        scene.start, scene.goal, seed=seed, time_limit=60.0, max_nodes=20000
+    )
+
+
+def test_prm_paths_are_shortcut_as_every_planners_are(client):
     from msv_planner.ros.parameters import NodeParameters
 
     status, result = plan(client, scene="arm_tight", metric="riemannian", seed=2, planner_id="prm")
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
-    scene = load_scene("arm_tight")
-    metric = planning_metric(scene.system, "riemannian")
-    space = scene.space(metric, estimator=make_estimator(scene.system, metric))
     attempts = NodeParameters.defaults().planner_shortcut_attempts
     shortcut, raw = (
-        scene.planner(metric, algorithm="prm", space=space, shortcut_attempts=n).solve(
-            scene.start, scene.goal, seed=2, time_limit=60.0, max_nodes=20000
-        )
+        core_plan("arm_tight", "riemannian", 2, algorithm="prm", shortcut_attempts=n)
         for n in (attempts, 0)
     )
     assert result.nodes == shortcut.nodes == raw.nodes  # the same roadmap
@@ -195,16 +201,9 @@ def test_prm_paths_are_shortcut_as_every_planners_are(client):
 
 
 def test_rrt_connect_is_the_planning_layers_rrt_connect(client):
-    from msv_planner.planning import make_estimator, planning_metric
-
     status, result = plan(client, scene="ur5_boxes", metric="msv", seed=3, planner_id="rrt_connect")
     assert status == GoalStatus.STATUS_SUCCEEDED, result.message
-    scene = load_scene("ur5_boxes")
-    metric = planning_metric(scene.system, "msv")
-    space = scene.space(metric, estimator=make_estimator(scene.system, metric))
-    expected = scene.planner(metric, connect=True, space=space, shortcut_attempts=100).solve(
-        scene.start, scene.goal, seed=3, time_limit=60.0, max_nodes=20000
-    )
+    expected = core_plan("ur5_boxes", "msv", 3, connect=True, shortcut_attempts=100)
     assert result.nodes == expected.nodes
 
 
