@@ -135,8 +135,10 @@ def send_goal(client, args: argparse.Namespace) -> bool:
         f"error_code={result.error_code} ({code_name(result.error_code)})"
     )
     print(f"[demo]   {result.message}; swept volume {result.swept_volume:.4f}")
-    points = len(result.multi_dof_joint_trajectory.points) or len(result.joint_trajectory.points)
-    print(f"[demo]   trajectory of {points} waypoints")
+    points = result.multi_dof_joint_trajectory.points or result.joint_trajectory.points
+    duration = points[-1].time_from_start if points else None
+    seconds = duration.sec + 1e-9 * duration.nanosec if duration else 0.0
+    print(f"[demo]   trajectory of {len(points)} points, {seconds:.2f} s")
     deadline = time.monotonic() + 5.0
     while "markers" not in latest and time.monotonic() < deadline:
         client.executor.spin_once(timeout_sec=0.1)
