@@ -168,11 +168,12 @@ def test_a_free_body_geodesic_is_run_without_stopping_within_the_tolerance(name)
     assert t.duration < 0.8 * exact.duration
     assert path_deviation(system, t.positions, path) <= 0.05 + 1e-6
     assert path_deviation(system, exact.positions, path) < 1e-9
-    # time-optimal: a speed or an acceleration reaches its limit (the polytope costs at most 6 %)
+    # time-optimal: a speed or an acceleration comes near its limit (the polytope of the norm
+    # ball costs up to 6 % in space, the grid's uniform slow-down a few per cent more)
     from msv_planner.planning.trajectory import limited_quantities
 
     peak = max(
         np.max(limited_quantities(system, t.velocities) / limits.velocity),
         np.max(limited_quantities(system, t.accelerations) / limits.acceleration),
     )
-    assert peak > 0.93
+    assert peak > 0.9

@@ -331,13 +331,12 @@ def _samples(system, timing, marks, end, time_step, limits, states):
     raise TrajectoryError(f"the samples exceed the limits by a factor {excess:.6g}")
 
 
-# toppra's grid on a blended section: at most BLEND_GRID_STEP rad of arc length apart, at least
-# BLEND_ARC_INTERVALS per arc and BLEND_LINE_INTERVALS per straight piece. toppra enforces the
-# limits at its grid points only, and the samples are then slowed down uniformly until within
-# them, so a coarse grid on the arcs (where the acceleration turns) costs speed everywhere: a
-# ur5_boxes plan took 4.47 s with 0.02 rad and 4 points per piece, 3.27 s with this grid (the
-# acceleration limit reached), 6.39 s at rest at every corner
-BLEND_GRID_STEP = 0.005
+# toppra's grid on a blended section: at most BLEND_GRID_STEP of arc length apart, at least
+# BLEND_ARC_INTERVALS per arc and BLEND_LINE_INTERVALS per straight piece. The msv plans of
+# trajectory_figure --table took 3.24 / 7.31 / 6.82 / 19.63 s (ur5_boxes, arm_tight,
+# narrow_passage, random_boxes) with 0.005, 3.27 / 7.32 / 6.83 / 19.72 s with 0.02 in half the
+# computation (82-198 ms), 3.44 / 7.32 / 6.84 / 20.32 s with 0.05
+BLEND_GRID_STEP = 0.02
 BLEND_ARC_INTERVALS = 8
 BLEND_LINE_INTERVALS = 4
 
