@@ -45,6 +45,21 @@ def test_grid_table_is_exact_on_multilinear_functions():
     assert np.allclose(periodic(np.array([[1.0, -np.pi], [1.0, np.pi], [1.0, 3 * np.pi]])), -1.0)
 
 
+def test_one_point_cells_are_the_vectorised_cells_bit_for_bit():
+    rng = np.random.default_rng(3)
+    table = GridTable(
+        (np.linspace(-2.0, 2.0, 21), np.linspace(-1.0, 1.0, 11), periodic_axis(16)),
+        (False, False, True),
+        rng.random((21, 11, 16)),
+    )
+    for point in rng.uniform(-7.0, 7.0, (500, 3)):  # inside, before and beyond the grid
+        one = table.cells(point)  # the plain-float path
+        pair = table.cells(np.vstack([point, point]))  # the numpy path
+        for a, b in zip(one, pair):
+            assert a.shape == (1, *b.shape[1:])
+            np.testing.assert_array_equal(a[0], b[0])
+
+
 def test_grid_table_round_trips_through_disk(tmp_path):
     table = GridTable((np.arange(3.0), periodic_axis(4)), (False, True), RNG.normal(size=(3, 4)))
     table.info = {"note": "x"}

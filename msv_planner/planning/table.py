@@ -6,13 +6,16 @@ lengths on a grid of relative configurations and is interpolated for thousands o
 
 from __future__ import annotations
 
+import bisect
 import hashlib
 import json
+import math
 import multiprocessing
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 import numpy as np
@@ -84,6 +87,8 @@ class GridTable:
             Coordinates of each corner, periodic axes unwrapped to lie next to the point.
         """
         points = np.atleast_2d(points)
+        if len(points) == 1:  # one point (an edge's blend): the same arithmetic in plain floats
+            return self._cells_of_one(points[0], coordinates)
         lower, fractions, spacing = [], [], []
         for d, (axis, periodic) in enumerate(zip(self.axes, self.periodic)):
             x = points[:, d]
@@ -116,6 +121,52 @@ class GridTable:
             else:
                 corners[:, :, d] = axis[lower[d][:, None] + bits[:, d]]
         return indices, weights, corners
+
+    def _cells_of_one(self, point: np.ndarray, coordinates: bool):
+        """:meth:`cells` of a single point, operation for operation in Python floats (the same
+        values bit for bit; numpy's fixed cost per call dominates for one point: 10x faster)."""
+        axes, periodic, shape, strides = self._plain_layout
+        lower, fractions, spacing = [], [], []
+        for x, axis, cyclic in zip(point.tolist(), axes, periodic):
+            if cyclic:
+                step = axis[1] - axis[0]
+                u = (x - axis[0]) / step
+                lower.append(math.floor(u))
+                fractions.append(u - math.floor(u))
+                spacing.append(step)
+            else:
+                i0 = min(max(bisect.bisect_right(axis, x) - 1, 0), len(axis) - 2)
+                lower.append(i0)
+                spacing.append(axis[i0 + 1] - axis[i0])
+                fractions.append(max((x - axis[i0]) / spacing[-1], 0.0))
+        dim = len(shape)
+        indices, weights, corners = [], [], []
+        for corner in range(2**dim):
+            bits = [(corner >> d) & 1 for d in range(dim)]
+            index, weight = 0, 1.0
+            for d in range(dim):
+                index += strides[d] * ((lower[d] + bits[d]) % shape[d])
+                weight *= fractions[d] if bits[d] else 1.0 - fractions[d]
+            indices.append(index)
+            weights.append(weight)
+            if coordinates:
+                corners.append(
+                    [
+                        x + (b - f) * h if cyclic else axis[i + b]
+                        for x, b, f, h, cyclic, axis, i in zip(
+                            point.tolist(), bits, fractions, spacing, periodic, axes, lower
+                        )
+                    ]
+                )
+        out = np.array([indices]), np.array([weights])
+        return (*out, np.array([corners]) if coordinates else None)
+
+    @cached_property
+    def _plain_layout(self):
+        """The axes as lists, the periodic flags, the shape and the C-order strides (plain)."""
+        shape = self.values.shape
+        strides = [int(v) for v in np.cumprod((1,) + shape[:0:-1])[::-1]]
+        return [a.tolist() for a in self.axes], list(self.periodic), list(shape), strides
 
     def grid_points(self) -> np.ndarray:
         """All grid nodes, ``(prod(shape), dim)`` in C order (matching ``values.ravel()``)."""
