@@ -177,3 +177,46 @@ def test_a_free_body_geodesic_is_run_without_stopping_within_the_tolerance(name)
         np.max(limited_quantities(system, t.accelerations) / limits.acceleration),
     )
     assert peak > 0.9
+
+
+def test_the_arcs_hold_their_limits_to_their_ends_whatever_the_sampling():
+    # toppra sees both sides of each grid point: without the arc's own side at its end the
+    # profile overshot there and the duration depended on time_step (2.445 / 2.703 / 2.749 s)
+    system = load_system("double_pendulum")
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+    limits = motion_limits(system, 3.0)
+    durations = [
+        time_parameterize(system, path, limits, step, 0.05).duration for step in (0.05, 0.01, 0.001)
+    ]
+    assert max(durations) - min(durations) < 1e-3 * durations[0]
+    assert durations[0] < time_parameterize(system, path, limits).duration
+
+
+def test_segments_too_small_to_blend_rest_only_where_they_are(caplog):
+    rod = load_system("rod")
+    e = 1e-11
+    path = np.array(
+        [
+            [0, 0, 0],
+            [3, 0, 0.5],
+            [3, 3, 1],
+            [3 + e, 3, 1],
+            [3 + e, 3 + e, 1 + e],
+            [0, 3, 1.5],
+            [0, 0, 0],
+        ]
+    )
+    limits = motion_limits(rod, [1.0])
+    t = time_parameterize(rod, path, limits, blend_tolerance=0.05)
+    problems = trajectory_problems(rod, t.times, t.positions, t.velocities, t.accelerations, limits)
+    assert problems == [] and np.all(np.isfinite(t.velocities))
+    assert 2 < len(t.waypoints) < len(path)  # the tiny corners rest, the others are blended
+    np.testing.assert_array_equal(t.positions[[0, -1]], path[[0, -1]])
+
+
+def test_a_turn_of_nanoradians_is_blended_not_a_stop():
+    system = load_system("double_pendulum")
+    turn = 5e-9  # above corner_waypoints' 1e-9, below what arccos of a dot product resolves
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, turn], [3.0, 0.0]])
+    t = time_parameterize(system, path, motion_limits(system, 3.0), blend_tolerance=0.05)
+    assert list(t.waypoints) == [0, len(t.times) - 1]

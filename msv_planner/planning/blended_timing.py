@@ -42,36 +42,34 @@ class SectionMotion:
         beta = self.section.local(s, 0)
         return self.system.integrate_many(self.corners[self.section.frames[k]], beta)
 
-    def rates(self, s) -> tuple[np.ndarray, np.ndarray]:
-        """``(a(s), b(s))``, each ``(N, nv)``."""
+    def rates(self, s, side: str = "right") -> tuple[np.ndarray, np.ndarray]:
+        """``(a(s), b(s))``, each ``(N, nv)``; at a boundary between two pieces those of the piece
+        that starts there or (``side="left"``) of the one that ends there."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        a, b = self.section.local(s, 1), self.section.local(s, 2)
+        a, b = self.section.local(s, 1, side), self.section.local(s, 2, side)
         if self.vector_space:
             return a, b
-        k, sigma = self.section.locate(s)
+        k, sigma = self.section.locate(s, side)
         arc = np.isfinite(self.section.radius[k])
         if arc.any():  # the body twist along the arc: central differences within the piece
-            h = DIFFERENCE_STEP * self.section.lengths[k[arc]]
-            lo = self.section.starts[k[arc]] + np.maximum(sigma[arc] - h, 0.0)
-            hi = self.section.starts[k[arc]] + np.minimum(
-                sigma[arc] + h, self.section.lengths[k[arc]]
-            )
+            pieces, length = k[arc], self.section.lengths[k[arc]]
+            h = DIFFERENCE_STEP * length
+            lo = np.maximum(sigma[arc] - h, 0.0)  # arc length within the piece
+            hi = np.minimum(sigma[arc] + h, length)
             mid = (lo + hi) / 2
 
             def twist(x, y):
-                return (
-                    self.system.difference_many(self._at(x, k[arc]), self._at(y, k[arc]))
-                    / ((y - x)[:, None])
-                )
+                ends = self._at(x, pieces), self._at(y, pieces)
+                return self.system.difference_many(*ends) / (y - x)[:, None]
 
             a[arc] = twist(lo, hi)
             b[arc] = (twist(mid, hi) - twist(lo, mid)) / ((hi - lo) / 2)[:, None]
         return a, b
 
-    def _at(self, s: np.ndarray, pieces: np.ndarray) -> np.ndarray:
-        """Configurations at ``s`` on the given pieces (no re-location at their boundaries)."""
+    def _at(self, sigma: np.ndarray, pieces: np.ndarray) -> np.ndarray:
+        """Configurations at arc lengths ``sigma`` within the given (arc) pieces."""
         sec = self.section
-        sigma = (s - sec.starts[pieces])[:, None]
+        sigma = sigma[:, None]
         r = sec.radius[pieces][:, None]
         beta = sec.origin[pieces] + r * (
             sec.u[pieces] * np.cos(sigma / r) + sec.v[pieces] * np.sin(sigma / r)
@@ -142,6 +140,8 @@ def twist_limits(system: KinematicSystem, motion: SectionMotion, limits):
     from msv_planner.planning.trajectory import limited_quantities
 
     F, g = _polytope(system, limits)
+    F2 = np.block([[F, np.zeros_like(F)], [np.zeros_like(F), F]])  # both sides of a grid point
+    g2 = np.r_[g, g]
 
     class TwistLimits(LinearConstraint):
         def __init__(self) -> None:
@@ -150,15 +150,22 @@ def twist_limits(system: KinematicSystem, motion: SectionMotion, limits):
             self.n_extra_vars = 0
 
         def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
-            a, b = motion.rates(gridpoints)
-            speed = limited_quantities(system, a)
-            with np.errstate(divide="ignore"):
-                top = np.min(np.where(speed > 0, (limits.velocity / speed) ** 2, np.inf), axis=1)
-            xbound = np.column_stack([np.zeros(len(gridpoints)), np.minimum(top, 1e12)])
+            # both sides of every grid point: where an arc meets a straight piece the rates
+            # jump, and the arc's own (its curvature) must hold up to its end too
+            sides = [motion.rates(gridpoints, side) for side in ("right", "left")]
+            a = np.hstack([rates[0] for rates in sides])
+            b = np.hstack([rates[1] for rates in sides])
+            top = np.full(len(gridpoints), 1e12)
+            for rate, _ in sides:
+                speed = limited_quantities(system, rate)
+                with np.errstate(divide="ignore"):
+                    bound = np.where(speed > 0, (limits.velocity / speed) ** 2, np.inf)
+                top = np.minimum(top, np.min(bound, axis=1))
+            xbound = np.column_stack([np.zeros(len(gridpoints)), top])
             # the interpolation scheme of toppra's own joint acceleration constraint (with plain
             # collocation the samples had to be slowed down: ur5_boxes 3.74 s instead of 3.24)
             a_, b_, c_, F_, g_, _, _ = canlinear_colloc_to_interpolate(
-                a, b, np.zeros_like(a), F, g, None, None, gridpoints, identical=True
+                a, b, np.zeros_like(a), F2, g2, None, None, gridpoints, identical=True
             )
             return a_, b_, c_, F_, g_, None, xbound
 

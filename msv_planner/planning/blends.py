@@ -38,6 +38,7 @@ RETRIES = 3  # halvings of the tolerance before a corner is left sharp
 ARC_CHECK_STEP = 0.01  # arc length between the points of a blend handed to arc_valid
 STRAIGHT = 1e-9  # rad: a turn below this is no corner
 REVERSAL = 1e-6  # rad: a turn within this of pi cannot be blended (the arc would be a point)
+MIN_REACH = 1e-6  # tangent coordinates: a blend that would start closer to its corner is dropped
 
 
 @dataclass(frozen=True)
@@ -65,16 +66,17 @@ class Section:
         """Number of blended corners in the section."""
         return int(np.sum(np.isfinite(self.radius)))
 
-    def locate(self, s) -> tuple[np.ndarray, np.ndarray]:
-        """Piece index and arc length within it of each ``s``."""
+    def locate(self, s, side: str = "right") -> tuple[np.ndarray, np.ndarray]:
+        """Piece index and arc length within it of each ``s``; at a boundary between two pieces
+        the one that starts there (``side="right"``) or the one that ends there (``"left"``)."""
         s = np.atleast_1d(np.asarray(s, dtype=float))
-        k = np.clip(np.searchsorted(self.starts, s, side="right") - 1, 0, len(self.starts) - 1)
+        k = np.clip(np.searchsorted(self.starts, s, side=side) - 1, 0, len(self.starts) - 1)
         return k, np.clip(s - self.starts[k], 0.0, self.lengths[k])
 
-    def local(self, s, order: int = 0) -> np.ndarray:
+    def local(self, s, order: int = 0, side: str = "right") -> np.ndarray:
         """``beta`` (order 0), its unit tangent (1) or curvature vector (2) at arc lengths ``s``,
-        each in its piece's frame."""
-        k, sigma = self.locate(s)
+        each in its piece's frame (``side``: see :meth:`locate`)."""
+        k, sigma = self.locate(s, side)
         sigma = sigma[:, None]
         r = self.radius[k][:, None]
         u, v, origin = self.u[k], self.v[k], self.origin[k]
@@ -106,10 +108,14 @@ class Section:
 def _arc(y_in, y_out, half_in, half_out, tolerance):
     """``(centre, u, v, radius, angle, l)`` of the blend of the corner of two lines through the
     origin (directions ``y_in`` then ``y_out``), or None."""
-    alpha = float(np.arccos(np.clip(np.dot(y_in, y_out), -1.0, 1.0)))
+    # the half-angle form is accurate at small turns and near reversals (arccos of the dot
+    # product reads 0 below about 1.5e-8 rad)
+    alpha = 2.0 * float(np.arctan2(np.linalg.norm(y_out - y_in), np.linalg.norm(y_out + y_in)))
     if alpha <= STRAIGHT or alpha >= np.pi - REVERSAL or tolerance <= 0:
         return None
     reach = min(half_in, half_out, tolerance / np.tan(alpha / 4))  # sin h / (1 - cos h), h = a/2
+    if reach < MIN_REACH:  # an arc this short is no smoother than the corner (and, on a free
+        return None  # body, too short for the differences of its body twist)
     radius = reach / np.tan(alpha / 2)
     bisector = (y_out - y_in) / np.linalg.norm(y_out - y_in)
     centre = bisector * radius / np.cos(alpha / 2)

@@ -25,6 +25,7 @@ are body twists (linear part first, docs/design.md); accelerations are their tim
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -32,6 +33,7 @@ import numpy as np
 
 from msv_planner.systems import KinematicSystem
 
+_LOG = logging.getLogger(__name__)
 LIMIT_SLACK = 1e-9  # relative excess of a limit tolerated in the returned samples (rounding)
 
 
@@ -195,8 +197,8 @@ def time_parameterize(
     body's twist): each corner is rounded by a circular arc passing within that distance of it
     (:mod:`~msv_planner.planning.blends`), kept where ``motion_valid(configurations (K, nq))``
     accepts it (the planner's collision checker; None accepts every arc), so the motion rests
-    only at the ends and at the corners left sharp (should toppra find no timing of the blended
-    path, the exact one is returned).
+    only at the ends and at the corners left sharp (a section toppra cannot time, e.g. of
+    segments of 1e-11, rests at each of its corners instead, with a logged warning).
 
     Raises TrajectoryError when the path is malformed or toppra finds no parameterisation."""
     path = np.atleast_2d(np.asarray(path, dtype=float))
@@ -211,12 +213,9 @@ def time_parameterize(
         zero = np.zeros((1, system.nv))
         return Trajectory(np.zeros(1), waypoints, zero, zero, np.zeros(1, int), limits)
     if blend_tolerance > 0 and len(waypoints) > 2:
-        try:
-            return _blended(
-                system, waypoints, tangents, limits, time_step, blend_tolerance, motion_valid
-            )
-        except TrajectoryError:  # toppra's grid badly conditioned: the exact timing always exists
-            pass
+        return _blended(
+            system, waypoints, tangents, limits, time_step, blend_tolerance, motion_valid
+        )
     return _rest_to_rest(system, waypoints, tangents, limits, time_step)
 
 
@@ -343,8 +342,8 @@ BLEND_LINE_INTERVALS = 4
 
 def _blended(system, waypoints, tangents, limits, time_step, tolerance, motion_valid) -> Trajectory:
     """:func:`time_parameterize` with blended corners: one toppra problem per section (rest to
-    rest), the samples joined end to end."""
-    from msv_planner.planning.blended_timing import SectionMotion
+    rest), the samples joined end to end; a section toppra cannot time (badly conditioned: tiny
+    segments) is timed exactly instead, at rest at each of its corners."""
     from msv_planner.planning.blends import blended_sections
 
     def arc_valid(k: int, points: np.ndarray) -> bool:
@@ -352,35 +351,59 @@ def _blended(system, waypoints, tangents, limits, time_step, tolerance, motion_v
         return motion_valid(system.integrate_many(corner, points))
 
     sections = blended_sections(tangents, tolerance, None if motion_valid is None else arc_valid)
-    offset, parts, rests, corners, count = 0.0, [], [0], [0], 0
+    offset, parts, rests, start = 0.0, [], [], 0
     for section in sections:
-        motion = SectionMotion(system, waypoints, section)
-        grid = section.grid(BLEND_GRID_STEP, BLEND_ARC_INTERVALS, BLEND_LINE_INTERVALS)
-        timing, grid_times = _time_optimal(motion, limits, grid, section.length)
-
-        def states(s, s_dot, s_ddot, mark, motion=motion):
-            a, b = motion.rates(s)
-            velocities = a * s_dot[:, None]
-            accelerations = a * s_ddot[:, None] + b * (s_dot**2)[:, None]
-            rest = mark >= 0  # the section's two ends: exactly at rest
-            velocities[rest], accelerations[rest] = 0.0, 0.0
-            return motion.configurations(s), velocities, accelerations
-
-        times, _, (positions, velocities, accelerations) = _samples(
-            system, timing, grid_times[[0, -1]], section.length, time_step, limits, states
-        )
         end = int(section.frames[-1]) + 1  # the corner where this section rests
-        positions[0], positions[-1] = waypoints[corners[-1]], waypoints[end]
+        try:
+            timed = _timed_section(system, waypoints, section, limits, time_step)
+        except TrajectoryError:
+            _LOG.warning(
+                "toppra cannot time the blends of corners %d-%d: resting at each", start, end
+            )
+            timed = _rest_to_rest(
+                system, waypoints[start : end + 1], tangents[start:end], limits, time_step
+            )
         first = 0 if not parts else 1  # a section starts where the previous one rests
+        count = sum(len(part[0]) for part in parts)
+        rests += [count + i - first for i in timed.waypoints if i >= first]
         parts.append(
-            (times[first:] + offset, positions[first:], velocities[first:], accelerations[first:])
+            (
+                timed.times[first:] + offset,
+                timed.positions[first:],
+                timed.velocities[first:],
+                timed.accelerations[first:],
+            )
         )
-        offset += float(times[-1])
-        count += len(times) - first
-        rests.append(count - 1)
-        corners.append(end)
+        offset += timed.duration
+        start = end
     times, positions, velocities, accelerations = (np.concatenate(c) for c in zip(*parts))
     return Trajectory(times, positions, velocities, accelerations, np.array(rests), limits)
+
+
+def _timed_section(system, waypoints, section, limits, time_step) -> Trajectory:
+    """One blended section timed by toppra, from rest at its first corner to rest at its last
+    (the waypoints exactly there)."""
+    from msv_planner.planning.blended_timing import SectionMotion
+
+    motion = SectionMotion(system, waypoints, section)
+    grid = section.grid(BLEND_GRID_STEP, BLEND_ARC_INTERVALS, BLEND_LINE_INTERVALS)
+    timing, grid_times = _time_optimal(motion, limits, grid, section.length)
+
+    def states(s, s_dot, s_ddot, mark):
+        a, b = motion.rates(s)
+        velocities = a * s_dot[:, None]
+        accelerations = a * s_ddot[:, None] + b * (s_dot**2)[:, None]
+        rest = mark >= 0  # the section's two ends: exactly at rest
+        velocities[rest], accelerations[rest] = 0.0, 0.0
+        return motion.configurations(s), velocities, accelerations
+
+    times, _, (positions, velocities, accelerations) = _samples(
+        system, timing, grid_times[[0, -1]], section.length, time_step, limits, states
+    )
+    first, last = int(section.frames[0]), int(section.frames[-1]) + 1
+    positions[0], positions[-1] = waypoints[first], waypoints[last]
+    rests = np.array([0, len(times) - 1])
+    return Trajectory(times, positions, velocities, accelerations, rests, limits)
 
 
 def path_deviation(system: KinematicSystem, positions: np.ndarray, path: np.ndarray) -> float:

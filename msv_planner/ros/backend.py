@@ -334,6 +334,12 @@ class Backend:
             raise RequestError(
                 ErrorCode.PLANNING_FAILED, f"time parameterisation failed: {error}"
             ) from error
+        except Exception as error:  # noqa: BLE001 - a defect: a clear refusal, not an empty abort
+            logging.getLogger("msv_planner").exception("time parameterisation failed")
+            raise RequestError(
+                ErrorCode.FAILURE,
+                f"time parameterisation failed unexpectedly ({type(error).__name__}: {error})",
+            ) from error
 
     def steps(self, steps: int) -> int:
         """A request's geodesic steps; 0 means ``geodesic.steps``."""

@@ -162,6 +162,31 @@ def test_scene_less_goals_take_the_step_size_in_the_models_own_units():
     assert spatial.bounds.shape == (2, 3) and planar.bounds.shape == (2, 2)
 
 
+def test_a_failing_collision_check_during_timing_is_a_clear_refusal():
+    import numpy as np
+
+    from msv_planner.ros.backend import Backend
+    from msv_planner.ros.errors import ErrorCode, RequestError
+
+    params = {
+        "models": ["double_pendulum"],
+        "default_model": "double_pendulum",
+        "scenes": ["arm_tight"],
+    }
+    backend = Backend(NodeParameters.from_values(params))
+    system = backend.models["double_pendulum"]
+    path = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]])
+
+    def broken(configurations):
+        raise RuntimeError("checker lost its obstacles")
+
+    with pytest.raises(RequestError) as raised:
+        backend.timed(system, path, (1.0, 1.0), broken)
+    assert raised.value.code == ErrorCode.FAILURE
+    assert "RuntimeError: checker lost its obstacles" in str(raised.value)
+    assert backend.timed(system, path, (1.0, 1.0), lambda q: True).duration > 0
+
+
 # ----------------------------------------------------------------------------- issue 14, point 6
 def test_float_lists_arrive_as_arrays_from_rclpy():
     values = {"planner.workspace": array.array("d", [-2.0, -3.0, 4.0, 5.0])}
