@@ -119,7 +119,7 @@ def test_a_checker_that_refuses_every_blend_gives_the_exact_trajectory():
     exact = time_parameterize(system, path, limits)
     assert len(refused.waypoints) == len(exact.waypoints)
     np.testing.assert_allclose(refused.positions[refused.waypoints], path, atol=1e-12)
-    assert refused.duration == pytest.approx(exact.duration, rel=0.05)
+    assert refused.duration == pytest.approx(exact.duration, rel=1e-12)  # each segment exactly
 
 
 def test_blends_are_checked_with_the_configurations_the_arm_passes_through():

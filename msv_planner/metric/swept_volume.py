@@ -392,22 +392,24 @@ class SweptVolumeMetric:
         pair_of = np.array([o[0] for o in owners])
         if not floors.any():  # no lower bounds (3D): nothing to prune, one round
             first[:] = True
-        rounds = [np.flatnonzero(first)]
         paths = np.empty_like(screen)
         iters = np.zeros(len(screen), dtype=int)
         actions = np.full(len(screen), np.inf)
-        for _ in range(2):
-            chosen = rounds[-1]
+
+        def solve(chosen: np.ndarray) -> None:
             if len(chosen):
                 solved, _, more, _ = self._newton.solve(
                     screen[chosen], scales[chosen], stages, screening=True
                 )
                 paths[chosen], iters[chosen] = solved, more
                 actions[chosen] = self._chart_actions(solved)
-            best = np.full(pair_of.max() + 1, np.inf)
-            np.minimum.at(best, pair_of, actions)
-            rounds.append(np.flatnonzero(~first & (floors <= LIFT_SLACK * best[pair_of])))
-        kept = np.sort(np.concatenate(rounds[:2]))
+
+        solve(np.flatnonzero(first))
+        best = np.full(pair_of.max() + 1, np.inf)
+        np.minimum.at(best, pair_of, actions)
+        second = np.flatnonzero(~first & (floors <= LIFT_SLACK * best[pair_of]))
+        solve(second)
+        kept = np.sort(np.r_[np.flatnonzero(first), second])
         return kept, paths[kept], iters[kept], actions[kept]
 
     def _refine(self, paths: np.ndarray, scales: np.ndarray, pair_of: list[int]):

@@ -132,13 +132,14 @@ def _polytope(system: KinematicSystem, limits) -> tuple[np.ndarray, np.ndarray]:
     return np.vstack(rows), np.concatenate(bounds)
 
 
-def twist_limits(system: KinematicSystem, motion: SectionMotion, limits):
+def twist_limits(motion: SectionMotion, limits):
     """The toppra constraint of the limits along ``motion`` (see the module docstring)."""
     from toppra.constraint import LinearConstraint
     from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
     from msv_planner.planning.trajectory import limited_quantities
 
+    system = motion.system
     F, g = _polytope(system, limits)
     F2 = np.block([[F, np.zeros_like(F)], [np.zeros_like(F), F]])  # both sides of a grid point
     g2 = np.r_[g, g]

@@ -135,8 +135,8 @@ def limited_quantities(system: KinematicSystem, tangents: np.ndarray) -> np.ndar
 class _ParameterPath:
     """``s`` itself, so that toppra's parameterisation can be evaluated for ``s(t)``."""
 
-    def __init__(self, segments: float) -> None:
-        self.segments = segments
+    def __init__(self, end: float) -> None:
+        self.end = end
 
     def __call__(self, s, order: int = 0) -> np.ndarray:
         s = np.asarray(s, dtype=float)
@@ -149,7 +149,7 @@ class _ParameterPath:
 
     @property
     def path_interval(self) -> np.ndarray:
-        return np.array([0.0, float(self.segments)])
+        return np.array([0.0, float(self.end)])
 
     @property
     def waypoints(self):
@@ -269,9 +269,8 @@ def _rest_to_rest(system, waypoints, tangents, limits, time_step) -> Trajectory:
     return Trajectory(times, positions, velocities, accelerations, index, limits)
 
 
-def _time_optimal(motion, limits: MotionLimits, grid: np.ndarray, end: float):
-    """TOPP-RA on the blended section ``motion`` (parameter in ``[0, end]``), at rest at both
-    ends: ``(timing, grid_times)``, ``timing(t, order)`` the path parameter and its derivatives
+def _time_optimal(motion, limits: MotionLimits, grid: np.ndarray):
+    """TOPP-RA on the blended section ``motion`` (its arc length), at rest at both ends: ``(timing, grid_times)``, ``timing(t, order)`` the path parameter and its derivatives
     at toppra's times ``t`` (s) and ``grid_times`` the times of the grid points."""
     import toppra
     import toppra.algorithm
@@ -280,7 +279,7 @@ def _time_optimal(motion, limits: MotionLimits, grid: np.ndarray, end: float):
     from msv_planner.planning.blended_timing import twist_limits
 
     toppra.setup_logging("WARNING")
-    constraint = twist_limits(motion.system, motion, limits)
+    constraint = twist_limits(motion, limits)
     instance = toppra.algorithm.TOPPRA([constraint], motion, gridpoints=grid)
     _, sd, _ = instance.compute_parameterization(0.0, 0.0)[:3]
     if sd is None or not np.all(np.isfinite(sd)):
@@ -288,7 +287,7 @@ def _time_optimal(motion, limits: MotionLimits, grid: np.ndarray, end: float):
             f"toppra found no time parameterisation of the path ({len(grid)} grid points)"
         )
     sd = np.maximum(sd, 0.0)
-    timing = ParametrizeConstAccel(_ParameterPath(end), grid, sd)
+    timing = ParametrizeConstAccel(_ParameterPath(motion.section.length), grid, sd)
     # gridpoint times, as toppra's constant-acceleration parametrizer computes them
     steps = 2 * np.diff(grid) / np.maximum(sd[:-1] + sd[1:], 1e-300)
     return timing, np.r_[0.0, np.cumsum(steps)]
@@ -354,12 +353,15 @@ def _blended(system, waypoints, tangents, limits, time_step, tolerance, motion_v
     offset, parts, rests, start = 0.0, [], [], 0
     for section in sections:
         end = int(section.frames[-1]) + 1  # the corner where this section rests
-        try:
-            timed = _timed_section(system, waypoints, section, limits, time_step)
-        except TrajectoryError:
-            _LOG.warning(
-                "toppra cannot time the blends of corners %d-%d: resting at each", start, end
-            )
+        timed = None
+        if section.arcs:  # one segment alone is timed exactly, as below
+            try:
+                timed = _timed_section(system, waypoints, section, limits, time_step)
+            except TrajectoryError:
+                _LOG.warning(
+                    "toppra cannot time the blends of corners %d-%d: resting at each", start, end
+                )
+        if timed is None:
             timed = _rest_to_rest(
                 system, waypoints[start : end + 1], tangents[start:end], limits, time_step
             )
@@ -387,7 +389,7 @@ def _timed_section(system, waypoints, section, limits, time_step) -> Trajectory:
 
     motion = SectionMotion(system, waypoints, section)
     grid = section.grid(BLEND_GRID_STEP, BLEND_ARC_INTERVALS, BLEND_LINE_INTERVALS)
-    timing, grid_times = _time_optimal(motion, limits, grid, section.length)
+    timing, grid_times = _time_optimal(motion, limits, grid)
 
     def states(s, s_dot, s_ddot, mark):
         a, b = motion.rates(s)
@@ -418,7 +420,6 @@ def path_deviation(system: KinematicSystem, positions: np.ndarray, path: np.ndar
     best = np.full(len(positions), np.inf)
     for k, corner in enumerate(corners):
         local = system.difference_many(np.broadcast_to(corner, positions.shape), positions)
-        best = np.minimum(best, np.linalg.norm(local, axis=1))
         for d in ([tangents[k]] if k < len(tangents) else []) + ([-tangents[k - 1]] if k else []):
             t = np.clip(local @ d / float(d @ d), 0.0, 1.0)
             best = np.minimum(best, np.linalg.norm(local - t[:, None] * d, axis=1))
