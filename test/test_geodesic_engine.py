@@ -282,3 +282,49 @@ def test_screening_rule_is_coarser_for_two_joint_planar_arms_only(name):
     np.testing.assert_array_equal(coarse[:, [0, -1]], paths[:, [0, -1]])
     differs = not np.allclose(fine, coarse, rtol=0, atol=1e-12)
     assert differs == (system.planar and not system.is_rigid_body and system.nv <= 2)
+
+
+def test_the_action_objective_is_the_sum_of_step_sweeps():
+    """``solve(..., action=True)`` minimises ``sum_k L_k``: the objective it reports is the
+    path's action (up to the smoothing), and no M-step path it returns sweeps more than its
+    energy-minimising start."""
+    system = load_system("double_pendulum")
+    solver = NewtonSolver(system)
+    a, b = _random_pair(system, seed=4)
+    line = np.linspace(a, b, 21)[None]
+    energy_path, _, _, _ = solver.solve(line, np.array([1.0]), NEWTON_REFINE)
+    action_path, _, _, objective = solver.solve(
+        energy_path, np.array([1.0]), NEWTON_REFINE[-1:], action=True
+    )
+    assert objective[0] == pytest.approx(solver.actions(action_path)[0], rel=1e-5)
+    assert solver.actions(action_path)[0] < solver.actions(energy_path)[0]
+    assert np.array_equal(action_path[0, [0, -1]], line[0, [0, -1]])
+
+
+def test_polish_lowers_arm_d_prime_and_keeps_it_the_exact_action():
+    system = load_system("double_pendulum")
+    plain, polished = SweptVolumeMetric(system), SweptVolumeMetric(system, polish=True)
+    lowered = 0
+    for seed in range(4):
+        a, b = _random_pair(system, seed=seed)
+        before, after = plain.geodesic(a, b), polished.geodesic(a, b)
+        assert after.length <= before.length
+        lowered += after.length < before.length * (1 - 1e-5)
+        assert after.length == pytest.approx(path_swept_volume(system, after.path), rel=1e-9)
+        assert np.array_equal(after.path[0], a)
+        assert np.allclose(system.difference(b, after.path[-1]), 0.0, atol=1e-12)
+    assert lowered >= 3
+    warm = polished.geodesic(a, b, guess=before.path)
+    assert warm.length <= plain.geodesic(a, b, guess=before.path).length
+
+
+def test_polished_legs_at_half_the_steps_never_beat_the_polished_whole():
+    """With ``polish``, d'(a, c) at M is the least action of an M-step path, and the two M/2-step
+    legs through b make one: the double-pendulum triplet whose unequal legs beat the energy
+    minimiser (915 of the triangle experiment's seed 0, +0.04 % without polish) holds."""
+    from msv_planner.experiments.triangle import check_triplets
+
+    [row] = check_triplets("double_pendulum", 0, [915], 20, consistent=True, polish=True)
+    assert row["holds"] == 1
+    [plain] = check_triplets("double_pendulum", 0, [915], 20, consistent=True)
+    assert row["d_ac"] < plain["d_ac"]

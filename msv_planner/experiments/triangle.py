@@ -18,11 +18,14 @@ the structured guesses; README, Geodesics).
 
     python -m msv_planner.experiments.triangle --family translations --systems rod arrowhead bracket
 
+``--polish`` sets the metric's option of that name (each d' the least action of an M-step path);
 ``--consistent`` solves the two legs with M/2 steps: at a fixed M the exact action of a discrete
 geodesic is above d' by a discretisation error (O(h^1.5) for arms), and the two legs together have
 2M steps, so a fixed-M check can fail by that error without any missed optimum; with M/2-step legs
-their concatenation is an M-step path from ``a`` to ``c``, and a violation means the solver missed
-the optimum of the M-step problem.
+their concatenation is an M-step path from ``a`` to ``c``; with ``--polish`` as well, a violation
+means the solver missed the optimum of the M-step problem (without it, d'(a, c) is the action of
+the equally spaced energy minimiser, and an unequally spaced concatenation can be lower by
+hundredths of a per cent).
 
 ``--pool N`` instead draws N configurations once, solves the N(N-1)/2 geodesics between them
 (``pairs.csv``) and checks every triplet ``i < j < k`` of the pool, all three of its inequalities:
@@ -180,15 +183,17 @@ def check_triplets(
     steps: int,
     family: str = "random",
     consistent: bool = False,
+    polish: bool = False,
 ) -> list[dict]:
-    """Worker task: solve the three geodesics of each triplet and report whether d' is triangular."""
+    """Worker task: solve the three geodesics of each triplet and report whether d' is triangular
+    (``polish``: the metric's option of that name)."""
     import time
 
     from msv_planner.metric import make_metric
     from msv_planner.systems import load_system
 
     system = load_system(name)
-    metric = make_metric(system, "msv", steps=steps)
+    metric = make_metric(system, "msv", steps=steps, polish=polish)
     rows = []
     for index in indices:
         started = time.perf_counter()
@@ -274,6 +279,12 @@ def main(argv: list[str] | None = None) -> None:
         help="solve d'(a, b) and d'(b, c) with M/2 steps: their concatenation is an M-step path "
         "from a to c, so d'(a, c) at M can only exceed their sum by missing its optimum",
     )
+    parser.add_argument(
+        "--polish",
+        action="store_true",
+        help="the metric's polish option: each d' the least action of an M-step path, not the "
+        "action of the equally spaced energy minimiser (with --consistent: an exact check at M)",
+    )
     args = parser.parse_args(argv)
     if args.pool:
         run_pool(args)
@@ -288,6 +299,7 @@ def main(argv: list[str] | None = None) -> None:
                 args.steps,
                 args.family,
                 args.consistent,
+                args.polish,
             ),
         )
         for name in args.systems

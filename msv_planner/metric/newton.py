@@ -263,6 +263,7 @@ class NewtonSolver:
             ctypes.c_int,
             ctypes.c_int,
             ctypes.c_int,
+            ctypes.c_int,
             _DOUBLE_P,
             _DOUBLE_P,
             ctypes.c_int,
@@ -293,10 +294,13 @@ class NewtonSolver:
         scale: np.ndarray,
         stages: tuple[tuple[float, float, int, float], ...],
         screening: bool = False,
+        action: bool = False,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Returns ``(paths, converged (B,) bool, iterations (B,), energy (B,))``; ``screening``:
+        """Returns ``(paths, converged (B,) bool, iterations (B,), objective (B,))``; ``screening``:
         planar arms of at most :data:`SCREEN_MAX_JOINTS` joints integrate each step with the
-        :data:`SCREEN_QUADRATURE`-point rule (other systems have one rule)."""
+        :data:`SCREEN_QUADRATURE`-point rule (other systems have one rule); ``action``: minimise
+        the action ``sum_k L_k / s`` (each stage's regulariser ignored) instead of the energy
+        ``M sum_k (L_k / s)^2``, whose minimiser has equal step sweeps."""
         paths = np.ascontiguousarray(paths, dtype=np.float64).copy()
         batch, nodes, n = paths.shape
         if n != self.system.nv:
@@ -316,6 +320,7 @@ class NewtonSolver:
             nodes - 1,
             n,
             int(screening),
+            int(action),
             paths,
             scale,
             len(stages),

@@ -68,9 +68,10 @@ static void msv_work_free(msv_work* k) {
 }
 
 /* J of a path (M+1, n); with derivatives: the gradient g (M-1, n), diagonal blocks D (M-1, n, n)
- * and upper blocks C (M-2, n, n), C[i] = d2J / dx_i dx_{i+1} (row-major blocks). */
-static double msv_eval(msv_work* k, const double* path, int M, int n, const double* p, double* g,
-                       double* D, double* C) {
+ * and upper blocks C (M-2, n, n), C[i] = d2J / dx_i dx_{i+1} (row-major blocks). action: J is the
+ * sum of the step terms' square roots, l = sqrt(phi) (p: reg = 0, M = 1, so l = L / s), not of phi. */
+static double msv_eval(msv_work* k, const double* path, int M, int n, const double* p, int action,
+                       double* g, double* D, double* C) {
   double J = 0.0, val, z[2 * MSV_NMAX], grad[2 * MSV_NMAX], hes[4 * MSV_NMAX * MSV_NMAX];
   int m = M - 1, nn = 2 * n, s, i, j;
   if (g) {
@@ -84,10 +85,19 @@ static double msv_eval(msv_work* k, const double* path, int M, int n, const doub
     k->res[0] = &val;
     if (!g) {
       k->val(k->arg, k->res, k->iw, k->w, 0);
+      if (action) val = sqrt(fmax(val, 0.0));
     } else {
       k->res[1] = grad;
       k->res[2] = hes;
       k->hes(k->arg, k->res, k->iw, k->w, 0);
+      if (action) { /* dl = dphi / 2l, d2l = d2phi / 2l - dphi dphi^T / 4l^3 */
+        double l = sqrt(fmax(val, 1e-300));
+        for (i = 0; i < nn; ++i)
+          for (j = 0; j < nn; ++j)
+            hes[j * nn + i] = hes[j * nn + i] / (2.0 * l) - grad[i] * grad[j] / (4.0 * l * l * l);
+        for (i = 0; i < nn; ++i) grad[i] /= 2.0 * l;
+        val = l;
+      }
       /* node s is interior index s-1, node s+1 is interior index s */
       if (s >= 1) {
         for (i = 0; i < n; ++i) {
@@ -221,9 +231,10 @@ static double msv_quadratic(const double* D, const double* C, const double* d, i
  * rule: 0 the step functions, 1 the screening ones (two-joint planar arms; the same as 0 for the others).
  * scale (B): the smoothing reference s_ref of each problem (eps = eps_rel * s_ref).
  * Stage s: eps_rel[s], reg[s], at most maxit[s] iterations, until the Newton decrement is below
- * ftol[s] * J. Outputs per problem: converged (1 when
+ * ftol[s] * J. action: minimise the action sum_k L_k / s instead of the energy (the regulariser
+ * off): at a fixed M its minimiser may space the step sweeps unequally. Outputs per problem: converged (1 when
  * the last stage met its tolerance), iterations (all stages), energy (J at the end). */
-int msv_solve(int B, int M, int n, int rule, double* paths, const double* scale, int nstages,
+int msv_solve(int B, int M, int n, int rule, int action, double* paths, const double* scale, int nstages,
               const double* eps_rel, const double* reg, const int* maxit, const double* lower,
               const double* upper, const double* ftol, int* converged, int* iterations, double* energy) {
   int m = M - 1, size = m * n, nn = n * n, b, s, it, i;
@@ -242,9 +253,9 @@ int msv_solve(int B, int M, int n, int rule, double* paths, const double* scale,
     int total = 0, ok = 0;
     double J = INFINITY, lambda = 1e-6;
     for (s = 0; s < nstages; ++s) {
-      double p[3] = {eps_rel[s] * scale[b], reg[s], (double)M};
+      double p[3] = {eps_rel[s] * scale[b], action ? 0.0 : reg[s], action ? 1.0 : (double)M};
       ok = 0;
-      J = msv_eval(&k, x, M, n, p, g, D, C);
+      J = msv_eval(&k, x, M, n, p, action, g, D, C);
       if (!isfinite(J)) break;
       double stalled = J; /* J ten iterations ago: a stage whose J no longer moves has converged */
       for (it = 0; it < maxit[s]; ++it) {
@@ -286,7 +297,7 @@ int msv_solve(int B, int M, int n, int rule, double* paths, const double* scale,
               if (v > upper[r]) v = upper[r];
               trial[n + i] = v;
             }
-            Jt = msv_eval(&k, trial, M, n, p, NULL, NULL, NULL);
+            Jt = msv_eval(&k, trial, M, n, p, action, NULL, NULL, NULL);
             if (Jt <= J + 1e-4 * alpha * slope) break;
             alpha *= 0.5;
           }
@@ -297,7 +308,7 @@ int msv_solve(int B, int M, int n, int rule, double* paths, const double* scale,
           {
             double decrease = J - Jt;
             memcpy(x, trial, sizeof(double) * (M + 1) * n);
-            J = msv_eval(&k, x, M, n, p, g, D, C);
+            J = msv_eval(&k, x, M, n, p, action, g, D, C);
             if (alpha == 1.0) lambda = fmax(lambda / 10.0, 1e-12);
             else lambda = fmin(lambda * 4.0, 1e6);
             if (decrease <= 1e-3 * ftol[s] * fabs(J)) { ok = 1; break; }

@@ -88,6 +88,9 @@ NEWTON_REFINE = (
     (1e-6, 0.0, 400, 1e-10),
 )
 NEWTON_WARM = NEWTON_REFINE[1:]
+# the action minimised from each pair's best energy minimiser (its smoothing the sharpest stage's;
+# slow: the action hardly changes as nodes slide along the path, which is what it adjusts)
+NEWTON_POLISH = ((1e-6, 0.0, 300, 1e-10),)  # (polish=True; 40 iterations at the median)
 # after the first REFINE_SPLIT refinement stages (smoothing down to 1e-3 s_ref, actions within a
 # fraction of a per cent of their final values) only candidates within REFINE_MARGIN of their
 # pair's best go on through the sharper stages
@@ -130,6 +133,11 @@ class SweptVolumeMetric:
         Seed of the perturbations (results are deterministic).
     solver : {"newton", "ipopt"}
         The batched Newton solver (default) or the IPOPT reference backend.
+    polish : bool
+        Newton: after the energy, minimise each geodesic's action itself at its M
+        (:data:`NEWTON_POLISH`), so that d' at a fixed M is the least action of an M-step path, not
+        that of the equally spaced energy minimiser (arms 0.07-0.13 % lower at the median, up to
+        0.5 % at M = 20; rigid bodies 0.003 %; about 1.4x the time). Off by default.
     """
 
     name = "msv"
@@ -142,6 +150,7 @@ class SweptVolumeMetric:
         refine: int | None = None,
         seed: int = 0,
         solver: str = "newton",
+        polish: bool = False,
     ) -> None:
         if solver not in SOLVERS:
             raise ValueError(f"unknown solver {solver!r}: expected one of {', '.join(SOLVERS)}")
@@ -157,6 +166,7 @@ class SweptVolumeMetric:
         self.perturbations = int(perturbations)
         self.refine = max(1, int(refine))
         self.seed = seed
+        self.polish = bool(polish)
         self.chart = shooting_chart(system)
         problem_class = ShootingProblem
         if system.is_rigid_body and not system.planar:
@@ -346,6 +356,11 @@ class SweptVolumeMetric:
         fine, converged, more, fine_actions = self._refine(
             fine, scales[chosen], [owners[c][0] for c in chosen]
         )
+        if self.polish:
+            fine, fine_actions, polished = self._polish(
+                fine, scales[chosen], fine_actions, [owners[c][0] for c in chosen]
+            )
+            more += polished
         elapsed = (time.perf_counter() - started) / len(pairs)
         screened_by_pair: list[list[int]] = [[] for _ in pairs]
         for k, owner in enumerate(owners):
@@ -435,6 +450,30 @@ class SweptVolumeMetric:
         actions[going] = self._chart_actions(sharp)
         return paths, converged, iterations, actions
 
+    def _polish(
+        self, paths: np.ndarray, scales: np.ndarray, actions: np.ndarray, pair_of: list[int]
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Lower each pair's best path's action at its M: the energy minimiser has equal step
+        sweeps, and an M-step path that spaces them unequally (nodes gathered where the geodesic
+        turns) can sweep less; :data:`NEWTON_POLISH` minimises the action itself from it (kept
+        only where lower). Returns ``(paths, actions, iterations)``."""
+        iterations = np.zeros(len(paths), dtype=int)
+        pair_of = np.asarray(pair_of)
+        best: dict[int, int] = {}
+        for k in np.argsort(actions, kind="stable"):
+            best.setdefault(int(pair_of[k]), int(k))
+        going = np.array(sorted(k for k in best.values() if actions[k] > 0), dtype=int)
+        if len(going):
+            solved, _, more, _ = self._newton.solve(
+                paths[going], scales[going], NEWTON_POLISH, action=True
+            )
+            new = self._chart_actions(solved)
+            iterations[going] = more
+            better = new < actions[going]
+            paths[going[better]] = solved[better]
+            actions[going[better]] = new[better]
+        return paths, actions, iterations
+
     def _newton_warm(self, a: np.ndarray, b: np.ndarray, steps: int, guess) -> GeodesicResult:
         """A geodesic from a supplied path (its lift kept): the sharper continuation stages only."""
         started = time.perf_counter()
@@ -442,7 +481,11 @@ class SweptVolumeMetric:
         candidate = self._warm_start(a, start, goal, guess, min(SCREENING_STEPS, steps))
         path, scale = _resample(candidate.path, steps), candidate.scale
         fine, converged, iters, _ = self._newton.solve(path[None], np.array([scale]), NEWTON_WARM)
-        action = float(self._chart_actions(fine)[0])
+        actions = self._chart_actions(fine)
+        if self.polish:
+            fine, actions, polished = self._polish(fine, np.array([scale]), actions, [0])
+            iters += polished
+        action = float(actions[0])
         return self._newton_result(
             a,
             b,
