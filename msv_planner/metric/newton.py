@@ -58,8 +58,6 @@ OPTIMIZE_BELOW = 2_000_000
 SCREEN_QUADRATURE = 2
 SCREEN_MAX_JOINTS = 2
 _LOG = logging.getLogger(__name__)
-_DOUBLE_P = np.ctypeslib.ndpointer(dtype=np.float64, flags="C_CONTIGUOUS")
-_INT_P = np.ctypeslib.ndpointer(dtype=np.int32, flags="C_CONTIGUOUS")
 
 
 def _link_twist_terms(
@@ -253,38 +251,35 @@ class NewtonSolver:
         with _LOCK:
             library = ctypes.CDLL(str(_library(system)))
         self.volume_scale = 1.0 if system.planar else _volume_scale(system)
+        # arrays go in as bare addresses (c_void_p), checked here rather than by ndpointer: its
+        # checks cost about 3 us per argument, a fifth of a planar geodesic's time in 9 calls
         self._actions = library.msv_actions
         self._actions.restype = ctypes.c_int
-        self._actions.argtypes = [ctypes.c_int, ctypes.c_int, ctypes.c_int, _DOUBLE_P, _DOUBLE_P]
+        self._actions.argtypes = [ctypes.c_int] * 3 + [ctypes.c_void_p] * 2
         self._solve = library.msv_solve
         self._solve.restype = ctypes.c_int
-        self._solve.argtypes = [
-            ctypes.c_int,
-            ctypes.c_int,
-            ctypes.c_int,
-            ctypes.c_int,
-            ctypes.c_int,
-            _DOUBLE_P,
-            _DOUBLE_P,
-            ctypes.c_int,
-            _DOUBLE_P,
-            _DOUBLE_P,
-            _INT_P,
-            _DOUBLE_P,
-            _DOUBLE_P,
-            _DOUBLE_P,
-            _INT_P,
-            _INT_P,
-            _DOUBLE_P,
-        ]
+        self._solve.argtypes = (
+            [ctypes.c_int] * 5 + [ctypes.c_void_p] * 2 + [ctypes.c_int] + [ctypes.c_void_p] * 9
+        )
+        self._stages: dict[tuple, tuple[np.ndarray, ...]] = {}
+
+    def _stage_arrays(self, stages: tuple[tuple[float, float, int, float], ...]) -> tuple:
+        """``(eps, reg, maxit, ftol)`` arrays of a continuation, built once per ``stages``."""
+        arrays = self._stages.get(stages)
+        if arrays is None:
+            columns = list(zip(*stages))
+            types = (np.float64, np.float64, np.int32, np.float64)
+            arrays = tuple(np.array(c, dtype=t) for c, t in zip(columns, types))
+            self._stages[stages] = arrays
+        return arrays
 
     def actions(self, paths: np.ndarray) -> np.ndarray:
         """The action (m^2 or m^3) of each chart path of ``paths (B, K, n)``, ``(B,)``: the step terms
         with the smoothing at ``eps = 1e-150`` (exact to round-off)."""
         paths = np.ascontiguousarray(paths, dtype=np.float64)
-        batch, nodes, _ = paths.shape
+        batch, nodes, n = paths.shape
         out = np.zeros(batch)
-        if batch and self._actions(batch, nodes - 1, paths.shape[2], paths, out) != 0:
+        if batch and self._actions(batch, nodes - 1, n, _address(paths), _address(out)) != 0:
             raise ValueError(f"the Newton solver refused the problem shape {paths.shape}")
         return out * self.volume_scale
 
@@ -301,42 +296,45 @@ class NewtonSolver:
         :data:`SCREEN_QUADRATURE`-point rule (other systems have one rule); ``action``: minimise
         the action ``sum_k L_k / s`` (each stage's regulariser ignored) instead of the energy
         ``M sum_k (L_k / s)^2``, whose minimiser has equal step sweeps."""
-        paths = np.ascontiguousarray(paths, dtype=np.float64).copy()
+        paths = np.array(paths, dtype=np.float64, order="C")
+        if paths.ndim != 3 or paths.shape[2] != self.system.nv:
+            raise ValueError(f"paths of shape {paths.shape}: expected (B, M+1, {self.system.nv})")
         batch, nodes, n = paths.shape
-        if n != self.system.nv:
-            raise ValueError(f"paths have {n} coordinates, the chart has {self.system.nv}")
         if batch == 0:
             return paths, np.zeros(0, bool), np.zeros(0, int), np.zeros(0)
-        eps = np.ascontiguousarray([s[0] for s in stages], dtype=np.float64)
-        reg = np.ascontiguousarray([s[1] for s in stages], dtype=np.float64)
-        maxit = np.ascontiguousarray([s[2] for s in stages], dtype=np.int32)
-        ftol = np.ascontiguousarray([s[3] for s in stages], dtype=np.float64)
+        eps, reg, maxit, ftol = self._stage_arrays(tuple(map(tuple, stages)))
         converged = np.zeros(batch, dtype=np.int32)
         iterations = np.zeros(batch, dtype=np.int32)
         energy = np.zeros(batch)
-        scale = np.ascontiguousarray(np.broadcast_to(scale, (batch,)), dtype=np.float64)
+        scale = np.array(np.broadcast_to(scale, (batch,)), dtype=np.float64, order="C")
         code = self._solve(
             batch,
             nodes - 1,
             n,
             int(screening),
             int(action),
-            paths,
-            scale,
+            _address(paths),
+            _address(scale),
             len(stages),
-            eps,
-            reg,
-            maxit,
-            self.lower,
-            self.upper,
-            ftol,
-            converged,
-            iterations,
-            energy,
+            _address(eps),
+            _address(reg),
+            _address(maxit),
+            _address(self.lower),
+            _address(self.upper),
+            _address(ftol),
+            _address(converged),
+            _address(iterations),
+            _address(energy),
         )
         if code != 0:
             raise ValueError(f"the Newton solver refused the problem shape {paths.shape}")
         return paths, converged.astype(bool), iterations, energy
+
+
+def _address(array: np.ndarray) -> int:
+    """The data address of a C-contiguous array (the caller keeps it alive over the call)."""
+    assert array.flags.c_contiguous
+    return array.ctypes.data
 
 
 def main(argv: list[str] | None = None) -> None:
