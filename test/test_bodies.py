@@ -125,3 +125,27 @@ def test_regular_polygon_rotation_about_centre_is_small_but_positive() -> None:
     expected = 64 * 2 * ((side / 2) ** 2 / 2) / 2  # each edge: ∫|ω t| dt over ±side/2, halved
     assert rate == pytest.approx(expected, rel=1e-12)
     assert 0 < rate < 0.05 * g.swept_volume_rate([apothem, 0, 0])
+
+
+@pytest.mark.parametrize(
+    ("shape", "distinct"),
+    [(rod(), 2), (arrowhead(), 4), (bracket(), 6), (rod3d(), 6), (regular_polygon(6, 0.5), 3)],
+)
+def test_equivalent_simplices_give_the_same_derivatives(shape, distinct: int) -> None:
+    """The derivatives taken once per class of equivalent simplices (opposite edges and faces)
+    equal CasADi's derivatives of the whole smoothed sum, simplex by simplex."""
+    import casadi as ca
+
+    operator = shape._operator
+    assert len(operator.classes) == distinct
+    assert sum(count for _, count in operator.classes) == operator.m
+    xi, eps = ca.SX.sym("xi", operator.dof), 1e-3
+    whole = shape.swept_volume_rate_symbolic(xi, eps)
+    hessian, gradient = ca.hessian(whole, xi)
+    reference = ca.Function("reference", [xi], [whole, gradient, hessian])
+    grouped = ca.Function(
+        "grouped", [xi], list(shape.swept_volume_rate_derivatives_symbolic(xi, eps))
+    )
+    for twist in sample_twists(np.random.default_rng(3), 8, operator.dof, shape.vertices):
+        for want, got in zip(reference(twist), grouped(twist)):
+            np.testing.assert_allclose(np.array(got), np.array(want), rtol=1e-9, atol=1e-9)

@@ -97,6 +97,25 @@ class SimplexOperator:
         self.weights = np.asarray(weights, dtype=np.float64)
         self._kernel = _EXACT[self.corners]
         self._smooth = _SMOOTH[self.corners]
+        self.classes = self._equivalent_simplices()
+
+    def _equivalent_simplices(self) -> list[tuple[int, int]]:
+        """``[(simplex, count), ...]``: the simplices grouped by the function of the twist they
+        contribute, one representative each. A simplex's term is ``weight * mean|f|`` of its corner
+        values ``f = A^T xi``, symmetric in the corners and even in ``f``, so two simplices with the
+        same weight and measure whose corner columns ``A`` agree up to order and a common sign
+        contribute the same term: opposite edges of a rectangle, opposite faces of a box (half the
+        simplices of every built-in body but the arrowhead). Exact, up to rounding at 1e-12."""
+        classes: dict[tuple, list[int]] = {}
+        for s in range(self.m):
+            columns = self.matrix[:, [c * self.m + s for c in range(self.corners)]]
+            forms = []
+            for sign in (1.0, -1.0):
+                rounded = np.round(sign * columns, 12) + 0.0  # + 0.0: no -0.0 in the key
+                forms.append(tuple(rounded[:, np.lexsort(rounded[::-1])].T.ravel()))
+            key = (round(self.weights[s], 12), round(self.measure[s], 12), min(forms))
+            classes.setdefault(key, []).append(s)
+        return [(members[0], len(members)) for members in classes.values()]
 
     def __call__(self, twist: Any, chunk: int = CHUNK) -> np.ndarray:
         """Exact value for a twist batch ``(..., dof)``; returns shape ``(...)`` (float or array)."""
@@ -130,7 +149,9 @@ class SimplexOperator:
         Each simplex's kernel depends on the twist only through its corner values ``f = A^T xi``
         (``A`` constant, ``dof x corners``), so its derivatives are taken in those few variables and
         mapped back, ``A h A^T``: the same values as differentiating the whole sum, in a fraction of
-        the operations (the Newton geodesic solver evaluates this at every step and iteration).
+        the operations (the Newton geodesic solver evaluates this at every step and iteration);
+        equivalent simplices (:attr:`classes`) are differentiated once and counted with their
+        multiplicity.
         """
         xi = as_symbolic_twist(twist, self.dof)
         eps = check_smoothing(smoothing)
@@ -144,11 +165,11 @@ class SimplexOperator:
         f = ca.mtimes(ca.DM(self.matrix.T), xi)
         value, gradient, hessian = 0, ca.SX.zeros(self.dof), ca.SX.zeros(self.dof, self.dof)
         m = self.m
-        for s in range(m):
+        for s, count in self.classes:
             columns = [c * m + s for c in range(self.corners)]
             a = ca.DM(self.matrix[:, columns])
             v, g, h = kernel(f[columns], eps * self.measure[s])
-            weight = self.weights[s]
+            weight = count * self.weights[s]
             value += weight * v
             gradient += weight * (a @ g)
             hessian += weight * (a @ h @ a.T)
