@@ -267,9 +267,8 @@ class NewtonSolver:
         """``(eps, reg, maxit, ftol)`` arrays of a continuation, built once per ``stages``."""
         arrays = self._stages.get(stages)
         if arrays is None:
-            columns = list(zip(*stages))
             types = (np.float64, np.float64, np.int32, np.float64)
-            arrays = tuple(np.array(c, dtype=t) for c, t in zip(columns, types))
+            arrays = tuple(np.array([s[k] for s in stages], dtype=t) for k, t in enumerate(types))
             self._stages[stages] = arrays
         return arrays
 
