@@ -120,6 +120,14 @@ def test_tunnel_width_override_moves_the_walls():
         assert bottom.center[1] + bottom.size[1] / 2 == pytest.approx(-width / 2)
 
 
+def test_a_goal_in_a_wall_names_the_wall_in_plain_numbers():
+    """The message a user reads: the wall's box as plain floats (not ``np.float64(2.2)``)."""
+    scene = load_scene("narrow_passage")
+    reason = scene.checker().explain(np.array([0.0, 2.0, 0.0]))
+    assert reason is not None and "obstacle 0" in reason
+    assert "np." not in reason and "Box(center=(0.0, 2.2)" in reason
+
+
 def test_a_scene_loads_from_a_path_with_overrides(tmp_path):
     scene = load_scene(write(tmp_path, GOOD), goal=[2.0, 0.5, 1.0])
     assert np.allclose(scene.goal, [2.0, 0.5, 1.0])

@@ -60,6 +60,11 @@ class Box:
     size: tuple[float, float]
     yaw: float = 0.0
 
+    def __post_init__(self) -> None:  # plain floats: hashable, and printed plainly in messages
+        object.__setattr__(self, "center", tuple(float(x) for x in self.center))
+        object.__setattr__(self, "size", tuple(float(x) for x in self.size))
+        object.__setattr__(self, "yaw", float(self.yaw))
+
     def corners(self) -> np.ndarray:
         """Corners in the world frame, counter-clockwise, ``(4, 2)`` (m)."""
         half = 0.5 * np.asarray(self.size, dtype=float)
