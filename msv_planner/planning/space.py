@@ -288,7 +288,7 @@ class MotionSpace:
         end = interpolate_many(self.system, edge.path[k], edge.path[k + 1], [fraction])
         return Edge(
             np.vstack([edge.path[: k + 1], end]),
-            np.r_[edge.cumulative[: k + 1], length],
+            np.append(edge.cumulative[: k + 1], length),
             reached=False,
             success=edge.success,
             tabulated=edge.tabulated,
@@ -302,7 +302,7 @@ class MotionSpace:
             out.append(head)
             k = len(head.path) - 2  # rest.path[k] -> head.path[-1] is the cut step
             tail = np.vstack([head.path[-1], rest.path[k + 1 :]])
-            cumulative = np.r_[length, rest.cumulative[k + 1 :]] - length
+            cumulative = np.concatenate(([length], rest.cumulative[k + 1 :])) - length
             rest = Edge(tail, cumulative, edge.reached, edge.success, edge.tabulated)
         out.append(rest)
         return out

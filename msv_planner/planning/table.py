@@ -103,8 +103,7 @@ class GridTable:
                 spacing.append(axis[i0 + 1] - axis[i0])
                 fractions.append(np.maximum((x - axis[i0]) / spacing[-1], 0.0))
         shape = self.values.shape
-        strides = np.cumprod((1,) + shape[:0:-1])[::-1]  # C order: flat = sum_d stride_d i_d
-        bits = (np.arange(2 ** len(shape))[:, None] >> np.arange(len(shape))) & 1  # (2^dim, dim)
+        strides, bits = self._corner_layout
         indices = np.zeros((len(points), len(bits)), dtype=int)
         weights = np.ones((len(points), len(bits)))
         for d in range(len(shape)):
@@ -160,6 +159,14 @@ class GridTable:
                 )
         out = np.array([indices]), np.array([weights])
         return (*out, np.array([corners]) if coordinates else None)
+
+    @cached_property
+    def _corner_layout(self) -> tuple[np.ndarray, np.ndarray]:
+        """C-order strides (flat = sum_d stride_d i_d) and the corner offsets ``(2^dim, dim)``."""
+        shape = self.values.shape
+        strides = np.cumprod((1,) + shape[:0:-1])[::-1]
+        bits = (np.arange(2 ** len(shape))[:, None] >> np.arange(len(shape))) & 1
+        return strides, bits
 
     @cached_property
     def _plain_layout(self):

@@ -164,8 +164,10 @@ class SE2Space(ConfigurationSpace):
         a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
         c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
         dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
-        theta = wrap_angle(b[..., 2] - a[..., 2])
-        return np.stack([c * dx + s * dy, -s * dx + c * dy, theta], axis=-1)
+        out = np.empty(np.broadcast_shapes(a.shape, b.shape))  # (np.stack costs more: hot path)
+        out[..., 0], out[..., 1] = c * dx + s * dy, -s * dx + c * dy
+        out[..., 2] = wrap_angle(b[..., 2] - a[..., 2])
+        return out
 
     @staticmethod
     def compose(a: np.ndarray, g: np.ndarray) -> np.ndarray:
@@ -174,18 +176,20 @@ class SE2Space(ConfigurationSpace):
         a, g = np.asarray(a, dtype=float), np.asarray(g, dtype=float)
         c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
         x, y, theta = g[..., 0], g[..., 1], g[..., 2]
-        return np.stack(
-            [a[..., 0] + c * x - s * y, a[..., 1] + s * x + c * y, a[..., 2] + theta], -1
-        )
+        out = np.empty(np.broadcast_shapes(a.shape, g.shape))
+        out[..., 0], out[..., 1] = a[..., 0] + c * x - s * y, a[..., 1] + s * x + c * y
+        out[..., 2] = a[..., 2] + theta
+        return out
 
     @staticmethod
     def place(q: np.ndarray, points: np.ndarray) -> np.ndarray:
         """Body-frame points ``(P, 2)`` placed at each pose of ``q`` ``(K, 3)``: ``(K, P, 2)``."""
         q = np.atleast_2d(q)
         c, s = np.cos(q[:, 2])[:, None], np.sin(q[:, 2])[:, None]
-        x = q[:, :1] + c * points[:, 0] - s * points[:, 1]
-        y = q[:, 1:2] + s * points[:, 0] + c * points[:, 1]
-        return np.stack([x, y], axis=-1)
+        out = np.empty((len(q), len(points), 2))
+        out[..., 0] = q[:, :1] + c * points[:, 0] - s * points[:, 1]
+        out[..., 1] = q[:, 1:2] + s * points[:, 0] + c * points[:, 1]
+        return out
 
     def difference_many(self, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
         """The SE(2) logarithm of ``q0^-1 q1`` row by row (rotation in ``[-pi, pi)``; no cancellation
@@ -227,7 +231,7 @@ class SE2Space(ConfigurationSpace):
         """From the identity to ``(r cos phi, r sin phi, theta)``."""
         r, phi, theta = np.atleast_2d(points).T
         start = np.zeros((len(r), 3))
-        return start, np.c_[r * np.cos(phi), r * np.sin(phi), theta]
+        return start, np.column_stack((r * np.cos(phi), r * np.sin(phi), theta))
 
     @property
     def chart_circular(self) -> np.ndarray:
@@ -366,8 +370,8 @@ class JointSpace(ConfigurationSpace):
     def chart_line(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """From ``(0, q_a[1:])`` to ``(q1_b - q1_a, q_b[1:])``."""
         points = np.atleast_2d(points)
-        start = np.c_[np.zeros(len(points)), points[:, 1:2]]
-        return start, np.c_[points[:, 0], points[:, 2] - points[:, 1]]
+        start = np.column_stack((np.zeros(len(points)), points[:, 1]))
+        return start, np.column_stack((points[:, 0], points[:, 2] - points[:, 1]))
 
     @property
     def chart_circular(self) -> np.ndarray:
@@ -431,7 +435,7 @@ def _se2_inverse(path: np.ndarray) -> np.ndarray:
     c, s = np.cos(theta_g), np.sin(theta_g)
     reverse = path[::-1]
     dx, dy = reverse[:, 0] - x_g, reverse[:, 1] - y_g
-    return np.c_[c * dx + s * dy, -s * dx + c * dy, reverse[:, 2] - theta_g]
+    return np.column_stack((c * dx + s * dy, -s * dx + c * dy, reverse[:, 2] - theta_g))
 
 
 def se2_v_entries(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
