@@ -184,6 +184,11 @@ def test_every_system_has_a_lower_bound_below_its_length(name):
     assert 0.0 < result.lower_bound <= result.length <= result.upper_bound * (1 + 1e-9)
 
 
+def test_polish_without_the_newton_solver_is_refused():
+    with pytest.raises(ValueError, match="polish"):
+        SweptVolumeMetric(load_system("rod"), solver="ipopt", polish=True)
+
+
 def test_unknown_solver_is_refused():
     with pytest.raises(ValueError, match="unknown solver"):
         SweptVolumeMetric(load_system("rod"), solver="lbfgs")

@@ -156,6 +156,8 @@ class SweptVolumeMetric:
             raise ValueError(f"unknown solver {solver!r}: expected one of {', '.join(SOLVERS)}")
         self.solver = solver
         newton = solver == "newton"
+        if polish and not newton:
+            raise ValueError("polish=True needs solver='newton' (the IPOPT backend has no polish)")
         if perturbations is None:  # 3D arms: two random guesses (UR5: +0.70 % -> -0.005 % max
             # excess over IPOPT on 10 bench pairs, 1.1x the time; docs/measurements.md)
             spatial_arm = not system.planar and not system.is_rigid_body
@@ -299,7 +301,9 @@ class SweptVolumeMetric:
         try:
             self._newton  # noqa: B018 - compiles or loads it once
         except RuntimeError as error:
-            logging.getLogger(__name__).warning("%s; using the IPOPT solver instead", error)
+            logging.getLogger(__name__).warning(
+                "%s; using the IPOPT solver instead%s", error, " (no polish)" if self.polish else ""
+            )
             self.solver = "ipopt"
             return False
         return True
