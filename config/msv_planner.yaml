@@ -11,8 +11,8 @@ msv_planner:
     geodesic:
       steps: 20                  # segments M of a discrete geodesic
       max_steps: 200             # largest steps a request may ask for
-      perturbations: 2           # MSV solver: perturbed initial guesses per lift
-      refine: 2                  # MSV solver: candidates refined through the continuation
+      perturbations: -1          # MSV solver: random guesses per lift (-1: its default, 0; 3D arms 2)
+      refine: -1                 # MSV solver: extra candidates refined (-1: its default, 1)
       seed: 0
 
     planner:

@@ -31,7 +31,13 @@ from msv_planner.planning.trajectory import (
     time_parameterize,
 )
 from msv_planner.ros.errors import ErrorCode, RequestError
-from msv_planner.ros.parameters import METRICS, PLANNERS, NodeParameters, ParameterError
+from msv_planner.ros.parameters import (
+    METRICS,
+    PLANNERS,
+    SOLVER_DEFAULT,
+    NodeParameters,
+    ParameterError,
+)
 from msv_planner.ros.scene_edits import SceneEdits
 from msv_planner.ros.tables import TableBuilds, needs_table
 from msv_planner.systems import BUILTIN_SYSTEMS, KinematicSystem, load_system
@@ -133,6 +139,18 @@ class DistanceOutcome:
 
     distance: float
     compute_time: float
+
+
+def metric_options(p: NodeParameters, metric: str) -> dict:
+    """Keyword options of the core metric constructor from the node's parameters; the MSV
+    solver's guesses and refinement are left to its own defaults where the parameters say -1."""
+    if metric == "riemannian":
+        return {"steps": p.geodesic_steps}
+    options = {"steps": p.geodesic_steps, "seed": p.geodesic_seed}
+    for key, value in (("perturbations", p.geodesic_perturbations), ("refine", p.geodesic_refine)):
+        if value != SOLVER_DEFAULT:
+            options[key] = value
+    return options
 
 
 class Backend:
@@ -370,15 +388,7 @@ class Backend:
     # ------------------------------------------------------------------ metric calls
     def metric_options(self, metric: str) -> dict:
         """Keyword options of the core metric constructor, from the parameters."""
-        p = self.params
-        if metric == "riemannian":
-            return {"steps": p.geodesic_steps}
-        return {
-            "steps": p.geodesic_steps,
-            "perturbations": p.geodesic_perturbations,
-            "refine": p.geodesic_refine,
-            "seed": p.geodesic_seed,
-        }
+        return metric_options(self.params, metric)
 
     def metric(self, model: str, metric: str):
         """The core metric object and the lock that serialises calls into it."""

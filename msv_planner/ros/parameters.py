@@ -79,6 +79,10 @@ class Between:
 
 
 _between = Between
+#: geodesic.perturbations / geodesic.refine: leave the choice to the solver (its measured
+#: defaults: the node's former 2 and 2 took 1.3-1.5x the time for no d' lower by 0.01 % but on
+#: one rod3d pair of 8, -0.1 %; docs/measurements.md)
+SOLVER_DEFAULT = -1
 
 
 def _one_of(choices: tuple[str, ...]) -> Check:
@@ -183,16 +187,22 @@ SPECS: tuple[Spec, ...] = (
     Spec(
         "geodesic.perturbations",
         "int",
-        2,
-        "Perturbed initial guesses per lift of the MSV solver, in [0, 20].",
-        _between(0, 20),
+        SOLVER_DEFAULT,
+        "Random perturbed initial guesses per lift of the MSV solver, besides its structured "
+        "ones, in [0, 20]; -1: the solver's own default (0; 2 for spatial arms).",
+        _between(SOLVER_DEFAULT, 20),
     ),
     Spec(
         "geodesic.refine",
         "int",
-        2,
-        "Candidates refined through the full continuation (MSV solver), in [1, 20].",
-        _between(1, 20),
+        SOLVER_DEFAULT,
+        "Best screened candidates refined through the full continuation (MSV solver) besides "
+        "the best of each lift, in [1, 20]; -1: the solver's own default (1).",
+        lambda v: (
+            None
+            if v == SOLVER_DEFAULT or 1 <= v <= 20
+            else f"must be -1 (the solver's default) or in [1, 20], got {v}"
+        ),
     ),
     Spec(
         "geodesic.seed",

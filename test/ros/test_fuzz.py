@@ -107,5 +107,5 @@ def test_still_correct_after_the_fuzzing(client):
     start, goal = np.array([0.0, 0.0, 0.0]), np.array([0.7, -0.2, 0.9])
     response = client.compute_distance(model="rod", start=start.tolist(), goal=goal.tolist())
     assert response.success, response.message
-    core = make_metric(load_system("rod"), "msv", steps=20, perturbations=2, refine=2, seed=0)
+    core = make_metric(load_system("rod"), "msv", steps=20, seed=0)
     assert response.distance == pytest.approx(core.dist(start, goal), rel=1e-9)

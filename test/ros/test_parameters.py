@@ -71,6 +71,8 @@ def test_the_dataclass_and_the_descriptor_types_come_from_the_specs():
         ("planner.goal_memory", "yes", "expected bool"),
         ("planner.edge_deviation", -0.01, "[0.0, 1.0]"),
         ("threads", 1, "[2, 64]"),
+        ("geodesic.perturbations", -2, "[-1, 20]"),
+        ("geodesic.refine", 0, "-1 (the solver's default) or in [1, 20]"),
         ("no.such.parameter", 1, "unknown parameter"),
     ],
 )
@@ -78,6 +80,21 @@ def test_bad_values_are_rejected_with_a_reason(name, value, words):
     with pytest.raises(ParameterError, match=None) as info:
         NodeParameters.from_values({name: value})
     assert name in str(info.value) and words in str(info.value)
+
+
+def test_the_node_leaves_guesses_and_refinement_to_the_solver_by_default():
+    """geodesic.perturbations and geodesic.refine default to -1: the core metric's own measured
+    defaults (what ``msv.distance`` uses); set, they are passed on."""
+    from msv_planner.ros.backend import metric_options
+
+    assert metric_options(NodeParameters.defaults(), "msv") == {"steps": 20, "seed": 0}
+    chosen = NodeParameters.from_values({"geodesic.perturbations": 3, "geodesic.refine": 2})
+    assert metric_options(chosen, "msv") == {
+        "steps": 20,
+        "seed": 0,
+        "perturbations": 3,
+        "refine": 2,
+    }
 
 
 @pytest.mark.parametrize(

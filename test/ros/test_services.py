@@ -35,7 +35,7 @@ def core_metric(model: str, metric: str):
     """The metric the node uses, built directly with the node's default options."""
     options = {"steps": 20}
     if metric == "msv":
-        options |= {"perturbations": 2, "refine": 2, "seed": 0}
+        options |= {"seed": 0}  # perturbations and refine: the solver's defaults, as the node's
     return make_metric(load_system(model), metric, **options)
 
 
