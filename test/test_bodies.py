@@ -149,3 +149,22 @@ def test_equivalent_simplices_give_the_same_derivatives(shape, distinct: int) ->
     for twist in sample_twists(np.random.default_rng(3), 8, operator.dof, shape.vertices):
         for want, got in zip(reference(twist), grouped(twist)):
             np.testing.assert_allclose(np.array(got), np.array(want), rtol=1e-9, atol=1e-9)
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e-6, 1e4])
+def test_equivalent_simplices_do_not_depend_on_the_body_size(scale: float) -> None:
+    """A generic non-convex hexagon has no two equivalent edges at any size (an absolute rounding
+    merged two of them at 1e-6 m, 5 % off its G), and a rod of any size has two classes."""
+    import casadi as ca
+
+    hexagon = Polygon(
+        scale * np.array([[0, 0], [1, 0], [1.3, 0.6], [0.7, 0.4], [0.5, 1.1], [-0.2, 0.7]])
+    )
+    assert len(hexagon._operator.classes) == 6
+    assert len(Polygon(scale * rod().vertices)._operator.classes) == 2
+    xi = ca.SX.sym("xi", 3)
+    eps = 1e-3 * scale
+    grouped = ca.Function("g", [xi], [hexagon.swept_volume_rate_derivatives_symbolic(xi, eps)[0]])
+    whole = ca.Function("w", [xi], [hexagon.swept_volume_rate_symbolic(xi, eps)])
+    twist = np.array([0.3 * scale, -0.2 * scale, 0.7])
+    assert float(grouped(twist)) == pytest.approx(float(whole(twist)), rel=1e-12)

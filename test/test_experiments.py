@@ -65,7 +65,7 @@ def test_pool_run_solves_each_pair_once_and_resumes(tmp_path):
     ]
     (rate,) = read_rows(tmp_path / "pool_rates.csv")
     assert int(rate["triplets"]) == 4 and float(rate["rate_percent"]) == 100.0
-    with pytest.raises(SystemExit, match="pool made with"):  # another seed would mix two pools
+    with pytest.raises(SystemExit, match="made with"):  # another seed would mix two pools
         triangle.main([*args, "--pool", "4", "--seed", "1"])
 
 
@@ -78,3 +78,21 @@ def test_the_trajectory_table_blends_a_curved_arm_plan(capsys):
     assert name == "arm_tight" and int(rows) > 2
     assert float(blended) < float(exact) and int(rests) < int(rows)
     assert 0 < float(deviation) <= 0.05 + 1e-9
+
+
+def test_a_run_refuses_to_resume_results_made_with_other_settings(tmp_path):
+    """``--polish`` (or another M, family, ...) on an output folder of another run is refused
+    before anything is solved: its rows would silently mix two experiments."""
+    args = ["--out", str(tmp_path), "--systems", "rod", "--triplets", "2", "--workers", "1"]
+    triangle.check_settings(tmp_path, {"polish": False}, "run.json", "triplets.csv")
+    with pytest.raises(SystemExit, match="made with"):
+        triangle.main([*args, "--polish"])
+    (tmp_path / "run.json").unlink()
+    (tmp_path / "triplets.csv").write_text("system,index\n")
+    with pytest.raises(SystemExit, match="settings unknown"):
+        triangle.main(args)
+    pool = tmp_path / "pool"
+    pool.mkdir()
+    (pool / "pairs.csv").write_text("system,i,j\n")
+    with pytest.raises(SystemExit, match="settings unknown"):
+        triangle.main([*args, "--pool", "3", "--out", str(pool)])

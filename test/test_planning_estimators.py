@@ -341,3 +341,18 @@ def test_se3_bodies_get_line_estimates_that_are_the_swept_volume_of_the_line_edg
     riemannian = MotionSpace(rod3d, planning_metric(rod3d, "riemannian"))
     exact = [planning_metric(rod3d, "riemannian").dist(n, q) for n in nodes]
     np.testing.assert_allclose(riemannian.estimate(nodes, q), exact, rtol=1e-9)
+
+
+def test_a_table_of_a_polished_or_ipopt_metric_is_another_table():
+    """The cache key holds every metric option the values depend on: a table built by the default
+    metric is never served to ``polish=True`` or ``solver="ipopt"`` (nor the other way)."""
+    from msv_planner.metric import make_metric
+    from msv_planner.planning.estimators import table_path
+    from msv_planner.systems import load_system
+
+    system = load_system("rod")
+    paths = {
+        table_path(system, make_metric(system, "msv", **options), TableGrid.coarse())
+        for options in ({}, {"polish": True}, {"solver": "ipopt"})
+    }
+    assert len(paths) == 3

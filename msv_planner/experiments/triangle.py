@@ -95,7 +95,9 @@ def pool_configuration(system, seed: int, index: int) -> np.ndarray:
     return system.random_configuration(rng, *sampling_box(system))
 
 
-def solve_pairs(name: str, seed: int, pairs: list[tuple[int, int]], steps: int) -> list[dict]:
+def solve_pairs(
+    name: str, seed: int, pairs: list[tuple[int, int]], steps: int, polish: bool = False
+) -> list[dict]:
     """Worker task: d' between pool configurations ``i < j`` for each pair."""
     import time
 
@@ -103,7 +105,7 @@ def solve_pairs(name: str, seed: int, pairs: list[tuple[int, int]], steps: int) 
     from msv_planner.systems import load_system
 
     system = load_system(name)
-    metric = make_metric(system, "msv", steps=steps)
+    metric = make_metric(system, "msv", steps=steps, polish=polish)
     rows = []
     for i, j in pairs:
         started = time.perf_counter()
@@ -289,6 +291,8 @@ def main(argv: list[str] | None = None) -> None:
     if args.pool:
         run_pool(args)
         return
+    settings = ("seed", "steps", "family", "consistent", "polish")
+    check_settings(args.out, {k: getattr(args, k) for k in settings}, "run.json", "triplets.csv")
     tasks = [
         (
             (name, str(i)),
@@ -322,21 +326,21 @@ def main(argv: list[str] | None = None) -> None:
         )
 
 
-def check_pool_settings(out, settings: dict) -> None:
-    """Record the pool's seed and M in ``pool.json``; refuse to resume a pool made with others
-    (its pairs would silently mix two pools)."""
+def check_settings(out, settings: dict, record: str = "pool.json", rows: str = "pairs.csv") -> None:
+    """Record a run's settings in ``out/record``; refuse to resume rows (``out/rows``) made with
+    other settings or with none recorded (they would silently mix two experiments)."""
     import json
 
-    path = out / "pool.json"
+    path = out / record
     if path.exists():
         recorded = json.loads(path.read_text())
         if recorded != settings:
             raise SystemExit(
-                f"{out} holds a pool made with {recorded}, not {settings}: use another --out"
+                f"{out} holds results made with {recorded}, not {settings}: use another --out"
             )
         return
-    if (out / "pairs.csv").exists():
-        raise SystemExit(f"{out}/pairs.csv has no pool.json (settings unknown): use another --out")
+    if (out / rows).exists():
+        raise SystemExit(f"{out}/{rows} has no {record} (settings unknown): use another --out")
     out.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(settings))
 
@@ -345,10 +349,10 @@ def run_pool(args: argparse.Namespace) -> None:
     """``--pool``: solve the pool's pairs (resumable), then rate all its triplets."""
     if args.pool < 3:
         raise SystemExit(f"--pool needs at least 3 configurations, got {args.pool}")
-    check_pool_settings(args.out, {"seed": args.seed, "steps": args.steps})
+    check_settings(args.out, {"seed": args.seed, "steps": args.steps, "polish": args.polish})
     pairs = [(i, j) for j in range(args.pool) for i in range(j)]  # pool can grow on resume
     tasks = [
-        ((name, str(i), str(j)), (name, args.seed, [(i, j)], args.steps))
+        ((name, str(i), str(j)), (name, args.seed, [(i, j)], args.steps, args.polish))
         for name in args.systems
         for i, j in pairs
     ]

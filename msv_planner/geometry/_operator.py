@@ -105,15 +105,18 @@ class SimplexOperator:
         values ``f = A^T xi``, symmetric in the corners and even in ``f``, so two simplices with the
         same weight and measure whose corner columns ``A`` agree up to order and a common sign
         contribute the same term: opposite edges of a rectangle, opposite faces of a box (half the
-        simplices of every built-in body but the arrowhead). Exact, up to rounding at 1e-12."""
+        simplices of every built-in body but the arrowhead). Exact, up to rounding at 1e-12 of the
+        body's largest column entry and simplex measure (relative: any size of body)."""
         classes: dict[tuple, list[int]] = {}
+        scale = float(np.abs(self.matrix).max()) or 1.0
+        size = float(self.measure.max()) or 1.0
         for s in range(self.m):
-            columns = self.matrix[:, [c * self.m + s for c in range(self.corners)]]
+            columns = self.matrix[:, [c * self.m + s for c in range(self.corners)]] / scale
             forms = []
             for sign in (1.0, -1.0):
                 rounded = np.round(sign * columns, 12) + 0.0  # + 0.0: no -0.0 in the key
                 forms.append(tuple(rounded[:, np.lexsort(rounded[::-1])].T.ravel()))
-            key = (round(self.weights[s], 12), round(self.measure[s], 12), min(forms))
+            key = (round(self.weights[s], 12), round(self.measure[s] / size, 12), min(forms))
             classes.setdefault(key, []).append(s)
         return [(members[0], len(members)) for members in classes.values()]
 

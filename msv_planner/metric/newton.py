@@ -276,6 +276,8 @@ class NewtonSolver:
         """The action (m^2 or m^3) of each chart path of ``paths (B, K, n)``, ``(B,)``: the step terms
         with the smoothing at ``eps = 1e-150`` (exact to round-off)."""
         paths = np.ascontiguousarray(paths, dtype=np.float64)
+        if paths.ndim != 3 or paths.shape[2] != self.system.nv:
+            raise ValueError(f"paths of shape {paths.shape}: expected (B, K, {self.system.nv})")
         batch, nodes, n = paths.shape
         out = np.zeros(batch)
         if batch and self._actions(batch, nodes - 1, n, _address(paths), _address(out)) != 0:
@@ -332,7 +334,8 @@ class NewtonSolver:
 
 def _address(array: np.ndarray) -> int:
     """The data address of a C-contiguous array (the caller keeps it alive over the call)."""
-    assert array.flags.c_contiguous
+    if not array.flags.c_contiguous:
+        raise ValueError("the Newton solver takes C-contiguous arrays only")
     return array.ctypes.data
 
 

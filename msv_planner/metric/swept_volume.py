@@ -460,7 +460,9 @@ class SweptVolumeMetric:
         """Lower each pair's best path's action at its M: the energy minimiser has equal step
         sweeps, and an M-step path that spaces them unequally (nodes gathered where the geodesic
         turns) can sweep less; :data:`NEWTON_POLISH` minimises the action itself from it (kept
-        only where lower). Returns ``(paths, actions, iterations)``."""
+        only where lower: the result's ``success`` stays that of the energy continuation, and its
+        length is the exact action of the path returned). Returns ``(paths, actions,
+        iterations)``."""
         iterations = np.zeros(len(paths), dtype=int)
         pair_of = np.asarray(pair_of)
         best: dict[int, int] = {}

@@ -389,7 +389,9 @@ def table_metadata(system: KinematicSystem, metric, grid: TableGrid) -> dict:
 
 
 def _metric_settings(metric) -> list:
-    return [getattr(metric, k, None) for k in ("name", "steps", "perturbations", "refine", "seed")]
+    """What a table's values depend on besides the system and grid (its cache key's metric part)."""
+    keys = ("name", "steps", "perturbations", "refine", "seed", "solver", "polish")
+    return [getattr(metric, k, None) for k in keys]
 
 
 def table_shape(system: KinematicSystem, grid: TableGrid) -> tuple[int, ...]:
