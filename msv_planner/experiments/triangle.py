@@ -3,7 +3,9 @@
 For each triplet ``(a, b, c)`` of uniform random configurations it checks
 ``d'(a, c) <= d'(a, b) + d'(b, c)`` (up to a relative tolerance of 1e-6); a violation means the solver
 over-estimated one distance (missed the global geodesic). Triplet ``i`` of a system is drawn from
-``default_rng([seed, i])``, so runs are reproducible and resumable.
+``default_rng([seed, i])``, so runs are reproducible and resumable: a run records its settings
+(seed, M, family, ``--consistent``, ``--polish``) in ``run.json`` (pools in ``pool.json``) and
+refuses to resume a folder made with others.
 
     python -m msv_planner.experiments.triangle --out results/triangle --triplets 2000
 
