@@ -357,12 +357,11 @@ class SweptVolumeMetric:
         margin = LIFT_MARGIN if self.system.is_rigid_body else ARM_LIFT_MARGIN
         chosen = _refined_candidates(owners, actions, self.refine, margin, lift_floors)
         fine = np.array([_resample(paths[c], steps) for c in chosen])
-        fine, converged, more, fine_actions = self._refine(
-            fine, scales[chosen], [owners[c][0] for c in chosen]
-        )
+        refined_pairs = [owners[c][0] for c in chosen]
+        fine, converged, more, fine_actions = self._refine(fine, scales[chosen], refined_pairs)
         if self.polish:
             fine, fine_actions, polished = self._polish(
-                fine, scales[chosen], fine_actions, [owners[c][0] for c in chosen]
+                fine, scales[chosen], fine_actions, refined_pairs
             )
             more += polished
         elapsed = (time.perf_counter() - started) / len(pairs)

@@ -171,9 +171,13 @@ class GridTable:
     @cached_property
     def _plain_layout(self):
         """The axes as lists, the periodic flags, the shape and the C-order strides (plain)."""
-        shape = self.values.shape
-        strides = [int(v) for v in np.cumprod((1,) + shape[:0:-1])[::-1]]
-        return [a.tolist() for a in self.axes], list(self.periodic), list(shape), strides
+        strides = [int(v) for v in self._corner_layout[0]]
+        return (
+            [a.tolist() for a in self.axes],
+            list(self.periodic),
+            list(self.values.shape),
+            strides,
+        )
 
     def grid_points(self) -> np.ndarray:
         """All grid nodes, ``(prod(shape), dim)`` in C order (matching ``values.ravel()``)."""
