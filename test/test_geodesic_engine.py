@@ -333,3 +333,48 @@ def test_polished_legs_at_half_the_steps_never_beat_the_polished_whole():
     assert row["holds"] == 1
     [plain] = check_triplets("double_pendulum", 0, [915], 20, consistent=True)
     assert row["d_ac"] < plain["d_ac"]
+
+
+@pytest.mark.parametrize("name", ["rod", "triple_pendulum"])
+def test_the_eps_predictor_saves_sharp_iterations_and_keeps_the_solution(name):
+    """Stages solved in one call start from the last two stages' solutions extrapolated in eps;
+    one stage per call has no history, so no prediction: the same stationary points (energy to
+    1e-6), fewer Newton iterations in the sharp stages. ``prior`` hands the history on."""
+    system = load_system(name)
+    solver = NewtonSolver(system)
+    metric = SweptVolumeMetric(system)
+    paths, scales = [], []
+    for seed in range(6):
+        a, b = _random_pair(system, seed)
+        start, goal = metric.chart.endpoints(a, b)
+        line = metric.chart.line(start, goal, 20)
+        paths.append(line)
+        scales.append(metric._reference_speed(line))
+    paths, scales = np.array(paths), np.array(scales)
+    split = swept_volume.REFINE_SPLIT
+    smooth, _, _, _ = solver.solve(paths, scales, NEWTON_REFINE[:split])
+    sharp = NEWTON_REFINE[split:]
+    predicted, done, iterations, energy = solver.solve(
+        smooth, scales, sharp, prior=NEWTON_REFINE[split - 1][:2]
+    )
+    unprimed, _, unprimed_iterations, unprimed_energy = solver.solve(smooth, scales, sharp)
+    plain, plain_iterations, plain_energy = smooth, 0, None
+    for stage in sharp:
+        plain, _, more, plain_energy = solver.solve(plain, scales, (stage,))
+        plain_iterations = plain_iterations + more
+    assert done.all()
+    np.testing.assert_allclose(energy, plain_energy, rtol=1e-6)
+    np.testing.assert_allclose(unprimed_energy, plain_energy, rtol=1e-6)
+    assert iterations.sum() < unprimed_iterations.sum() <= plain_iterations.sum()
+
+
+def test_batched_resampling_is_linear_interpolation_of_each_path():
+    rng = np.random.default_rng(3)
+    paths = rng.normal(size=(4, 9, 3))
+    for steps in (1, 8, 20, 33):
+        resampled = swept_volume._resample(paths, steps)
+        old, new = np.linspace(0.0, 1.0, 9), np.linspace(0.0, 1.0, steps + 1)
+        for path, out in zip(paths, resampled):
+            expected = np.column_stack([np.interp(new, old, column) for column in path.T])
+            np.testing.assert_allclose(out, expected, atol=1e-14)
+            np.testing.assert_allclose(swept_volume._resample(path, steps), out, atol=1e-15)

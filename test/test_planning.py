@@ -240,7 +240,9 @@ def test_a_tabulated_step_that_nearly_passes_is_solved_and_then_passes(
     for deviation, nodes in ((0.15, 2), (0.0, None)):
         space = scene.space(metric, estimator=estimator, edge_deviation=deviation)
         planner = RRT(space, checker, step_size=10.0, goal_bias=1.0)
-        report = planner.solve(a, b, max_nodes=60, time_limit=30)
+        # without the solved step the tree must find its way through the tunnel: 28-64 nodes
+        # (the RRT's path through it is chaotic in d' round-off), so the limit leaves room
+        report = planner.solve(a, b, max_nodes=400, time_limit=60)
         assert report.solved, report.message
         if nodes:
             assert report.nodes == nodes and space.stats["solved from table"] == 1

@@ -43,6 +43,12 @@ def principal_axes(system: KinematicSystem) -> list[np.ndarray]:
     return [axis / np.linalg.norm(axis) for axis in axes]
 
 
+@lru_cache(maxsize=32)
+def _principal_angles(system: KinematicSystem) -> tuple[float, float]:
+    """Headings (rad, body frame) of a planar free body's two principal axes, longest first."""
+    return tuple(float(np.arctan2(axis[1], axis[0])) for axis in principal_axes(system)[:2])
+
+
 def initial_guesses(
     system: KinematicSystem,
     start: np.ndarray,
@@ -52,69 +58,86 @@ def initial_guesses(
     rng: np.random.Generator,
 ) -> Iterator[tuple[str, np.ndarray]]:
     """``(name, path)`` of every initial guess from ``start`` to the lifted ``goal`` (chart)."""
-    t = np.linspace(0.0, 1.0, steps + 1)[:, None]
+    t, bump = _timeline(steps)
     line = start + t * (goal - start)
     yield "straight line", line
-    bump = np.sin(np.pi * t)
     if system.is_rigid_body and system.planar:  # SE(2)
         for beta in HEADING_BUMPS:
-            yield f"heading bump {beta:+.1f}", line + bump * np.array([0.0, 0.0, beta])
-        yield from _planar_turnpikes(system, goal, t[:, 0])
+            heading = line.copy()
+            heading[:, 2] += beta * bump[:, 0]
+            yield f"heading bump {beta:+.1f}", heading
+        yield from _planar_turnpikes(system, goal, steps)
     elif system.is_rigid_body:  # SE(3)
         for axis, beta in itertools.product(range(3), (0.5, -0.5)):
             offset = np.zeros(6)
             offset[3 + axis] = beta
             yield f"rotation bump {'xyz'[axis]}{beta:+.1f}", line + bump * offset
-        yield from _spatial_turnpikes(system, goal, t[:, 0])
+        yield from _spatial_turnpikes(system, goal, steps)
     else:
         for joint in range(min(system.nv, MAX_BUMPED_JOINTS)):
             for beta in (JOINT_BUMP, -JOINT_BUMP):
                 offset = np.zeros(system.nv)
                 offset[joint] = beta
                 yield f"joint {joint} bump {beta:+.1f}", _clip(system, line + bump * offset)
-        yield from _folded_turnpikes(system, start, goal, t[:, 0])
+        yield from _folded_turnpikes(system, start, goal, steps)
     span = np.maximum(np.abs(goal - start), 0.25)
     for i in range(perturbations):
         noise = rng.normal(scale=0.5, size=len(start)) * span
         yield f"perturbation {i + 1}", _clip(system, line + bump * noise)
 
 
-def _phases(t: np.ndarray, first: float = 0.25, second: float = 0.75) -> tuple[np.ndarray, ...]:
-    """Progress ``(0..1)`` of each of three phases ``[0, first]``, ``[first, second]``, ``[second, 1]``."""
+@lru_cache(maxsize=64)
+def _timeline(steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, sin(pi t))`` at the ``steps + 1`` nodes, columns ``(steps + 1, 1)`` (read-only)."""
+    t = np.linspace(0.0, 1.0, steps + 1)[:, None]
+    bump = np.sin(np.pi * t)
+    t.flags.writeable = bump.flags.writeable = False
+    return t, bump
+
+
+@lru_cache(maxsize=64)
+def _phases(steps: int, first: float = 0.25, second: float = 0.75) -> tuple[np.ndarray, ...]:
+    """Progress ``(0..1)`` at the ``steps + 1`` nodes of each of three phases ``[0, first]``,
+    ``[first, second]``, ``[second, 1]`` (read-only arrays)."""
+    t = _timeline(steps)[0][:, 0]
     one = np.clip(t / first, 0.0, 1.0)
     two = np.clip((t - first) / (second - first), 0.0, 1.0)
     three = np.clip((t - second) / (1.0 - second), 0.0, 1.0)
+    for phase in (one, two, three):
+        phase.flags.writeable = False
     return one, two, three
 
 
-def _planar_turnpikes(system: KinematicSystem, goal: np.ndarray, t: np.ndarray):
+def _planar_turnpikes(system: KinematicSystem, goal: np.ndarray, steps: int):
     """Rotate to align a principal axis with the translation, slide, rotate to the goal (SE(2))."""
     distance = float(np.hypot(goal[0], goal[1]))
     if distance < 1e-9:
         return
     direction = np.arctan2(goal[1], goal[0])
-    one, two, three = _phases(t)
-    for index, axis in enumerate(principal_axes(system)[:2]):
-        base = direction - np.arctan2(axis[1], axis[0])
+    one, two, three = _phases(steps)
+    for index, angle in enumerate(_principal_angles(system)):
+        base = direction - angle
         # the two headings (pi apart) of this axis closest to the middle of the goal's rotation
         middle = goal[2] / 2
         nearest = base + np.pi * np.round((middle - base) / np.pi)
         for heading in sorted(
             (nearest, nearest + np.pi, nearest - np.pi), key=lambda h: abs(h - middle)
         )[:2]:
-            theta = one * heading + three * (goal[2] - heading)
-            path = np.column_stack([two * goal[0], two * goal[1], theta])
+            path = np.empty((steps + 1, 3))
+            path[:, 0] = two * goal[0]
+            path[:, 1] = two * goal[1]
+            path[:, 2] = one * heading + three * (goal[2] - heading)
             yield f"turnpike axis {index} heading {heading:+.2f}", path
 
 
-def _spatial_turnpikes(system: KinematicSystem, goal: np.ndarray, t: np.ndarray):
+def _spatial_turnpikes(system: KinematicSystem, goal: np.ndarray, steps: int):
     """SE(3): rotate the long axis onto the translation (either sense), slide, rotate to the goal."""
     distance = float(np.linalg.norm(goal[:3]))
     if distance < 1e-9:
         return
     direction = goal[:3] / distance
     axis = principal_axes(system)[0]
-    one, two, three = _phases(t)
+    one, two, three = _phases(steps)
     for sense in (1.0, -1.0):
         target = sense * direction
         cross, cos = np.cross(axis, target), float(np.dot(axis, target))
@@ -133,11 +156,11 @@ def _spatial_turnpikes(system: KinematicSystem, goal: np.ndarray, t: np.ndarray)
         yield f"turnpike {'+' if sense > 0 else '-'}long axis", path
 
 
-def _folded_turnpikes(system: KinematicSystem, start: np.ndarray, goal: np.ndarray, t: np.ndarray):
+def _folded_turnpikes(system: KinematicSystem, start: np.ndarray, goal: np.ndarray, steps: int):
     """Fold the outer joints, turn the base joint, unfold (arms with at least two joints)."""
     if system.nv < 2:
         return
-    one, two, three = _phases(t, 1 / 3, 2 / 3)
+    one, two, three = _phases(steps, 1 / 3, 2 / 3)
     outer = np.arange(1, system.nv)
     middle = (start + goal) / 2
     circular = system.circular
@@ -150,7 +173,7 @@ def _folded_turnpikes(system: KinematicSystem, start: np.ndarray, goal: np.ndarr
                 angle += 2 * np.pi * np.round((middle[joint] - angle) / (2 * np.pi))
             fold[joint] = angle
         fold = np.clip(fold, system.lower, system.upper)
-        path = np.empty((len(t), system.nv))
+        path = np.empty((steps + 1, system.nv))
         path[:, 0] = start[0] + two * (goal[0] - start[0])
         path[:, 1:] = (
             start[1:]

@@ -15,8 +15,10 @@ Why C: the solve is dominated by fixed per-call costs, not arithmetic (a rigid s
 6 x 6 Hessian are a few hundred flops). CasADi derives the step term, its gradient and Hessian
 symbolically (from the same kinematic description as the IPOPT backend) and generates C for them;
 ``newton_driver.c`` holds the Newton iteration (block Cholesky, Levenberg-Marquardt damping, the
-continuation) and runs every problem of a batch (pairs x lifts x guesses) in one call, so Python
-touches each batch twice, not each iteration. The library is compiled once per system with the
+continuation with a predictor: each stage after two of the same regulariser starts from their
+solutions extrapolated linearly in eps) and runs every problem of a batch (pairs x lifts x guesses)
+in one call, so Python touches each batch twice, not each iteration. The driver is compiled with
+the system's number of coordinates as a constant (``MSV_N``), so its block loops unroll. The library is compiled once per system with the
 machine's C compiler and cached in :func:`solver_folder`, named by :func:`system_fingerprint`;
 ``python -m msv_planner.metric.newton`` compiles the built-in systems' solvers ahead of use (the
 set-up script does).
@@ -153,8 +155,10 @@ def _generated_source(system: KinematicSystem) -> str:
         generator.add(ca.Function(f"{prefix}_val", [z, p], [phi], options))
         outputs = [phi, gradient, ca.densify(hessian)]
         generator.add(ca.Function(f"{prefix}_hes", [z, p], outputs, options))
-    screen = "#define MSV_SCREEN_RULE 1\n" if len(rules) > 1 else ""
-    return generator.dump() + "\n" + screen + _DRIVER.read_text()
+    defines = f"#define MSV_N {system.nv}\n"  # the driver's loops over coordinates unrolled
+    if len(rules) > 1:
+        defines += "#define MSV_SCREEN_RULE 1\n"
+    return generator.dump() + "\n" + defines + _DRIVER.read_text()
 
 
 def solver_folder() -> Path:
@@ -259,7 +263,12 @@ class NewtonSolver:
         self._solve = library.msv_solve
         self._solve.restype = ctypes.c_int
         self._solve.argtypes = (
-            [ctypes.c_int] * 5 + [ctypes.c_void_p] * 2 + [ctypes.c_int] + [ctypes.c_void_p] * 9
+            [ctypes.c_int] * 5
+            + [ctypes.c_void_p] * 2
+            + [ctypes.c_int]
+            + [ctypes.c_void_p] * 6
+            + [ctypes.c_double] * 2
+            + [ctypes.c_void_p] * 3
         )
         self._stages: dict[tuple, tuple[np.ndarray, ...]] = {}
 
@@ -291,12 +300,19 @@ class NewtonSolver:
         stages: tuple[tuple[float, float, int, float], ...],
         screening: bool = False,
         action: bool = False,
+        prior: tuple[float, float] | None = None,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Returns ``(paths, converged (B,) bool, iterations (B,), objective (B,))``; ``screening``:
         planar arms of at most :data:`SCREEN_MAX_JOINTS` joints integrate each step with the
         :data:`SCREEN_QUADRATURE`-point rule (other systems have one rule); ``action``: minimise
         the action ``sum_k L_k / s`` (each stage's regulariser ignored) instead of the energy
-        ``M sum_k (L_k / s)^2``, whose minimiser has equal step sweeps."""
+        ``M sum_k (L_k / s)^2``, whose minimiser has equal step sweeps.
+
+        Each stage after two solved ones of the same regulariser starts from their solutions
+        extrapolated linearly in ``eps`` (where that lowers J): smoothed kinks move linearly in
+        ``eps``, so the sharp stages need fewer iterations. ``prior = (eps_rel, reg)``: the
+        ``paths`` given are already the solutions of that stage (e.g. of a previous call), the
+        first of those two."""
         paths = np.array(paths, dtype=np.float64, order="C")
         if paths.ndim != 3 or paths.shape[2] != self.system.nv:
             raise ValueError(f"paths of shape {paths.shape}: expected (B, M+1, {self.system.nv})")
@@ -323,6 +339,8 @@ class NewtonSolver:
             _address(self.lower),
             _address(self.upper),
             _address(ftol),
+            float(prior[0]) if prior else -1.0,
+            float(prior[1]) if prior else 0.0,
             _address(converged),
             _address(iterations),
             _address(energy),

@@ -22,7 +22,10 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MSV_NMAX 8
+#ifndef MSV_N
+#error "MSV_N (the system's number of coordinates) must be defined before the driver"
+#endif
+#define MSV_NN (MSV_N * MSV_N)
 
 typedef int (*msv_step_fn)(const casadi_real** arg, casadi_real** res, casadi_int* iw,
                            casadi_real* w, int mem);
@@ -70,10 +73,11 @@ static void msv_work_free(msv_work* k) {
 /* J of a path (M+1, n); with derivatives: the gradient g (M-1, n), diagonal blocks D (M-1, n, n)
  * and upper blocks C (M-2, n, n), C[i] = d2J / dx_i dx_{i+1} (row-major blocks). action: J is the
  * sum of the step terms' square roots, l = sqrt(phi) (p: reg = 0, M = 1, so l = L / s), not of phi. */
-static double msv_eval(msv_work* k, const double* path, int M, int n, const double* p, int action,
+static double msv_eval(msv_work* k, const double* path, int M, const double* p, int action,
                        double* g, double* D, double* C) {
-  double J = 0.0, val, z[2 * MSV_NMAX], grad[2 * MSV_NMAX], hes[4 * MSV_NMAX * MSV_NMAX];
-  int m = M - 1, nn = 2 * n, s, i, j;
+  const int n = MSV_N, nn = 2 * MSV_N;
+  double J = 0.0, val, z[2 * MSV_N], grad[2 * MSV_N], hes[4 * MSV_NN];
+  int m = M - 1, s, i, j;
   if (g) {
     memset(g, 0, sizeof(double) * m * n);
     memset(D, 0, sizeof(double) * m * n * n);
@@ -122,47 +126,52 @@ static double msv_eval(msv_work* k, const double* path, int M, int n, const doub
   return J;
 }
 
-/* In-place lower Cholesky of a row-major n x n block; 0 on success. */
-static int msv_chol(double* A, int n) {
+/* In-place lower Cholesky of a row-major n x n block, its diagonal stored inverted (the solves
+ * multiply instead of dividing); 0 on success. */
+static int msv_chol(double* A) {
+  const int n = MSV_N;
   int i, j, l;
   for (j = 0; j < n; ++j) {
     double s = A[j * n + j];
     for (l = 0; l < j; ++l) s -= A[j * n + l] * A[j * n + l];
     if (!(s > 0.0) || !isfinite(s)) return 1;
-    s = sqrt(s);
+    s = 1.0 / sqrt(s);
     A[j * n + j] = s;
     for (i = j + 1; i < n; ++i) {
       double t = A[i * n + j];
       for (l = 0; l < j; ++l) t -= A[i * n + l] * A[j * n + l];
-      A[i * n + j] = t / s;
+      A[i * n + j] = t * s;
     }
     for (i = 0; i < j; ++i) A[i * n + j] = 0.0;
   }
   return 0;
 }
 
-/* x <- L^-1 x and x <- L^-T x for a lower-triangular block L. */
-static void msv_lsolve(const double* L, double* x, int n) {
+/* x <- L^-1 x and x <- L^-T x for a lower-triangular block L of msv_chol (inverted diagonal). */
+static void msv_lsolve(const double* L, double* x) {
+  const int n = MSV_N;
   int i, l;
   for (i = 0; i < n; ++i) {
     double t = x[i];
     for (l = 0; l < i; ++l) t -= L[i * n + l] * x[l];
-    x[i] = t / L[i * n + i];
+    x[i] = t * L[i * n + i];
   }
 }
-static void msv_ltsolve(const double* L, double* x, int n) {
+static void msv_ltsolve(const double* L, double* x) {
+  const int n = MSV_N;
   int i, l;
   for (i = n - 1; i >= 0; --i) {
     double t = x[i];
     for (l = i + 1; l < n; ++l) t -= L[l * n + i] * x[l];
-    x[i] = t / L[i * n + i];
+    x[i] = t * L[i * n + i];
   }
 }
 
 /* Solve (H + shift I) d = -g for the block-tridiagonal H = (D, C); L and X are work blocks. */
 static int msv_newton_step(const double* D, const double* C, const double* g, double shift, int m,
-                           int n, double* L, double* X, double* d) {
-  int i, r, c, l, nn = n * n;
+                           double* L, double* X, double* d) {
+  const int n = MSV_N, nn = MSV_NN;
+  int i, r, c, l;
   for (i = 0; i < m; ++i) {
     double* Li = L + i * nn;
     memcpy(Li, D + i * nn, sizeof(double) * nn);
@@ -176,13 +185,13 @@ static int msv_newton_step(const double* D, const double* C, const double* g, do
           Li[r * n + c] -= t;
         }
     }
-    if (msv_chol(Li, n)) return 1;
+    if (msv_chol(Li)) return 1;
     if (i + 1 < m) { /* X_i = L_i^-1 C_i, column by column */
-      double col[MSV_NMAX];
+      double col[MSV_N];
       double* Xi = X + i * nn;
       for (c = 0; c < n; ++c) {
         for (r = 0; r < n; ++r) col[r] = C[i * nn + r * n + c];
-        msv_lsolve(Li, col, n);
+        msv_lsolve(Li, col);
         for (r = 0; r < n; ++r) Xi[r * n + c] = col[r];
       }
     }
@@ -196,7 +205,7 @@ static int msv_newton_step(const double* D, const double* C, const double* g, do
       for (r = 0; r < n; ++r)
         for (l = 0; l < n; ++l) y[r] -= Xp[l * n + r] * yp[l];
     }
-    msv_lsolve(L + i * nn, y, n);
+    msv_lsolve(L + i * nn, y);
   }
   for (i = m - 1; i >= 0; --i) { /* backward: x_i = L_i^-T (y_i - X_i x_{i+1}) */
     double* y = d + i * n;
@@ -206,7 +215,7 @@ static int msv_newton_step(const double* D, const double* C, const double* g, do
       for (r = 0; r < n; ++r)
         for (l = 0; l < n; ++l) y[r] -= Xi[r * n + l] * xn[l];
     }
-    msv_ltsolve(L + i * nn, y, n);
+    msv_ltsolve(L + i * nn, y);
   }
   for (i = 0; i < m * n; ++i)
     if (!isfinite(d[i])) return 1;
@@ -214,9 +223,10 @@ static int msv_newton_step(const double* D, const double* C, const double* g, do
 }
 
 /* d^T H d for the block-tridiagonal H. */
-static double msv_quadratic(const double* D, const double* C, const double* d, int m, int n) {
+static double msv_quadratic(const double* D, const double* C, const double* d, int m) {
+  const int n = MSV_N, nn = MSV_NN;
   double q = 0.0;
-  int i, r, c, nn = n * n;
+  int i, r, c;
   for (i = 0; i < m; ++i) {
     for (r = 0; r < n; ++r)
       for (c = 0; c < n; ++c) q += d[i * n + r] * D[i * nn + r * n + c] * d[i * n + c];
@@ -227,18 +237,39 @@ static double msv_quadratic(const double* D, const double* C, const double* d, i
   return q;
 }
 
+/* trial = x + alpha d on the interior nodes, projected onto [lower, upper]; ends copied. */
+static void msv_trial(const double* x, const double* d, double alpha, int M, const double* lower,
+                      const double* upper, double* trial) {
+  const int n = MSV_N;
+  int i, r, size = (M - 1) * n;
+  memcpy(trial, x, sizeof(double) * n);
+  memcpy(trial + M * n, x + M * n, sizeof(double) * n);
+  for (i = 0; i < size; i += n)
+    for (r = 0; r < n; ++r) {
+      double v = x[n + i + r] + alpha * d[i + r];
+      if (v < lower[r]) v = lower[r];
+      if (v > upper[r]) v = upper[r];
+      trial[n + i + r] = v;
+    }
+}
+
 /* Solve B problems. paths (B, M+1, n): initial guesses in, solutions out (ends untouched).
  * rule: 0 the step functions, 1 the screening ones (two-joint planar arms; the same as 0 for the others).
  * scale (B): the smoothing reference s_ref of each problem (eps = eps_rel * s_ref).
  * Stage s: eps_rel[s], reg[s], at most maxit[s] iterations, until the Newton decrement is below
  * ftol[s] * J. action: minimise the action sum_k L_k / s instead of the energy (the regulariser
- * off): at a fixed M its minimiser may space the step sweeps unequally. Outputs per problem: converged (1 when
- * the last stage met its tolerance), iterations (all stages), energy (J at the end). */
-int msv_solve(int B, int M, int n, int rule, int action, double* paths, const double* scale, int nstages,
+ * off): at a fixed M its minimiser may space the step sweeps unequally. prior_eps > 0: the input paths
+ * are already the solutions of a stage (prior_eps, prior_reg), the history of the predictor that
+ * starts each stage from the last two stages' solutions extrapolated in eps (same reg). Outputs
+ * per problem: converged (1 when the last stage met its tolerance), iterations (all stages),
+ * energy (J at the end). */
+int msv_solve(int B, int M, int n_in, int rule, int action, double* paths, const double* scale, int nstages,
               const double* eps_rel, const double* reg, const int* maxit, const double* lower,
-              const double* upper, const double* ftol, int* converged, int* iterations, double* energy) {
-  int m = M - 1, size = m * n, nn = n * n, b, s, it, i;
-  if (n > MSV_NMAX || M < 2) return -1;
+              const double* upper, const double* ftol, double prior_eps, double prior_reg,
+              int* converged, int* iterations, double* energy) {
+  const int n = MSV_N, nn = MSV_NN;
+  int m = M - 1, size = m * n, b, s, it, i;
+  if (n_in != MSV_N || M < 2) return -1;
   msv_work k;
   msv_work_init(&k, rule);
   double* g = (double*)malloc(sizeof(double) * size);
@@ -248,14 +279,33 @@ int msv_solve(int B, int M, int n, int rule, int action, double* paths, const do
   double* X = (double*)malloc(sizeof(double) * m * nn);
   double* d = (double*)malloc(sizeof(double) * size);
   double* trial = (double*)malloc(sizeof(double) * (M + 1) * n);
+  double* older = (double*)malloc(sizeof(double) * (M + 1) * n); /* the stage before last's x */
+  double* last = (double*)malloc(sizeof(double) * (M + 1) * n);  /* the last stage's x */
   for (b = 0; b < B; ++b) {
     double* x = paths + (size_t)b * (M + 1) * n;
-    int total = 0, ok = 0;
-    double J = INFINITY, lambda = 1e-6;
+    int total = 0, ok = 0, solved = 0; /* stage solutions in older / last (at most 2) */
+    double J = INFINITY, lambda = 1e-6, solved_eps[2] = {0.0, 0.0}, solved_reg[2] = {0.0, 0.0};
+    if (prior_eps > 0.0 && !action) { /* the input paths are the stationary points of a stage */
+      memcpy(last, x, sizeof(double) * (M + 1) * n);
+      solved_eps[1] = prior_eps * scale[b], solved_reg[1] = prior_reg, solved = 1;
+    }
     for (s = 0; s < nstages; ++s) {
       double p[3] = {eps_rel[s] * scale[b], action ? 0.0 : reg[s], action ? 1.0 : (double)M};
       ok = 0;
-      J = msv_eval(&k, x, M, n, p, action, g, D, C);
+      if (solved == 2 && solved_reg[0] == p[1] && solved_reg[1] == p[1]) {
+        /* predictor: a stationary point's smoothed kinks (f = s eps / sqrt(1 - s^2)) move
+         * linearly in eps, so extrapolate the last two stages' solutions to this eps (kept when
+         * J is lower there: fewer Newton iterations in the sharp stages) */
+        double ratio = (p[0] - solved_eps[1]) / (solved_eps[1] - solved_eps[0]);
+        if (ratio > 0.0 && ratio <= 1.0) {
+          for (i = 0; i < size; ++i) d[i] = last[n + i] - older[n + i];
+          msv_trial(last, d, ratio, M, lower, upper, trial);
+          if (msv_eval(&k, trial, M, p, action, NULL, NULL, NULL) <
+              msv_eval(&k, x, M, p, action, NULL, NULL, NULL))
+            memcpy(x, trial, sizeof(double) * (M + 1) * n);
+        }
+      }
+      J = msv_eval(&k, x, M, p, action, g, D, C);
       if (!isfinite(J)) break;
       double stalled = J; /* J ten iterations ago: a stage whose J no longer moves has converged */
       for (it = 0; it < maxit[s]; ++it) {
@@ -272,14 +322,14 @@ int msv_solve(int B, int M, int n, int rule, int action, double* paths, const do
           for (r = 0; r < n; ++r) mean += fabs(D[i * nn + r * n + r]);
         }
         mean = mean / size + 1e-300;
-        while (msv_newton_step(D, C, g, lambda * mean, m, n, L, X, d)) {
+        while (msv_newton_step(D, C, g, lambda * mean, m, L, X, d)) {
           lambda *= 10.0;
           if (lambda > 1e12) break;
         }
         if (lambda > 1e12) break;
         pred = 0.0;
         for (i = 0; i < size; ++i) pred -= g[i] * d[i];
-        pred -= 0.5 * msv_quadratic(D, C, d, m, n);
+        pred -= 0.5 * msv_quadratic(D, C, d, m);
         if (pred <= ftol[s] * fabs(J)) { /* Newton decrement below tolerance: converged */
           ok = 1;
           break;
@@ -289,15 +339,8 @@ int msv_solve(int B, int M, int n, int rule, int action, double* paths, const do
           int tries;
           for (i = 0; i < size; ++i) slope += g[i] * d[i];
           for (tries = 0; tries < 30; ++tries) {
-            memcpy(trial, x, sizeof(double) * (M + 1) * n);
-            for (i = 0; i < size; ++i) {
-              int r = i % n;
-              double v = x[n + i] + alpha * d[i];
-              if (v < lower[r]) v = lower[r];
-              if (v > upper[r]) v = upper[r];
-              trial[n + i] = v;
-            }
-            Jt = msv_eval(&k, trial, M, n, p, action, NULL, NULL, NULL);
+            msv_trial(x, d, alpha, M, lower, upper, trial);
+            Jt = msv_eval(&k, trial, M, p, action, NULL, NULL, NULL);
             if (Jt <= J + 1e-4 * alpha * slope) break;
             alpha *= 0.5;
           }
@@ -308,7 +351,7 @@ int msv_solve(int B, int M, int n, int rule, int action, double* paths, const do
           {
             double decrease = J - Jt;
             memcpy(x, trial, sizeof(double) * (M + 1) * n);
-            J = msv_eval(&k, x, M, n, p, action, g, D, C);
+            J = msv_eval(&k, x, M, p, action, g, D, C);
             if (alpha == 1.0) lambda = fmax(lambda / 10.0, 1e-12);
             else lambda = fmin(lambda * 4.0, 1e6);
             if (decrease <= 1e-3 * ftol[s] * fabs(J)) { ok = 1; break; }
@@ -317,6 +360,14 @@ int msv_solve(int B, int M, int n, int rule, int action, double* paths, const do
       }
       total += it;
       lambda = fmin(lambda, 1e-4); /* a new stage starts with little damping */
+      { /* this stage's solution becomes the last, the last the older */
+        double* t = older;
+        older = last, last = t;
+        memcpy(last, x, sizeof(double) * (M + 1) * n);
+        solved_eps[0] = solved_eps[1], solved_reg[0] = solved_reg[1];
+        solved_eps[1] = p[0], solved_reg[1] = p[1];
+        solved = solved < 2 ? solved + 1 : 2;
+      }
     }
     converged[b] = ok;
     iterations[b] = total;
@@ -330,6 +381,8 @@ int msv_solve(int B, int M, int n, int rule, int action, double* paths, const do
   free(X);
   free(d);
   free(trial);
+  free(older);
+  free(last);
   return 0;
 }
 
@@ -337,11 +390,12 @@ int msv_solve(int B, int M, int n, int rule, int action, double* paths, const do
  * eps = 1e-150 (eps^2 is still a normal double, so no 0/0; the error is about eps per edge, so a
  * path that does not move has action 0 to round-off) and no regulariser, where phi = (L / s)^2.
  */
-int msv_actions(int B, int M, int n, const double* paths, double* actions) {
+int msv_actions(int B, int M, int n_in, const double* paths, double* actions) {
+  const int n = MSV_N;
   msv_work k;
-  double z[2 * MSV_NMAX], val;
+  double z[2 * MSV_N], val;
   int b, s;
-  if (n > MSV_NMAX || M < 1) return -1;
+  if (n_in != MSV_N || M < 1) return -1;
   msv_work_init(&k, 0);
   for (b = 0; b < B; ++b) {
     const double* x = paths + (size_t)b * (M + 1) * n;

@@ -16,7 +16,8 @@ Two solvers (``solver=``):
   rule out; then
   the best candidate *of each lift* and the ``refine`` best overall are resampled to M and solved
   through the continuation down to ``eps = 1e-3 s_ref``, and those within ``REFINE_MARGIN`` of
-  their pair's best on down to ``eps = 1e-6 s_ref`` (no smoothing floor).
+  their pair's best on down to ``eps = 1e-6 s_ref`` (no smoothing floor), each of those sharp
+  stages started from the two before it extrapolated in eps (the driver's predictor).
 - ``"ipopt"``: the reference backend (``shooting.py``, ``shooting_se3.py``), described below.
 
 Defaults and why:
@@ -85,6 +86,9 @@ NEWTON_REFINE = (
     # long before (with 60 and 80, 4 of 150 rod translations and 5 of 20 rod3d pairs stopped
     # 0.1-0.3 % above their optimum, flagged not converged; with these 2 and 0, same mean time)
     (1e-4, 0.0, 200, 1e-8),
+    # 1e-4 -> 1e-5 -> 1e-6 in two steps: 7.6 + 7.8 iterations against 19.2 in one (rod; triple
+    # pendulum 11.0 against 12.6; rod3d 46 against 44), the same actions (docs/measurements.md)
+    (1e-5, 0.0, 300, 1e-9),
     (1e-6, 0.0, 400, 1e-10),
 )
 NEWTON_WARM = NEWTON_REFINE[1:]
@@ -356,7 +360,7 @@ class SweptVolumeMetric:
         scales = np.array([o[4] for o in owners])
         margin = LIFT_MARGIN if self.system.is_rigid_body else ARM_LIFT_MARGIN
         chosen = _refined_candidates(owners, actions, self.refine, margin, lift_floors)
-        fine = np.array([_resample(paths[c], steps) for c in chosen])
+        fine = _resample(paths[chosen], steps)
         refined_pairs = [owners[c][0] for c in chosen]
         fine, converged, more, fine_actions = self._refine(fine, scales[chosen], refined_pairs)
         if self.polish:
@@ -436,16 +440,18 @@ class SweptVolumeMetric:
         :data:`REFINE_MARGIN` of their pair's best action through the sharper ones (the others
         keep their paths and count as not converged). Returns ``(paths, converged, iterations,
         actions)``."""
-        paths, converged, iterations, _ = self._newton.solve(
-            paths, scales, NEWTON_REFINE[:REFINE_SPLIT]
-        )
+        smooth = NEWTON_REFINE[:REFINE_SPLIT]
+        paths, converged, iterations, _ = self._newton.solve(paths, scales, smooth)
         actions = self._chart_actions(paths)
         pair_of = np.asarray(pair_of)
         best = np.full(pair_of.max() + 1, np.inf)
         np.minimum.at(best, pair_of, actions)
         going = np.flatnonzero(actions <= REFINE_MARGIN * best[pair_of])
         sharp, done, more, _ = self._newton.solve(
-            paths[going], scales[going], NEWTON_REFINE[REFINE_SPLIT:]
+            paths[going],
+            scales[going],
+            NEWTON_REFINE[REFINE_SPLIT:],
+            prior=smooth[-1][:2] if smooth else None,  # the split's stage: the predictor's history
         )
         paths[going], iterations[going] = sharp, iterations[going] + more
         converged[:] = False
@@ -683,10 +689,23 @@ class _Candidate:
 
 
 def _resample(path: np.ndarray, steps: int) -> np.ndarray:
-    """Linear resampling of a chart path to ``steps`` steps (warm start of the fine problem)."""
-    old = np.linspace(0.0, 1.0, len(path))
-    new = np.linspace(0.0, 1.0, steps + 1)
-    return np.column_stack([np.interp(new, old, column) for column in path.T])
+    """Linear resampling of a chart path ``(K, n)`` (or a batch ``(B, K, n)``) to ``steps`` steps,
+    equally spaced in the path parameter (warm start of the fine problem)."""
+    return _resampling(path.shape[-2] - 1, steps) @ path
+
+
+@lru_cache(maxsize=64)
+def _resampling(old: int, new: int) -> np.ndarray:
+    """The matrix ``(new + 1, old + 1)`` of linear interpolation from ``old`` to ``new`` equal
+    steps of a path parameter (rows sum to 1; read-only)."""
+    position = np.linspace(0.0, old, new + 1)
+    left = np.minimum(np.floor(position).astype(int), old - 1)
+    weight = position - left
+    matrix = np.zeros((new + 1, old + 1))
+    matrix[np.arange(new + 1), left] = 1.0 - weight
+    matrix[np.arange(new + 1), left + 1] += weight
+    matrix.flags.writeable = False
+    return matrix
 
 
 def _most_promising_lifts(lifts: list, sweeps: np.ndarray) -> set[tuple[int, int]]:
