@@ -126,8 +126,8 @@ static double msv_eval(msv_work* k, const double* path, int M, const double* p, 
   return J;
 }
 
-/* In-place lower Cholesky of a row-major n x n block, its diagonal stored inverted (the solves
- * multiply instead of dividing); 0 on success. */
+/* In-place lower Cholesky of a row-major n x n block (reads and writes the lower triangle only), its
+ * diagonal stored inverted (the solves multiply instead of dividing); 0 on success. */
 static int msv_chol(double* A) {
   const int n = MSV_N;
   int i, j, l;
@@ -142,7 +142,6 @@ static int msv_chol(double* A) {
       for (l = 0; l < j; ++l) t -= A[i * n + l] * A[j * n + l];
       A[i * n + j] = t * s;
     }
-    for (i = 0; i < j; ++i) A[i * n + j] = 0.0;
   }
   return 0;
 }
@@ -172,40 +171,38 @@ static int msv_newton_step(const double* D, const double* C, const double* g, do
                            double* L, double* X, double* d) {
   const int n = MSV_N, nn = MSV_NN;
   int i, r, c, l;
-  for (i = 0; i < m; ++i) {
+  for (i = 0; i < m; ++i) { /* factorise block i, then the forward solve of its rows */
     double* Li = L + i * nn;
-    memcpy(Li, D + i * nn, sizeof(double) * nn);
-    for (r = 0; r < n; ++r) Li[r * n + r] += shift;
-    if (i > 0) { /* S = D_i - X_{i-1}^T X_{i-1} */
-      const double* Xp = X + (i - 1) * nn;
-      for (r = 0; r < n; ++r)
-        for (c = 0; c < n; ++c) {
-          double t = 0.0;
-          for (l = 0; l < n; ++l) t += Xp[l * n + r] * Xp[l * n + c];
-          Li[r * n + c] -= t;
-        }
+    double* y = d + i * n;
+    const double* Xp = i > 0 ? X + (i - 1) * nn : X; /* read only when i > 0 */
+    for (r = 0; r < n; ++r) { /* S = D_i + shift - X_{i-1}^T X_{i-1}, lower triangle (what msv_chol reads) */
+      for (c = 0; c <= r; ++c) {
+        double t = D[i * nn + r * n + c];
+        if (i > 0)
+          for (l = 0; l < n; ++l) t -= Xp[l * n + r] * Xp[l * n + c];
+        Li[r * n + c] = t;
+      }
+      Li[r * n + r] += shift;
     }
     if (msv_chol(Li)) return 1;
-    if (i + 1 < m) { /* X_i = L_i^-1 C_i, column by column */
-      double col[MSV_N];
+    if (i + 1 < m) { /* X_i = L_i^-1 C_i: forward substitution on whole rows */
       double* Xi = X + i * nn;
-      for (c = 0; c < n; ++c) {
-        for (r = 0; r < n; ++r) col[r] = C[i * nn + r * n + c];
-        msv_lsolve(Li, col);
-        for (r = 0; r < n; ++r) Xi[r * n + c] = col[r];
+      const double* Ci = C + i * nn;
+      for (r = 0; r < n; ++r) {
+        for (c = 0; c < n; ++c) {
+          double t = Ci[r * n + c];
+          for (l = 0; l < r; ++l) t -= Li[r * n + l] * Xi[l * n + c];
+          Xi[r * n + c] = t * Li[r * n + r];
+        }
       }
     }
-  }
-  for (i = 0; i < m; ++i) { /* forward: y_i = L_i^-1 (-g_i - X_{i-1}^T y_{i-1}) */
-    double* y = d + i * n;
-    for (r = 0; r < n; ++r) y[r] = -g[i * n + r];
-    if (i > 0) {
-      const double* Xp = X + (i - 1) * nn;
-      const double* yp = d + (i - 1) * n;
-      for (r = 0; r < n; ++r)
-        for (l = 0; l < n; ++l) y[r] -= Xp[l * n + r] * yp[l];
+    for (r = 0; r < n; ++r) { /* y_i = L_i^-1 (-g_i - X_{i-1}^T y_{i-1}) */
+      double t = -g[i * n + r];
+      if (i > 0)
+        for (l = 0; l < n; ++l) t -= Xp[l * n + r] * d[(i - 1) * n + l];
+      y[r] = t;
     }
-    msv_lsolve(L + i * nn, y);
+    msv_lsolve(Li, y);
   }
   for (i = m - 1; i >= 0; --i) { /* backward: x_i = L_i^-T (y_i - X_i x_{i+1}) */
     double* y = d + i * n;
