@@ -378,3 +378,18 @@ def test_batched_resampling_is_linear_interpolation_of_each_path():
             expected = np.column_stack([np.interp(new, old, column) for column in path.T])
             np.testing.assert_allclose(out, expected, atol=1e-14)
             np.testing.assert_allclose(swept_volume._resample(path, steps), out, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ["rod", "rod3d", "triple_pendulum"])
+def test_batched_chart_lines_are_each_pairs_line(name):
+    system = load_system(name)
+    metric = SweptVolumeMetric(system)
+    starts, goals = [], []
+    for seed in range(4):
+        start, goal = metric.chart.endpoints(*_random_pair(system, seed))
+        starts.append(start)
+        goals.append(goal)
+    lines = metric.chart.lines(np.array(starts), np.array(goals), 8)
+    for start, goal, line in zip(starts, goals, lines):
+        np.testing.assert_allclose(line, metric.chart.line(start, goal, 8), atol=1e-15)
+        np.testing.assert_array_equal(line[0], start)

@@ -45,6 +45,12 @@ class ShootingChart:
         """The straight line of ``steps`` steps in the chart (the Riemannian geodesic)."""
         return straight_line(self.system, start, goal - start, steps)
 
+    def lines(self, starts: np.ndarray, goals: np.ndarray, steps: int) -> np.ndarray:
+        """:meth:`line` of each row of ``starts, goals (B, n)``: ``(B, steps + 1, n)``. Every
+        chart's line is the linear interpolation of its coordinates (SE(3): of ``[p, r]``)."""
+        t = np.linspace(0.0, 1.0, steps + 1)[None, :, None]
+        return starts[:, None, :] + t * (goals - starts)[:, None, :]
+
     def lifts(self, start: np.ndarray, goal: np.ndarray) -> Iterator[np.ndarray]:
         """Lifted goals: the short and the long way round each circular coordinate, inside the
         joint limits (bounded revolute joints, e.g. the UR5's +-2 pi, have a single lift)."""

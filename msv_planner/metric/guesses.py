@@ -20,6 +20,7 @@ Every guess is a path ``(steps + 1, n)`` in the chart from ``start`` to the lift
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Iterator
 from functools import lru_cache
 
@@ -55,9 +56,10 @@ def initial_guesses(
     goal: np.ndarray,
     steps: int,
     perturbations: int,
-    rng: np.random.Generator,
+    rng: np.random.Generator | None,
 ) -> Iterator[tuple[str, np.ndarray]]:
-    """``(name, path)`` of every initial guess from ``start`` to the lifted ``goal`` (chart)."""
+    """``(name, path)`` of every initial guess from ``start`` to the lifted ``goal`` (chart);
+    ``rng`` draws the ``perturbations`` (None when there are none)."""
     t, bump = _timeline(steps)
     line = start + t * (goal - start)
     yield "straight line", line
@@ -110,24 +112,26 @@ def _phases(steps: int, first: float = 0.25, second: float = 0.75) -> tuple[np.n
 
 def _planar_turnpikes(system: KinematicSystem, goal: np.ndarray, steps: int):
     """Rotate to align a principal axis with the translation, slide, rotate to the goal (SE(2))."""
-    distance = float(np.hypot(goal[0], goal[1]))
-    if distance < 1e-9:
+    gx, gy, gtheta = (float(v) for v in goal)
+    if math.hypot(gx, gy) < 1e-9:
         return
-    direction = np.arctan2(goal[1], goal[0])
-    one, two, three = _phases(steps)
+    direction = math.atan2(gy, gx)
+    middle = gtheta / 2
+    named = []
     for index, angle in enumerate(_principal_angles(system)):
         base = direction - angle
         # the two headings (pi apart) of this axis closest to the middle of the goal's rotation
-        middle = goal[2] / 2
-        nearest = base + np.pi * np.round((middle - base) / np.pi)
-        for heading in sorted(
-            (nearest, nearest + np.pi, nearest - np.pi), key=lambda h: abs(h - middle)
-        )[:2]:
-            path = np.empty((steps + 1, 3))
-            path[:, 0] = two * goal[0]
-            path[:, 1] = two * goal[1]
-            path[:, 2] = one * heading + three * (goal[2] - heading)
-            yield f"turnpike axis {index} heading {heading:+.2f}", path
+        nearest = base + math.pi * round((middle - base) / math.pi)
+        candidates = (nearest, nearest + math.pi, nearest - math.pi)
+        named += [(index, h) for h in sorted(candidates, key=lambda h: abs(h - middle))[:2]]
+    one, two, three = _phases(steps)
+    headings = np.array([h for _, h in named])[:, None]
+    paths = np.empty((len(named), steps + 1, 3))
+    paths[:, :, 0] = two * gx
+    paths[:, :, 1] = two * gy
+    paths[:, :, 2] = one * headings + three * (gtheta - headings)
+    for (index, heading), path in zip(named, paths):
+        yield f"turnpike axis {index} heading {heading:+.2f}", path
 
 
 def _spatial_turnpikes(system: KinematicSystem, goal: np.ndarray, steps: int):

@@ -51,6 +51,10 @@ _LOCK = threading.Lock()
 # than -O1 for the planar systems and rod3d); above, -O1 (a UR5 solver, 6 MB, is no faster at -O2
 # and compiled in half the time: 33 s against 67 s); docs/measurements.md
 OPTIMIZE_BELOW = 2_000_000
+# floating-point freedoms that change round-off only: no errno from sqrt, x / c as x * (1 / c), the
+# sign of zero ignored, no trapping; never the finite-math assumption (the driver tests isfinite and
+# uses INFINITY). Rod solves 1.18x, rod3d 1.03x faster, the same iterations (docs/measurements.md)
+MATH_FLAGS = ("-fno-math-errno", "-freciprocal-math", "-fno-signed-zeros", "-fno-trapping-math")
 # Gauss-Legendre points of the screening problems of planar arms of at most SCREEN_MAX_JOINTS
 # joints (``solve(..., screening=True)``): they only rank candidates, whose actions are then
 # computed with the full rule; the double pendulum 1.2x faster, d' unchanged on 600 random pairs.
@@ -227,7 +231,8 @@ def _library(system: KinematicSystem) -> Path:
                 c_file.write_text(source)
                 out = Path(work) / "geodesic.so"
                 level = "-O2" if len(source) < OPTIMIZE_BELOW else "-O1"
-                cmd = [compiler, level, "-shared", "-fPIC", "-o", str(out), str(c_file), "-lm"]
+                cmd = [compiler, level, *MATH_FLAGS, "-shared", "-fPIC", "-o", str(out)]
+                cmd += [str(c_file), "-lm"]
                 done = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
                 if done.returncode != 0:
                     raise RuntimeError(done.stderr.strip()[-2000:])
@@ -270,16 +275,19 @@ class NewtonSolver:
             + [ctypes.c_double] * 2
             + [ctypes.c_void_p] * 3
         )
-        self._stages: dict[tuple, tuple[np.ndarray, ...]] = {}
+        self._stages: dict[tuple, tuple[tuple[np.ndarray, ...], tuple[int, ...]]] = {}
+        self._bounds = (_address(self.lower), _address(self.upper))  # the arrays live in self
 
     def _stage_arrays(self, stages: tuple[tuple[float, float, int, float], ...]) -> tuple:
-        """``(eps, reg, maxit, ftol)`` arrays of a continuation, built once per ``stages``."""
-        arrays = self._stages.get(stages)
-        if arrays is None:
+        """The addresses of the ``(eps, reg, maxit, ftol)`` arrays of a continuation, built once
+        per ``stages`` (and kept alive with it in the cache)."""
+        cached = self._stages.get(stages)
+        if cached is None:
             types = (np.float64, np.float64, np.int32, np.float64)
             arrays = tuple(np.array([s[k] for s in stages], dtype=t) for k, t in enumerate(types))
-            self._stages[stages] = arrays
-        return arrays
+            cached = arrays, tuple(_address(array) for array in arrays)
+            self._stages[stages] = cached
+        return cached[1]
 
     def actions(self, paths: np.ndarray) -> np.ndarray:
         """The action (m^2 or m^3) of each chart path of ``paths (B, K, n)``, ``(B,)``: the step terms
@@ -323,7 +331,9 @@ class NewtonSolver:
         converged = np.zeros(batch, dtype=np.int32)
         iterations = np.zeros(batch, dtype=np.int32)
         energy = np.zeros(batch)
-        scale = np.array(np.broadcast_to(scale, (batch,)), dtype=np.float64, order="C")
+        scale = np.asarray(scale, dtype=np.float64)
+        if scale.shape != (batch,) or not scale.flags.c_contiguous:
+            scale = np.array(np.broadcast_to(scale, (batch,)), dtype=np.float64, order="C")
         code = self._solve(
             batch,
             nodes - 1,
@@ -333,12 +343,11 @@ class NewtonSolver:
             _address(paths),
             _address(scale),
             len(stages),
-            _address(eps),
-            _address(reg),
-            _address(maxit),
-            _address(self.lower),
-            _address(self.upper),
-            _address(ftol),
+            eps,
+            reg,
+            maxit,
+            *self._bounds,
+            ftol,
             float(prior[0]) if prior else -1.0,
             float(prior[1]) if prior else 0.0,
             _address(converged),

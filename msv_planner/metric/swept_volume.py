@@ -334,17 +334,19 @@ class SweptVolumeMetric:
             start, goal = self.chart.endpoints(a, b)
             pairs.append((a, b, start))
             lifts.extend((i, li, lifted) for li, lifted in enumerate(self.chart.lifts(start, goal)))
-        lines = np.array([self.chart.line(pairs[i][2], lifted, coarse) for i, _, lifted in lifts])
+        lines = self.chart.lines(
+            np.array([pairs[i][2] for i, _, _ in lifts]), np.array([g for _, _, g in lifts]), coarse
+        )
         line_actions = self._chart_actions(lines)
         floors = self._lift_floors(lifts, pairs)
         lifts, line_actions = self._hopeful_lifts(lifts, line_actions, floors)
         speeds = self._reference_speeds(line_actions, coarse)
         lifts, speeds = self._fewest_lifts(lifts, speeds)
         screen, owners = [], []  # owners: (pair, lift index, guess name, lifted goal, s_ref)
-        previous = -1
+        previous, rng = -1, None  # rng: only with random perturbations (114 us to seed one)
         for (i, li, lifted), scale in zip(lifts, speeds):
-            if i != previous:  # the same random perturbations for every pair (batch-invariant)
-                rng = np.random.default_rng(self.seed)
+            if i != previous and self.perturbations:  # the same random perturbations for every
+                rng = np.random.default_rng(self.seed)  # pair (batch-invariant)
                 previous = i
             for name, path in initial_guesses(
                 self.system, pairs[i][2], lifted, coarse, self.perturbations, rng
@@ -431,7 +433,7 @@ class SweptVolumeMetric:
         np.minimum.at(best, pair_of, actions)
         second = np.flatnonzero(~first & (floors <= LIFT_SLACK * best[pair_of]))
         solve(second)
-        kept = np.sort(np.r_[np.flatnonzero(first), second])
+        kept = np.sort(np.concatenate([np.flatnonzero(first), second]))
         return kept, paths[kept], iters[kept], actions[kept]
 
     def _refine(self, paths: np.ndarray, scales: np.ndarray, pair_of: list[int]):
