@@ -393,3 +393,82 @@ def test_batched_chart_lines_are_each_pairs_line(name):
     for start, goal, line in zip(starts, goals, lines):
         np.testing.assert_allclose(line, metric.chart.line(start, goal, 8), atol=1e-15)
         np.testing.assert_array_equal(line[0], start)
+
+
+@pytest.mark.parametrize("name", ["rod", "rod3d", "triple_pendulum"])
+def test_actions_of_every_step_count_are_the_exact_path_actions(name):
+    # the driver evaluates the steps MSV_LANES at a time: M = 1 .. 9 fills every lane pattern,
+    # the last chunk partly filled included
+    system = load_system(name)
+    metric = SweptVolumeMetric(system)
+    solver = NewtonSolver(system)
+    start, goal = metric.chart.endpoints(*_random_pair(system, 3))
+    for steps in range(1, 10):
+        line = metric.chart.line(start, goal, steps)
+        bump = 0.2 * np.sin(np.pi * np.linspace(0.0, 1.0, steps + 1))[:, None]
+        paths = np.array([line, line + bump])
+        exact = [path_swept_volume(system, metric.chart.configurations(p)) for p in paths]
+        np.testing.assert_allclose(solver.actions(paths), exact, rtol=1e-10)
+
+
+@pytest.mark.parametrize("name", ["rod", "double_pendulum"])
+def test_lane_steps_solve_as_the_scalar_steps_do(name, monkeypatch, tmp_path, caplog):
+    # the same problems through a library with lane copies of the step functions (the default)
+    # and one without (what a source the lane rewrite refuses gets): the same solutions, iteration
+    # counts and actions; the double pendulum also has the screening rule's functions
+    from msv_planner.metric import lanes, newton
+
+    system = load_system(name)
+    metric = SweptVolumeMetric(system)
+    lane_solver = NewtonSolver(system)
+    monkeypatch.setenv(newton.SOLVER_CACHE_ENV, str(tmp_path / "solvers"))
+    monkeypatch.setattr(newton.tempfile, "gettempdir", lambda: str(tmp_path / "tmp"))
+
+    def refuse(source, names):
+        raise ValueError("refused by the test")
+
+    monkeypatch.setattr(newton, "lane_source", refuse)
+    with caplog.at_level("WARNING"):
+        scalar_solver = NewtonSolver(system)
+    assert "the step functions stay scalar (refused by the test)" in caplog.text
+    assert "#define MSV_LANES" not in newton._generated_source(system)
+    monkeypatch.setattr(newton, "lane_source", lanes.lane_source)
+    assert "#define MSV_LANES" in newton._generated_source(system)
+    paths, scales = [], []
+    for seed in range(3):
+        start, goal = metric.chart.endpoints(*_random_pair(system, seed))
+        for steps in (7, 12):
+            line = metric.chart.line(start, goal, steps)
+            paths.append(line)
+            scales.append(metric._reference_speed(line))
+    for screening in (True, False):
+        for path, scale in zip(paths, scales):
+            stages = NEWTON_SCREEN + NEWTON_REFINE
+            a, ok_a, it_a, j_a = lane_solver.solve(path[None], scale, stages, screening=screening)
+            b, ok_b, it_b, j_b = scalar_solver.solve(path[None], scale, stages, screening=screening)
+            np.testing.assert_allclose(a, b, atol=1e-7)
+            np.testing.assert_allclose(j_a, j_b, rtol=1e-9)
+            assert abs(int(it_a[0]) - int(it_b[0])) <= 2 and ok_a[0] == ok_b[0]
+            np.testing.assert_allclose(lane_solver.actions(a), scalar_solver.actions(a), rtol=1e-12)
+
+
+def test_the_lane_rewrite_refuses_code_it_does_not_know():
+    from msv_planner.metric.lanes import lane_source
+
+    head = (
+        "static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, "
+        "casadi_real* w, int mem) {\n"
+    )
+    wrapper = (
+        "CASADI_SYMBOL_EXPORT int step_val(const casadi_real** arg, casadi_real** res, "
+        "casadi_int* iw, casadi_real* w, int mem){\n  return casadi_f0(arg, res, iw, w, mem);\n}\n"
+    )
+    plain = head + "  casadi_real a0;\n  a0=arg[0]? arg[0][1] : 0;\n  a0=sqrt(a0);\n"
+    plain += "  if (res[0]!=0) res[0][0]=a0;\n  return 0;\n}\n" + wrapper
+    rewritten = lane_source(plain, ("step_val",))
+    assert "a0=arg[0][1];" in rewritten and "a0=msv_vsqrt(a0);" in rewritten
+    with pytest.raises(ValueError, match="no generated function"):
+        lane_source(plain, ("step_hes",))
+    for construct in ("  a0=w[0];\n", "  a0=tanh(a0);\n", "  for (i=0; i<3; ++i) a0+=a0;\n"):
+        with pytest.raises(ValueError, match="cannot rewrite"):
+            lane_source(plain.replace("  a0=sqrt(a0);\n", construct), ("step_val",))

@@ -18,7 +18,10 @@ symbolically (from the same kinematic description as the IPOPT backend) and gene
 continuation with a predictor: each stage after two of the same regulariser starts from their
 solutions extrapolated linearly in eps) and runs every problem of a batch (pairs x lifts x guesses)
 in one call, so Python touches each batch twice, not each iteration. The driver is compiled with
-the system's number of coordinates as a constant (``MSV_N``), so its block loops unroll. The library is compiled once per system with the
+the system's number of coordinates as a constant (``MSV_N``), so its block loops unroll, and the
+step functions also come as lane copies (:mod:`msv_planner.metric.lanes`: 4 steps per call in AVX2
+registers, 2 in SSE2 or NEON ones), which made a Newton iteration 1.5-3x cheaper (rod3d and the
+arms most). The library is compiled once per system with the
 machine's C compiler and cached in :func:`solver_folder`, named by :func:`system_fingerprint`;
 ``python -m msv_planner.metric.newton`` compiles the built-in systems' solvers ahead of use (the
 set-up script does).
@@ -39,6 +42,7 @@ import casadi as ca
 import numpy as np
 
 from msv_planner.metric.action import ARM_QUADRATURE, gauss_legendre
+from msv_planner.metric.lanes import lane_flags, lane_source
 from msv_planner.metric.shooting import se2_log
 from msv_planner.metric.shooting_se3 import _volume_scale, se3_log
 from msv_planner.systems import KinematicSystem
@@ -162,7 +166,14 @@ def _generated_source(system: KinematicSystem) -> str:
     defines = f"#define MSV_N {system.nv}\n"  # the driver's loops over coordinates unrolled
     if len(rules) > 1:
         defines += "#define MSV_SCREEN_RULE 1\n"
-    return generator.dump() + "\n" + defines + _DRIVER.read_text()
+    code = generator.dump()
+    names = tuple(f"{prefix}_{kind}" for prefix, _ in rules for kind in ("val", "hes"))
+    try:  # several steps per call (lanes.py); the scalar functions stay for the rest
+        lanes = f"#define MSV_LANES {lane_flags()[0]}\n" + lane_source(code, names)
+    except ValueError as error:
+        _LOG.warning("%s: the step functions stay scalar (%s)", system.name, error)
+        lanes = ""
+    return code + "\n" + lanes + defines + _DRIVER.read_text()
 
 
 def solver_folder() -> Path:
@@ -182,7 +193,7 @@ def system_fingerprint(system: KinematicSystem) -> str:
     Lets a process find the compiled library without generating the code first (seconds for a
     6-joint arm)."""
     from msv_planner.geometry import _kernels, _operator
-    from msv_planner.metric import action, shooting, shooting_se3
+    from msv_planner.metric import action, lanes, shooting, shooting_se3
     from msv_planner.systems import recursion, symbolic
 
     digest = hashlib.sha256()
@@ -200,7 +211,8 @@ def system_fingerprint(system: KinematicSystem) -> str:
         digest.update(str(body.joint_id).encode())
         digest.update(np.asarray(body.shape.vertices, dtype=float).tobytes())
         digest.update(repr(getattr(body.shape, "faces", None)).encode())
-    for module in (_kernels, _operator, action, shooting, shooting_se3, recursion, symbolic):
+    digest.update(repr(lane_flags()).encode())  # e.g. AVX2 code: not for another machine
+    for module in (_kernels, _operator, action, lanes, shooting, shooting_se3, recursion, symbolic):
         digest.update(Path(module.__file__).read_bytes())
     digest.update(Path(__file__).read_bytes())
     digest.update(_DRIVER.read_bytes())
@@ -217,7 +229,7 @@ def _library(system: KinematicSystem) -> Path:
             return folder / name
     _LOG.warning(
         "compiling the Newton geodesic solver of %s (once per system and version; seconds for "
-        "planar systems, about 2 min for a 6-joint arm)",
+        "planar systems, about 3 min for a 6-joint arm)",
         system.name,
     )
     source = _generated_source(system)
@@ -231,7 +243,8 @@ def _library(system: KinematicSystem) -> Path:
                 c_file.write_text(source)
                 out = Path(work) / "geodesic.so"
                 level = "-O2" if len(source) < OPTIMIZE_BELOW else "-O1"
-                cmd = [compiler, level, *MATH_FLAGS, "-shared", "-fPIC", "-o", str(out)]
+                cmd = [compiler, level, *MATH_FLAGS, *lane_flags()[1], "-shared", "-fPIC"]
+                cmd += ["-o", str(out)]
                 cmd += [str(c_file), "-lm"]
                 done = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
                 if done.returncode != 0:

@@ -5,7 +5,9 @@
  *   step_hes (z, p) -> phi, dphi/dz, d2phi/dz2   (dense, column-major)
  * and, for two-joint planar arms (MSV_SCREEN_RULE defined), screen_val and screen_hes: the same terms
  * with a coarser quadrature along each step, used by the screening problems (rule = 1 in msv_solve),
- * and compiled into one shared library. The objective of one problem is J(x) = sum_k phi(q_k, q_{k+1})
+ * and compiled into one shared library. With MSV_LANES defined, the source also holds their lane copies
+ * (vstep_val, vstep_hes, ...; msv_planner/metric/lanes.py), which evaluate MSV_LANES steps per call in
+ * vector registers, and msv_step_terms feeds them the steps of a path in chunks. The objective of one problem is J(x) = sum_k phi(q_k, q_{k+1})
  * over the M steps of a path whose ends q_0, q_M are fixed; the unknowns are the interior nodes, so
  * the Hessian is block tridiagonal ((M-1) blocks of n x n) and a Newton step is a block Cholesky
  * sweep, O(M n^3). Levenberg-Marquardt damping (lambda times the mean diagonal; raised until the
@@ -31,6 +33,9 @@ typedef int (*msv_step_fn)(const casadi_real** arg, casadi_real** res, casadi_in
                            casadi_real* w, int mem);
 typedef int (*msv_work_fn)(casadi_int* sz_arg, casadi_int* sz_res, casadi_int* sz_iw,
                            casadi_int* sz_w);
+#ifdef MSV_LANES
+typedef int (*msv_lane_fn)(const msv_v** arg, msv_v** res);
+#endif
 
 typedef struct {
   casadi_int sz_arg, sz_res, sz_iw, sz_w;
@@ -39,6 +44,9 @@ typedef struct {
   const casadi_real* arg[16];
   casadi_real* res[16];
   msv_step_fn val, hes; /* the step functions of the rule in use */
+#ifdef MSV_LANES
+  msv_lane_fn vval, vhes; /* their lane copies (lanes.py): MSV_LANES steps per call */
+#endif
 } msv_work;
 
 static void msv_work_init(msv_work* k, int rule) {
@@ -48,12 +56,20 @@ static void msv_work_init(msv_work* k, int rule) {
   int count = 4;
   k->val = rule ? screen_val : step_val;
   k->hes = rule ? screen_hes : step_hes;
+#ifdef MSV_LANES
+  k->vval = rule ? vscreen_val : vstep_val;
+  k->vhes = rule ? vscreen_hes : vstep_hes;
+#endif
 #else
   msv_work_fn sizes[2] = {step_val_work, step_hes_work};
   int count = 2;
   (void)rule; /* one rule (free bodies: F is constant along a step; other arms) */
   k->val = step_val;
   k->hes = step_hes;
+#ifdef MSV_LANES
+  k->vval = vstep_val;
+  k->vhes = vstep_hes;
+#endif
 #endif
   k->sz_arg = k->sz_res = k->sz_iw = k->sz_w = 0;
   for (f = 0; f < count; ++f) {
@@ -70,58 +86,107 @@ static void msv_work_free(msv_work* k) {
   free(k->w);
 }
 
+#ifdef MSV_LANES
+#define MSV_CHUNK MSV_LANES
+#else
+#define MSV_CHUNK 1
+#endif
+
+/* phi of the steps s0 .. s0 + count - 1 of a path (count <= MSV_CHUNK) into vals[l]; with grads,
+ * also dphi/dz into grads + l * 2n and d2phi/dz2 (column-major) into hess + l * 4n^2. With lanes,
+ * one call of the lane copy (unused lanes repeat step s0 and are dropped). */
+static void msv_step_terms(msv_work* k, const double* path, int s0, int count, const double* p,
+                           double* vals, double* grads, double* hess) {
+  const int n = MSV_N, nn = 2 * MSV_N;
+#ifdef MSV_LANES
+  msv_v zv[2 * MSV_N], pv[3], vv[1], gv[2 * MSV_N], hv[4 * MSV_NN];
+  const msv_v* arg[2] = {zv, pv};
+  msv_v* res[3] = {vv, gv, hv};
+  int i, l;
+  for (l = 0; l < MSV_LANES; ++l) {
+    const double* z = path + (s0 + (l < count ? l : 0)) * n;
+    for (i = 0; i < nn; ++i) zv[i][l] = z[i];
+  }
+  for (i = 0; i < 3; ++i) pv[i] = MSV_C(p[i]);
+  if (!grads) {
+    k->vval(arg, res);
+    for (l = 0; l < count; ++l) vals[l] = vv[0][l];
+    return;
+  }
+  k->vhes(arg, res);
+  for (l = 0; l < count; ++l) {
+    vals[l] = vv[0][l];
+    for (i = 0; i < nn; ++i) grads[l * nn + i] = gv[i][l];
+    for (i = 0; i < nn * nn; ++i) hess[l * nn * nn + i] = hv[i][l];
+  }
+#else
+  int l;
+  for (l = 0; l < count; ++l) {
+    k->arg[0] = path + (s0 + l) * n;
+    k->arg[1] = p;
+    k->res[0] = vals + l;
+    if (!grads) {
+      k->val(k->arg, k->res, k->iw, k->w, 0);
+    } else {
+      k->res[1] = grads + l * nn;
+      k->res[2] = hess + l * nn * nn;
+      k->hes(k->arg, k->res, k->iw, k->w, 0);
+    }
+  }
+#endif
+}
+
 /* J of a path (M+1, n); with derivatives: the gradient g (M-1, n), diagonal blocks D (M-1, n, n)
  * and upper blocks C (M-2, n, n), C[i] = d2J / dx_i dx_{i+1} (row-major blocks). action: J is the
  * sum of the step terms' square roots, l = sqrt(phi) (p: reg = 0, M = 1, so l = L / s), not of phi. */
 static double msv_eval(msv_work* k, const double* path, int M, const double* p, int action,
                        double* g, double* D, double* C) {
   const int n = MSV_N, nn = 2 * MSV_N;
-  double J = 0.0, val, z[2 * MSV_N], grad[2 * MSV_N], hes[4 * MSV_NN];
-  int m = M - 1, s, i, j;
+  double J = 0.0, vals[MSV_CHUNK], grads[MSV_CHUNK * 2 * MSV_N], hess[MSV_CHUNK * 4 * MSV_NN];
+  int m = M - 1, s, s0, i, j, l, count;
   if (g) {
     memset(g, 0, sizeof(double) * m * n);
     memset(D, 0, sizeof(double) * m * n * n);
   }
-  for (s = 0; s < M; ++s) {
-    memcpy(z, path + s * n, sizeof(double) * nn);
-    k->arg[0] = z;
-    k->arg[1] = p;
-    k->res[0] = &val;
-    if (!g) {
-      k->val(k->arg, k->res, k->iw, k->w, 0);
-      if (action) val = sqrt(fmax(val, 0.0));
-    } else {
-      k->res[1] = grad;
-      k->res[2] = hes;
-      k->hes(k->arg, k->res, k->iw, k->w, 0);
-      if (action) { /* dl = dphi / 2l, d2l = d2phi / 2l - dphi dphi^T / 4l^3 */
-        double l = sqrt(fmax(val, 1e-300));
-        for (i = 0; i < nn; ++i)
-          for (j = 0; j < nn; ++j)
-            hes[j * nn + i] = hes[j * nn + i] / (2.0 * l) - grad[i] * grad[j] / (4.0 * l * l * l);
-        for (i = 0; i < nn; ++i) grad[i] /= 2.0 * l;
-        val = l;
-      }
-      /* node s is interior index s-1, node s+1 is interior index s */
-      if (s >= 1) {
-        for (i = 0; i < n; ++i) {
-          g[(s - 1) * n + i] += grad[i];
-          for (j = 0; j < n; ++j) D[((s - 1) * n + i) * n + j] += hes[j * nn + i];
+  for (s0 = 0; s0 < M; s0 += MSV_CHUNK) {
+    count = M - s0 < MSV_CHUNK ? M - s0 : MSV_CHUNK;
+    msv_step_terms(k, path, s0, count, p, vals, g ? grads : NULL, hess);
+    for (l = 0; l < count; ++l) {
+      double val = vals[l], *grad = grads + l * nn, *hes = hess + l * nn * nn;
+      s = s0 + l;
+      if (!g) {
+        if (action) val = sqrt(fmax(val, 0.0));
+      } else {
+        if (action) { /* dl = dphi / 2l, d2l = d2phi / 2l - dphi dphi^T / 4l^3 */
+          double root = sqrt(fmax(val, 1e-300));
+          for (i = 0; i < nn; ++i)
+            for (j = 0; j < nn; ++j)
+              hes[j * nn + i] =
+                  hes[j * nn + i] / (2.0 * root) - grad[i] * grad[j] / (4.0 * root * root * root);
+          for (i = 0; i < nn; ++i) grad[i] /= 2.0 * root;
+          val = root;
+        }
+        /* node s is interior index s-1, node s+1 is interior index s */
+        if (s >= 1) {
+          for (i = 0; i < n; ++i) {
+            g[(s - 1) * n + i] += grad[i];
+            for (j = 0; j < n; ++j) D[((s - 1) * n + i) * n + j] += hes[j * nn + i];
+          }
+        }
+        if (s + 1 <= m) {
+          for (i = 0; i < n; ++i) {
+            g[s * n + i] += grad[n + i];
+            for (j = 0; j < n; ++j) D[(s * n + i) * n + j] += hes[(n + j) * nn + n + i];
+          }
+        }
+        if (s >= 1 && s + 1 <= m) {
+          for (i = 0; i < n; ++i)
+            for (j = 0; j < n; ++j) C[((s - 1) * n + i) * n + j] = hes[(n + j) * nn + i];
         }
       }
-      if (s + 1 <= m) {
-        for (i = 0; i < n; ++i) {
-          g[s * n + i] += grad[n + i];
-          for (j = 0; j < n; ++j) D[(s * n + i) * n + j] += hes[(n + j) * nn + n + i];
-        }
-      }
-      if (s >= 1 && s + 1 <= m) {
-        for (i = 0; i < n; ++i)
-          for (j = 0; j < n; ++j) C[((s - 1) * n + i) * n + j] = hes[(n + j) * nn + i];
-      }
+      if (!isfinite(val)) return INFINITY;
+      J += val;
     }
-    if (!isfinite(val)) return INFINITY;
-    J += val;
   }
   return J;
 }
@@ -388,25 +453,13 @@ int msv_solve(int B, int M, int n_in, int rule, int action, double* paths, const
  * path that does not move has action 0 to round-off) and no regulariser, where phi = (L / s)^2.
  */
 int msv_actions(int B, int M, int n_in, const double* paths, double* actions) {
-  const int n = MSV_N;
   msv_work k;
-  double z[2 * MSV_N], val;
-  int b, s;
+  const double p[3] = {1e-150, 0.0, 1.0};
+  int b;
   if (n_in != MSV_N || M < 1) return -1;
   msv_work_init(&k, 0);
-  for (b = 0; b < B; ++b) {
-    const double* x = paths + (size_t)b * (M + 1) * n;
-    double p[3] = {1e-150, 0.0, 1.0}, total = 0.0;
-    for (s = 0; s < M; ++s) {
-      memcpy(z, x + s * n, sizeof(double) * 2 * n);
-      k.arg[0] = z;
-      k.arg[1] = p;
-      k.res[0] = &val;
-      k.val(k.arg, k.res, k.iw, k.w, 0);
-      total += sqrt(fmax(val, 0.0));
-    }
-    actions[b] = total;
-  }
+  for (b = 0; b < B; ++b)
+    actions[b] = msv_eval(&k, paths + (size_t)b * (M + 1) * MSV_N, M, p, 1, NULL, NULL, NULL);
   msv_work_free(&k);
   return 0;
 }
