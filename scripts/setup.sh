@@ -132,8 +132,11 @@ ln -sfn "$ROOT/msv_planner/systems/data" "$share/urdf"
 # 6. the compiled geodesic solvers of the built-in systems (cached by a fingerprint of the system
 #    and of the generating code in ~/.cache/msv_planner/newton, or $MSV_PLANNER_SOLVER_CACHE):
 #    seconds when they are there, a few minutes from nothing (the UR5's is 6 MB of C).
+# (the files newton.system_fingerprint digests; the solvers are compiled lazily where this misses one)
 solver_hash="$(hash_of msv_planner/metric/newton.py msv_planner/metric/newton_driver.c \
-  msv_planner/geometry/_kernels.py msv_planner/geometry/_operator.py msv_planner/systems/symbolic.py)"
+  msv_planner/metric/lanes.py msv_planner/metric/action.py msv_planner/metric/shooting.py \
+  msv_planner/metric/shooting_se3.py msv_planner/geometry/_kernels.py \
+  msv_planner/geometry/_operator.py msv_planner/systems/symbolic.py msv_planner/systems/recursion.py)"
 if stamp_ok solvers "$solver_hash"; then
   log "geodesic solvers up to date"
 else

@@ -472,3 +472,55 @@ def test_the_lane_rewrite_refuses_code_it_does_not_know():
     for construct in ("  a0=w[0];\n", "  a0=tanh(a0);\n", "  for (i=0; i<3; ++i) a0+=a0;\n"):
         with pytest.raises(ValueError, match="cannot rewrite"):
             lane_source(plain.replace("  a0=sqrt(a0);\n", construct), ("step_val",))
+
+
+def test_lane_sine_and_cosine_agree_with_libm(tmp_path):
+    """The lanes' own sin and cos (range reduction and fdlibm's kernels) against libm's (numpy's),
+    compiled as the solvers are: within 2 ulp where |x| <= 1e5, near-zero values near multiples
+    of pi / 2 included; libm's values beyond the reduction's range, at inf and NaN."""
+    import ctypes
+    import subprocess
+
+    from msv_planner.metric.lanes import lane_flags, lane_source
+    from msv_planner.metric.newton import MATH_FLAGS
+
+    lanes, flags = lane_flags()
+    source = f"#include <math.h>\n#define MSV_LANES {lanes}\n" + lane_source("", ())
+    source += (
+        "void trig(int n, const double* x, double* s, double* c) {\n"
+        "  int i, l;\n"
+        "  for (i = 0; i + MSV_LANES <= n; i += MSV_LANES) {\n"
+        "    msv_v v, a, b;\n"
+        "    for (l = 0; l < MSV_LANES; ++l) v[l] = x[i + l];\n"
+        "    msv_vsincos(v, &a, &b);\n"
+        "    for (l = 0; l < MSV_LANES; ++l) { s[i + l] = a[l]; c[i + l] = b[l]; }\n"
+        "  }\n}\n"
+    )
+    (tmp_path / "trig.c").write_text(source)
+    library = tmp_path / "trig.so"
+    cmd = ["cc", "-O2", *MATH_FLAGS, *flags, "-shared", "-fPIC", "-o", str(library)]
+    subprocess.run([*cmd, str(tmp_path / "trig.c"), "-lm"], check=True, capture_output=True)
+    rng = np.random.default_rng(3)
+    tame = np.concatenate(
+        [
+            rng.uniform(-7.0, 7.0, 40_000),
+            rng.uniform(-1e5, 1e5, 20_000),
+            np.arange(-400, 400) * (np.pi / 2),  # values ~1e-16 .. 1e-18: reduction error shows
+            [0.0, -0.0, 1e-300, 5e-324, 1e-8, np.pi / 4, -np.pi / 4],
+        ]
+    )
+    wild = np.array([8.1e5, -3e6, 1e300, np.inf, -np.inf, np.nan, 2.5, 7.0])
+    x = np.concatenate([tame, wild])
+    x = np.concatenate([x, np.zeros(-len(x) % lanes)])
+    sines, cosines = np.empty_like(x), np.empty_like(x)
+    pointer = ctypes.POINTER(ctypes.c_double)
+    ctypes.CDLL(str(library)).trig(
+        len(x), *(a.ctypes.data_as(pointer) for a in (x, sines, cosines))
+    )
+    with np.errstate(invalid="ignore"):
+        reference_sin, reference_cos = np.sin(x), np.cos(x)
+    inside = np.abs(x) <= 1e5  # lanes beside wild ones (2.5, 7.0) included
+    for got, reference in ((sines, reference_sin), (cosines, reference_cos)):
+        ulps = np.abs(got - reference)[inside] / np.spacing(np.abs(reference[inside]))
+        assert ulps.max() <= 2.0
+        np.testing.assert_array_equal(got[~inside], reference[~inside])  # libm's, NaN as NaN

@@ -3,11 +3,13 @@
 A Newton iteration evaluates the step term ``phi(q_k, q_{k+1})`` (and its derivatives) at every
 step of a path, the same straight-line code on different numbers. CasADi generates it for one
 step in scalar ``casadi_real`` variables; :func:`lane_source` rewrites that code for GCC's vector
-extension (``msv_v``: :data:`LANES` doubles in one register), so one call evaluates that many steps
-at once, lane by lane bit for bit the same arithmetic (``newton_driver.c`` gathers the steps into
-lanes and scatters the results back). Measured in a C harness (no floating-point freedoms, so the
-results are bitwise equal to the scalar code's): step Hessian, 4 lanes with AVX2, rod 2.0x,
-triple pendulum 2.6x, rod3d 3.4x faster per step (docs/measurements.md).
+extension (``msv_v``: MSV_LANES doubles in one register, :func:`lane_flags`), so one call
+evaluates that many steps at once (``newton_driver.c`` gathers the steps into lanes and scatters
+the results back). Lane by lane the arithmetic is the scalar code's, bit for bit, except sin and
+cos: libm's scalar calls were 17 % of a batched rod solve, so the lanes compute them themselves
+(fdlibm's kernels, within 2 ulp of libm; ~9x faster per sin-cos pair). Measured in a C harness:
+step Hessian, 4 lanes with AVX2, rod 2.0x, triple pendulum 2.6x, rod3d 3.4x faster per step
+(docs/measurements.md).
 
 The rewrite is textual and knows the few constructs CasADi emits for these functions: inputs
 ``arg[i]? arg[i][j] : 0``, constants, the arithmetic operators, comparisons and ``!`` (0/1
@@ -28,6 +30,7 @@ from pathlib import Path
 _HEADER = r"""
 typedef double msv_v __attribute__((vector_size(8 * MSV_LANES)));
 typedef long long msv_m __attribute__((vector_size(8 * MSV_LANES)));
+typedef unsigned long long msv_u __attribute__((vector_size(8 * MSV_LANES)));
 #if MSV_LANES == 4
 #define MSV_C(c) ((msv_v){(c), (c), (c), (c)})
 #elif MSV_LANES == 2
@@ -59,10 +62,72 @@ typedef long long msv_m __attribute__((vector_size(8 * MSV_LANES)));
     for (l = 0; l < MSV_LANES; ++l) r[l] = f(x[l], y[l]);     \
     return r;                                                 \
   }
+/* sqrt and fabs in vector instructions (the -O1 compile of large solvers does not vectorise the
+ * lane loops); sqrt is correctly rounded either way, so the values are libm's */
+#if defined(__AVX__) && MSV_LANES == 4
+#include <immintrin.h>
+static inline msv_v msv_vsqrt(msv_v x) { return (msv_v)_mm256_sqrt_pd((__m256d)x); }
+#elif defined(__SSE2__) && MSV_LANES == 2
+#include <emmintrin.h>
+static inline msv_v msv_vsqrt(msv_v x) { return (msv_v)_mm_sqrt_pd((__m128d)x); }
+#else
 MSV_LANEWISE1(msv_vsqrt, sqrt)
-MSV_LANEWISE1(msv_vsin, sin)
-MSV_LANEWISE1(msv_vcos, cos)
-MSV_LANEWISE1(msv_vfabs, fabs)
+#endif
+static inline msv_v msv_vfabs(msv_v x) { return (msv_v)((msv_m)x & ~(msv_m)MSV_C(-0.0)); }
+/* sin and cos in the lanes (libm's scalar calls were 17 % of a batched rod solve): the quadrant
+ * n = rint(x 2 / pi) by the 1.5 2^52 shift (its low mantissa bits are n mod 4), r = x - n pi / 2
+ * in three 33-bit parts of pi / 2 and a tail (exact products for |n| < 2^20), then fdlibm's kernels on
+ * [-pi/4, pi/4] (k_sin.c, k_cos.c; under 1 ulp). Lanes with |x| beyond MSV_TRIG_LIMIT, inf or NaN
+ * take libm's value. Both kernels run in every lane (the quadrants differ between lanes). */
+#define MSV_TRIG_LIMIT 8.0e5
+static inline __attribute__((always_inline)) void msv_vsincos(msv_v x, msv_v* s, msv_v* c) {
+  const msv_v shift = MSV_C(6755399441055744.0); /* 1.5 2^52 */
+  msv_v t = x * MSV_C(6.36619772367581382433e-01) + shift;
+  msv_v n = t - shift;
+  msv_m q = (msv_m)t;
+  msv_v r = x - n * MSV_C(1.57079632673412561417e+00);
+  r = r - n * MSV_C(6.07710050630396597660e-11);
+  r = r - n * MSV_C(2.02226624871116645580e-21);
+  r = r - n * MSV_C(8.47842766036889956997e-32);
+  msv_v z = r * r, v = z * r;
+  msv_v ps = MSV_C(8.33333333332248946124e-03) +
+             z * (MSV_C(-1.98412698298579493134e-04) +
+                  z * (MSV_C(2.75573137070700676789e-06) +
+                       z * (MSV_C(-2.50507602534068634195e-08) +
+                            z * MSV_C(1.58969099521155010221e-10))));
+  msv_v sr = r + v * (MSV_C(-1.66666666666666324348e-01) + z * ps);
+  msv_v pc = z * (MSV_C(4.16666666666666019037e-02) +
+                  z * (MSV_C(-1.38888888888741095749e-03) +
+                       z * (MSV_C(2.48015872894767294178e-05) +
+                            z * (MSV_C(-2.75573143513906633035e-07) +
+                                 z * (MSV_C(2.08757232129817482790e-09) +
+                                      z * MSV_C(-1.13596475577881948265e-11))))));
+  msv_v hz = MSV_C(0.5) * z, w = MSV_C(1.0) - hz;
+  msv_v cr = w + (((MSV_C(1.0) - w) - hz) + z * pc);
+  msv_m odd = -(q & 1), sign = (msv_m)MSV_C(-0.0);
+  msv_m sv = (odd & (msv_m)cr) | (~odd & (msv_m)sr), cv = (odd & (msv_m)sr) | (~odd & (msv_m)cr);
+  *s = (msv_v)(sv ^ ((msv_m)((msv_u)q << 62) & sign));
+  *c = (msv_v)(cv ^ ((msv_m)((msv_u)(q + 1) << 62) & sign));
+  {
+    msv_m wild = ~(((msv_m)x & ~sign) <= (msv_m)MSV_C(MSV_TRIG_LIMIT)); /* |x| > limit, inf, NaN */
+    int l;
+    for (l = 0; l < MSV_LANES; ++l)
+      if (wild[l]) {
+        (*s)[l] = sin(x[l]);
+        (*c)[l] = cos(x[l]);
+      }
+  }
+}
+static inline __attribute__((always_inline)) msv_v msv_vsin(msv_v x) {
+  msv_v s, c;
+  msv_vsincos(x, &s, &c);
+  return s;
+}
+static inline __attribute__((always_inline)) msv_v msv_vcos(msv_v x) {
+  msv_v s, c;
+  msv_vsincos(x, &s, &c);
+  return c;
+}
 MSV_LANEWISE2(msv_vfmax, fmax)
 MSV_LANEWISE2(msv_vfmin, fmin)
 MSV_LANEWISE2(msv_vatan2, atan2)
