@@ -30,6 +30,7 @@ ROSDEP = {
     "shapely": ["python3-shapely"],
     "pyyaml": ["python3-yaml"],
     "tqdm": ["python3-tqdm"],
+    "numba": ["python3-numba"],
     "toppra": ["python3-toppra-pip"],
     "matplotlib": ["python3-matplotlib"],
     "ros-jazzy-rclpy": ["rclpy", "rcl_interfaces", "builtin_interfaces", "ament_index_python"],

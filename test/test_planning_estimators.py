@@ -60,6 +60,29 @@ def test_one_point_cells_are_the_vectorised_cells_bit_for_bit():
             np.testing.assert_array_equal(a[0], b[0])
 
 
+@pytest.mark.parametrize(
+    "periodic", [(False, False, True), (False, True, True), (True, True, True)]
+)
+def test_compiled_interpolation_of_3d_tables_is_that_of_the_cells(periodic):
+    """GridTable.__call__ on 3-D tables (the compiled loop) against its weights and corners from
+    :meth:`GridTable.cells`: inside, before the first node, beyond the last (extrapolated), many
+    periods away; NaN for inf, NaN and angles beyond an exact cell (no out-of-range read)."""
+    rng = np.random.default_rng(5)
+    axes = tuple(
+        periodic_axis(n) if cyclic else np.sort(rng.uniform(-2.0, 2.0, n))
+        for n, cyclic in zip((10, 12, 16), periodic)
+    )
+    table = GridTable(axes, periodic, rng.normal(size=(10, 12, 16)))
+    points = rng.uniform(-40.0, 40.0, (3000, 3))
+    indices, weights, _ = table.cells(points, coordinates=False)
+    expected = np.sum(weights * table.values.ravel()[indices], axis=1)
+    np.testing.assert_allclose(table(points), expected, rtol=1e-12, atol=1e-12)
+    # inf and NaN, and an angle too large for an exact cell (the last axis is periodic)
+    wild = np.array([[np.nan, 0.0, 0.0], [0.0, np.inf, 0.0], [0.0, 0.0, -np.inf], [0, 0, 1e20]])
+    assert np.isnan(table(wild)).all()
+    assert table(np.empty((0, 3))).shape == (0,)
+
+
 def test_grid_table_round_trips_through_disk(tmp_path):
     table = GridTable((np.arange(3.0), periodic_axis(4)), (False, True), RNG.normal(size=(3, 4)))
     table.info = {"note": "x"}

@@ -15,7 +15,7 @@ import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
-from functools import cached_property
+from functools import cached_property, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +35,14 @@ def periodic_axis(count: int) -> np.ndarray:
     if count < 2 or count % 2:
         raise ValueError(f"a periodic axis needs an even count >= 2, got {count}")
     return -np.pi + 2 * np.pi * np.arange(count) / count
+
+
+@lru_cache(maxsize=1)
+def _trilinear():
+    """The compiled interpolation module, imported on first use (it loads numba)."""
+    from msv_planner.planning import _trilinear
+
+    return _trilinear
 
 
 @dataclass
@@ -67,7 +75,20 @@ class GridTable:
             raise ValueError(f"table values {self.values.shape} do not match the axes {shape}")
 
     def __call__(self, points: np.ndarray) -> np.ndarray:
-        """Interpolated values at ``points`` ``(N, dim)``, shape ``(N,)``."""
+        """Interpolated values at ``points`` ``(N, dim)``, shape ``(N,)``. 3-D tables (every d'
+        table) go through the compiled loop of :mod:`~msv_planner.planning._trilinear` (NaN where
+        a coordinate is inf or NaN), others through :meth:`cells`."""
+        points = np.atleast_2d(np.asarray(points, dtype=float))
+        if points.shape[1] == 3 == len(self.axes):
+            out = np.empty(len(points))
+            _trilinear().interpolate(
+                np.ascontiguousarray(points),
+                *(np.ascontiguousarray(a, dtype=float) for a in self.axes),
+                *(bool(p) for p in self.periodic),
+                np.ascontiguousarray(self.values, dtype=float).ravel(),
+                out,
+            )
+            return out
         indices, weights, _ = self.cells(points, coordinates=False)
         return np.sum(weights * self.values.ravel()[indices], axis=1)
 
