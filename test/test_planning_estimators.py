@@ -186,11 +186,12 @@ def test_the_table_comes_from_the_cache(arrowhead, msv, cache, table_estimator, 
     assert np.array_equal(again.table.values, table_estimator.table.values)
 
 
-def test_nearest_neighbour_query_on_5000_nodes_is_one_table_lookup(
+def test_nearest_neighbour_query_on_5000_nodes_reads_the_table_at_few_nodes(
     arrowhead, msv, table_estimator, monkeypatch
 ):
-    """What makes a query fast: one batched estimate over all the nodes (a table read), whose
-    least value is the answer (the query time itself: experiments/estimator_error.py)."""
+    """What makes a query fast: a lower bound of every node's estimate from the distance of the
+    positions alone (no trig, no table read), then table reads only where the bound does not rule
+    a node out; the answer is the full scan's node, excluded nodes passed over."""
     space = load_scene("random_boxes").space(msv, estimator=table_estimator)
     index = space.nearest_neighbors()
     for _ in range(5000):
@@ -198,11 +199,31 @@ def test_nearest_neighbour_query_on_5000_nodes_is_one_table_lookup(
     samples = [space.sample(RNG) for _ in range(50)]
     batches, estimate = [], space.estimate
     monkeypatch.setattr(space, "estimate", lambda a, b: batches.append(len(a)) or estimate(a, b))
-    found = [index.nearest(q) for q in samples]
-    assert batches == [5000] * len(samples)
-    for (i, value), q in zip(found, samples):
+    for k, q in enumerate(samples):
+        exclude = None if k % 2 else RNG.random(5000) < 0.5
+        batches.clear()
+        i, value = index.nearest(q, exclude)
+        assert sum(batches) < 500  # the seeds' estimates, then the survivors'
         table = table_estimator(index.nodes, q)
-        assert i == int(np.argmin(table)) and value == pytest.approx(np.min(table))
+        if exclude is not None:
+            table = np.where(exclude, np.inf, table)
+        assert i == int(np.argmin(table)) and value == np.min(table)
+
+
+def test_table_lower_bounds_hold_everywhere(arrowhead, table_estimator):
+    """TableEstimator.lower_bounds below the estimate at random pairs near and far (beyond the
+    table's last radius, where it extrapolates), and GridTable.lower_bounds below the table on
+    a table whose every axis is periodic."""
+    nodes = np.c_[RNG.uniform(-9, 9, (4000, 2)), RNG.uniform(-np.pi, np.pi, 4000)]
+    for q in RNG.uniform(-3, 3, (20, 3)):
+        bounds, values = table_estimator.lower_bounds(nodes, q), table_estimator(nodes, q)
+        assert np.all(bounds <= values + 1e-12 * np.abs(values))
+    axes = tuple(periodic_axis(n) for n in (8, 10, 12))
+    table = GridTable(axes, (True, True, True), RNG.normal(size=(8, 10, 12)))
+    points = RNG.uniform(-20, 20, (5000, 3))
+    assert np.all(table.lower_bounds(points[:, 0]) <= table(points) + 1e-12)
+    with pytest.raises(ValueError, match="periodic"):
+        GridTable(axes, (True, False, True), table.values).lower_bounds(points[:, 0])
 
 
 def test_steer_truncates_by_metric_length(arrowhead, msv, table_estimator):

@@ -70,3 +70,24 @@ def interpolate(
         bd = g2 * values[b + d + i2] + f2 * values[b + d + j2]
         g1 = 1.0 - f1
         out[p] = (1.0 - f0) * (g1 * ac + f1 * ad) + f0 * (g1 * bc + f1 * bd)
+
+
+@numba.njit(cache=True)
+def lower_bounds(
+    first: np.ndarray,
+    axis0: np.ndarray,
+    periodic0: bool,
+    low: np.ndarray,
+    high: np.ndarray,
+    out: np.ndarray,
+) -> None:
+    """``out[p]`` = the bound of :meth:`GridTable.lower_bounds` at first coordinate
+    ``first[p]``: the slices' least values ``low`` interpolated along the first axis (the
+    largest, ``high``, where extrapolation makes the weight negative); NaN for inf / NaN."""
+    for p in range(first.shape[0]):
+        i, j, f, ok = _cell(first[p], axis0, periodic0)
+        if not ok:
+            out[p] = np.nan
+            continue
+        rest = 1.0 - f
+        out[p] = rest * (low[i] if rest >= 0.0 else high[i]) + f * low[j]

@@ -39,6 +39,7 @@ from msv_planner.metric.riemannian import coordinate_differences
 from msv_planner.planning.relative import (
     chart_circular,
     chart_line,
+    leading_coordinate,
     relative_coordinates,
     table_pair,
     to_world,
@@ -100,6 +101,11 @@ class TableEstimator:
     def __call__(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Estimated ``d'(node, q)`` for each row of ``nodes`` ``(N, nq)``, shape (N,)."""
         return self.table(relative_coordinates(self.system, nodes, q))
+
+    def lower_bounds(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """A lower bound ``(N,)`` of :meth:`__call__` from the first table coordinate alone
+        (:meth:`GridTable.lower_bounds`; SE(2): the distance of the positions, no trig)."""
+        return self.table.lower_bounds(leading_coordinate(self.system, nodes, q))
 
     def edge_path(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, float] | None:
         """An approximate geodesic ``(M+1, nq)`` from ``a`` to ``b`` and the estimated d'.

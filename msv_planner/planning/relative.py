@@ -27,6 +27,12 @@ def relative_coordinates(system: KinematicSystem, nodes: np.ndarray, q: np.ndarr
     return system.space.table_coordinates(nodes, q)
 
 
+def leading_coordinate(system: KinematicSystem, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """The first column of :func:`relative_coordinates` ``(N,)`` alone (SE(2): ``r``, the
+    distance of the positions; arms: ``wrap(q1_b - q1_a)``)."""
+    return system.space.table_leading_coordinate(nodes, q)
+
+
 def table_pair(system: KinematicSystem, point: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """A configuration pair ``(a, b)`` whose table coordinates are ``point`` (``a`` is the chart's
     start: the identity for SE(2), base angle 0 for arms)."""

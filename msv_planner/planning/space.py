@@ -31,6 +31,12 @@ MEMO_SIZE = 16  # geodesics kept for reuse between the nearest-neighbour refine 
 LINE_STEP = 0.1  # rad (m for prismatic joints): largest coordinate change per step of a line edge
 STEERINGS = ("geodesic", "line")
 EDGE_DEVIATION = 0.03  # m, typical vertex stray of a tabulated step (75th percentile: 3.0 cm)
+# nearest-neighbour branch and bound (NearestNeighbors._nearest_by_bounds): trees of at least
+# BOUND_MIN_NODES nodes (below, the full scan is as fast), the nodes of least lower bound whose
+# estimates set the bar, the bar's relative slack (the bound and the estimate round differently)
+BOUND_MIN_NODES = 2000
+BOUND_SEEDS = 8
+BOUND_SLACK = 1e-9
 
 
 #: Metric options used for planning. One initial guess per lift and one refined candidate: on the
@@ -199,6 +205,14 @@ class MotionSpace:
         """Fast estimates of ``distance(node, q)`` for each row of ``nodes`` ``(N, nq)``."""
         return self.estimator(np.atleast_2d(nodes), np.asarray(q, dtype=float))
 
+    def estimate_lower_bounds(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray | None:
+        """Lower bounds ``(N,)`` of :meth:`estimate`, cheaper than it (d' tables: from the first
+        table coordinate alone), or None when the estimator has none."""
+        bounds = getattr(self.estimator, "lower_bounds", None)
+        if bounds is None:
+            return None
+        return bounds(np.atleast_2d(nodes), np.asarray(q, dtype=float))
+
     # ------------------------------------------------------------------ edges
     def edge(self, a: np.ndarray, b: np.ndarray) -> Edge:
         """The metric's geodesic (or, steering "line", the straight segment) from ``a`` to ``b``."""
@@ -362,7 +376,6 @@ class NearestNeighbors(Configurations):
     def nearest(self, q: np.ndarray, exclude: np.ndarray | None = None) -> tuple[int, float]:
         """Index of the node nearest to ``q`` and its (estimated or true) distance; nodes where
         the boolean mask ``exclude`` ``(N,)`` is True are passed over (not all may be)."""
-        estimates = self.space.estimate(self.nodes, q)
         if exclude is not None:
             exclude = np.asarray(exclude, dtype=bool)
             if exclude.shape != (self._size,) or exclude.all():
@@ -370,9 +383,15 @@ class NearestNeighbors(Configurations):
                     f"exclude must be a boolean mask of the {self._size} nodes, not all True; "
                     f"got shape {exclude.shape}"
                 )
+        k = min(self.space.refine, self._size)
+        if k <= 1:
+            found = self._nearest_by_bounds(q, exclude)
+            if found is not None:
+                return found
+        estimates = self.space.estimate(self.nodes, q)
+        if exclude is not None:
             estimates = np.where(exclude, np.inf, estimates)
         best = int(np.argmin(estimates))
-        k = min(self.space.refine, self._size)
         if k <= 1:
             return best, float(estimates[best])
         error = min(self.space.estimator.relative_error, 0.9)
@@ -385,6 +404,34 @@ class NearestNeighbors(Configurations):
         true = [self.space.distance(self.nodes[i], q) for i in candidates]
         i = int(np.argmin(true))
         return int(candidates[i]), float(true[i])
+
+    def _nearest_by_bounds(
+        self, q: np.ndarray, exclude: np.ndarray | None
+    ) -> tuple[int, float] | None:
+        """The node of least estimate, with the estimate read only where the space's lower
+        bound does not rule a node out (branch and bound): the :data:`BOUND_SEEDS` nodes of
+        least bound give an estimate ``best``, and only nodes whose bound is at most ``best``
+        can beat it. The same node as the full scan (the first of least estimate: it is among
+        the survivors, which keep their order). None without bounds or a finite ``best``."""
+        if self._size < BOUND_MIN_NODES:
+            return None
+        bounds = self.space.estimate_lower_bounds(self.nodes, q)
+        if bounds is None:
+            return None
+        if exclude is not None:
+            bounds = np.where(exclude, np.inf, bounds)
+        seeds = np.argpartition(bounds, BOUND_SEEDS - 1)[:BOUND_SEEDS]
+        seeds = seeds[np.isfinite(bounds[seeds])]  # excluded seeds out
+        if not len(seeds):
+            return None
+        best = float(np.min(self.space.estimate(self.nodes[seeds], q)))
+        if not np.isfinite(best):
+            return None
+        # the bound and the estimate round differently: a hair of slack keeps ties
+        survivors = np.flatnonzero(bounds <= best + BOUND_SLACK * abs(best))
+        estimates = self.space.estimate(self.nodes[survivors], q)
+        i = int(np.argmin(estimates))
+        return int(survivors[i]), float(estimates[i])
 
 
 def _key(a: np.ndarray, b: np.ndarray) -> bytes:

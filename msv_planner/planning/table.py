@@ -92,6 +92,31 @@ class GridTable:
         indices, weights, _ = self.cells(points, coordinates=False)
         return np.sum(weights * self.values.ravel()[indices], axis=1)
 
+    def lower_bounds(self, first: np.ndarray) -> np.ndarray:
+        """A lower bound ``(N,)`` of the interpolated table at every point whose first
+        coordinate is ``first`` ``(N,)``, whatever its others (all periodic).
+
+        Interpolation is linear along the first axis between two slices, and within a slice a
+        convex combination of its nodes (periodic axes: weights in [0, 1]), so it is at least
+        ``(1 - f) min(slice i) + f min(slice i + 1)``; beyond the last node of a non-periodic
+        first axis (``f > 1``, extrapolated) ``1 - f`` is negative and the slice's maximum
+        takes its minimum's place. Raises ValueError when another axis is not periodic.
+        """
+        if not all(self.periodic[1:]):
+            raise ValueError("lower_bounds needs every axis but the first to be periodic")
+        low, high = self._slice_extremes
+        first = np.ascontiguousarray(first, dtype=float).ravel()
+        out = np.empty(len(first))
+        axis = np.ascontiguousarray(self.axes[0], dtype=float)
+        _trilinear().lower_bounds(first, axis, bool(self.periodic[0]), low, high, out)
+        return out
+
+    @cached_property
+    def _slice_extremes(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per node of the first axis, the least and the largest value of its slice."""
+        flat = self.values.reshape(len(self.axes[0]), -1)
+        return flat.min(axis=1), flat.max(axis=1)
+
     def cells(
         self, points: np.ndarray, coordinates: bool = True
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:

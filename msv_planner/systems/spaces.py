@@ -110,6 +110,11 @@ class ConfigurationSpace:
         """Table coordinates ``(N, 3)`` of the pairs ``(node, q)``, ``nodes (N, nq)``."""
         raise NotImplementedError(f"{type(self).__name__} has no d' table chart")
 
+    def table_leading_coordinate(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """The first column of :meth:`table_coordinates` ``(N,)``, computed alone (cheaper: the
+        nearest-neighbour search bounds d' by it before it reads the table)."""
+        raise NotImplementedError(f"{type(self).__name__} has no d' table chart")
+
     def chart_line(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Chart start ``(N, nq)`` and nominal displacement ``(N, nq)`` (no 2 pi lift) of table
         points ``(N, 3)``; periodic coordinates are used as given (unwrapped is fine)."""
@@ -226,6 +231,12 @@ class SE2Space(ConfigurationSpace):
         polar form, and the turn."""
         x, y, theta = self.relative(np.atleast_2d(nodes), np.asarray(q, dtype=float)).T
         return np.stack([np.hypot(x, y), np.arctan2(y, x), theta], axis=1)
+
+    def table_leading_coordinate(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``r`` (m) of ``a^-1 b``: the distance of the positions (a rotation keeps it; no trig)."""
+        nodes, q = np.atleast_2d(nodes), np.asarray(q, dtype=float)
+        dx, dy = q[0] - nodes[:, 0], q[1] - nodes[:, 1]
+        return np.sqrt(dx * dx + dy * dy)  # (hypot's overflow guard costs 4x: not for metres)
 
     def chart_line(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """From the identity to ``(r cos phi, r sin phi, theta)``."""
@@ -366,6 +377,10 @@ class JointSpace(ConfigurationSpace):
                 np.broadcast_to(wrap_angle(q[1:]), rest.shape),
             ]
         )
+
+    def table_leading_coordinate(self, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """``wrap(q1_b - q1_a)`` (rad)."""
+        return wrap_angle(np.asarray(q, dtype=float)[0] - np.atleast_2d(nodes)[:, 0])
 
     def chart_line(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """From ``(0, q_a[1:])`` to ``(q1_b - q1_a, q_b[1:])``."""
