@@ -1,4 +1,5 @@
-"""Smoke tests of the experiment commands on tiny, fast settings (Riemannian and OMPL only)."""
+"""Smoke tests of the experiment commands on tiny, fast settings (Riemannian and OMPL, and one
+MSV comparison on the arrowhead, whose d' table builds in about 2 s)."""
 
 import csv
 
@@ -10,6 +11,7 @@ from msv_planner.experiments import (
     goal_extensions,
     narrow_passage,
     planning,
+    solved_edges,
     step_sensitivity,
 )
 from msv_planner.planning import load_scene
@@ -167,3 +169,19 @@ def test_grid_optimum_finds_a_valid_path_whose_cost_is_its_swept_area():
     assert stats["grid swept area"] == pytest.approx(path_swept_volume(scene.system, path), 1e-9)
     with pytest.raises(ValueError, match="2-joint arm"):
         grid_path(load_scene("narrow_passage"), 10)
+
+
+def test_solved_edges_experiment_compares_blends_solved_edges_and_riemannian(tmp_path, capsys):
+    solved_edges.main(["--scenes", "narrow_passage", "--seeds", "1", "--out", str(tmp_path)])
+    runs = {r["configuration"]: r for r in read(tmp_path / "runs.csv")}
+    assert set(runs) == {"msv blends", "msv solved", "riemannian"}
+    assert all(r["status"] == "exact" for r in runs.values())
+    blends, solved = runs["msv blends"], runs["msv solved"]
+    assert int(blends["edges_tabulated"]) > 0  # blends (near misses solved from them)
+    assert int(solved["edges_tabulated"]) == 0  # every table edge polished by a solve
+    assert int(solved["edges_solved_from_table"]) > int(blends["edges_solved_from_table"])
+    summary = {r["configuration"]: r for r in read(tmp_path / "summary.csv")}
+    assert float(summary["riemannian"]["over_riemannian"]) == 1.0
+    assert "msv solved" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        solved_edges.main(["--seeds", "0", "--out", str(tmp_path)])

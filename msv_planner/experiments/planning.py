@@ -89,7 +89,8 @@ class Trial:
 class TrialRunner:
     """Runs queries, reusing one metric / motion space (and its d' table) per scene and metric.
 
-    ``solve_edges`` makes every MSV edge a solved geodesic (no tabulated edges); ``goal_memory``
+    ``solve_edges`` makes every MSV edge a solved geodesic (no tabulated edges); ``solved_edges``
+    polishes every tabulated edge by a warm solve (:class:`MotionSpace` ``solved_edges``); ``goal_memory``
     False runs the textbook RRT (see :class:`~msv_planner.planning.rrt.RRT`); ``edge_deviation``
     (m) is the spaces' (see :class:`~msv_planner.planning.space.MotionSpace`; 0: a colliding
     tabulated edge is never solved).
@@ -103,8 +104,10 @@ class TrialRunner:
         shortcut_attempts: int = DEFAULT_SHORTCUTS,
         goal_memory: bool = True,
         edge_deviation: float = EDGE_DEVIATION,
+        solved_edges: bool = False,
     ) -> None:
         self.time_limit, self.max_nodes = time_limit, max_nodes
+        self.solved_edges = solved_edges
         self.edge_deviation = edge_deviation
         self.solve_edges = solve_edges
         self.shortcut_attempts = shortcut_attempts
@@ -117,7 +120,10 @@ class TrialRunner:
         if key not in self._spaces:
             metric = planning_metric(scene.system, metric_name)
             self._spaces[key] = scene.space(
-                metric, tabulated_edges=not solve_edges, edge_deviation=self.edge_deviation
+                metric,
+                tabulated_edges=not solve_edges,
+                edge_deviation=self.edge_deviation,
+                solved_edges=self.solved_edges,
             )
         space = self._spaces[key]
         lower, upper = scene.sampling_box()  # same system, maybe another workspace
