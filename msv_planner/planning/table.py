@@ -111,11 +111,15 @@ class GridTable:
         _trilinear().lower_bounds(first, axis, bool(self.periodic[0]), low, high, out)
         return out
 
-    @cached_property
+    @property
     def _slice_extremes(self) -> tuple[np.ndarray, np.ndarray]:
-        """Per node of the first axis, the least and the largest value of its slice."""
-        flat = self.values.reshape(len(self.axes[0]), -1)
-        return flat.min(axis=1), flat.max(axis=1)
+        """Per node of the first axis, the least and the largest value of its slice (kept until
+        ``values`` is replaced, as the table build does once it has solved every node)."""
+        kept = self.__dict__.get("_extremes")
+        if kept is None or kept[0] is not self.values:
+            flat = self.values.reshape(len(self.axes[0]), -1)
+            kept = self.__dict__["_extremes"] = (self.values, flat.min(axis=1), flat.max(axis=1))
+        return kept[1], kept[2]
 
     def cells(
         self, points: np.ndarray, coordinates: bool = True
