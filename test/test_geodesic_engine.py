@@ -476,7 +476,7 @@ def test_the_lane_rewrite_refuses_code_it_does_not_know():
 
 def test_lane_sine_and_cosine_agree_with_libm(tmp_path):
     """The lanes' own sin and cos (range reduction and fdlibm's kernels) against libm's (numpy's),
-    compiled as the solvers are: within 2 ulp where |x| <= 1e5, near-zero values near multiples
+    compiled as the solvers are: within 2 ulp where |x| <= 8e5, near-zero values near multiples
     of pi / 2 included; libm's values beyond the reduction's range, at inf and NaN."""
     import ctypes
     import subprocess
@@ -505,6 +505,7 @@ def test_lane_sine_and_cosine_agree_with_libm(tmp_path):
         [
             rng.uniform(-7.0, 7.0, 40_000),
             rng.uniform(-1e5, 1e5, 20_000),
+            rng.uniform(-8e5, 8e5, 20_000),  # up to the reduction's limit
             np.arange(-400, 400) * (np.pi / 2),  # values ~1e-16 .. 1e-18: reduction error shows
             [0.0, -0.0, 1e-300, 5e-324, 1e-8, np.pi / 4, -np.pi / 4],
         ]
@@ -519,7 +520,7 @@ def test_lane_sine_and_cosine_agree_with_libm(tmp_path):
     )
     with np.errstate(invalid="ignore"):
         reference_sin, reference_cos = np.sin(x), np.cos(x)
-    inside = np.abs(x) <= 1e5  # lanes beside wild ones (2.5, 7.0) included
+    inside = np.abs(x) <= 8e5  # lanes beside wild ones (2.5, 7.0) included
     for got, reference in ((sines, reference_sin), (cosines, reference_cos)):
         ulps = np.abs(got - reference)[inside] / np.spacing(np.abs(reference[inside]))
         assert ulps.max() <= 2.0

@@ -411,8 +411,9 @@ class NearestNeighbors(Configurations):
         """The node of least estimate, with the estimate read only where the space's lower
         bound does not rule a node out (branch and bound): the :data:`BOUND_SEEDS` nodes of
         least bound give an estimate ``best``, and only nodes whose bound is at most ``best``
-        can beat it. The same node as the full scan (the first of least estimate: it is among
-        the survivors, which keep their order). None without bounds or a finite ``best``."""
+        can beat it. The same node as the full scan for finite estimates (the first of least
+        estimate: it is among the survivors, which keep their order). None without bounds or a
+        finite ``best``."""
         if self._size < BOUND_MIN_NODES:
             return None
         bounds = self.space.estimate_lower_bounds(self.nodes, q)

@@ -77,7 +77,7 @@ class GridTable:
     def __call__(self, points: np.ndarray) -> np.ndarray:
         """Interpolated values at ``points`` ``(N, dim)``, shape ``(N,)``. 3-D tables (every d'
         table) go through the compiled loop of :mod:`~msv_planner.planning._trilinear` (NaN where
-        a coordinate is inf or NaN), others through :meth:`cells`."""
+        a coordinate is inf or NaN, or an angle beyond 1e15 cells), others through :meth:`cells`."""
         points = np.atleast_2d(np.asarray(points, dtype=float))
         if points.shape[1] == 3 == len(self.axes):
             out = np.empty(len(points))
