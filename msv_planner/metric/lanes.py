@@ -14,7 +14,8 @@ step Hessian, 4 lanes with AVX2, rod 2.0x, triple pendulum 2.6x, rod3d 3.4x fast
 The rewrite is textual and knows the few constructs CasADi emits for these functions: inputs
 ``arg[i]? arg[i][j] : 0``, constants, the arithmetic operators, comparisons and ``!`` (0/1
 values), ``c ? x : y`` selections, and calls of ``sqrt``, ``sin``, ``cos``, ``fabs``, ``fmax``,
-``fmin``, ``atan2`` and ``casadi_sq`` (lane by lane). Code with anything else (work arrays,
+``fmin``, ``atan2`` and ``casadi_sq`` (sin, cos, sqrt and fabs as vector code, the others lane
+by lane). Code with anything else (work arrays,
 loops, other helpers) is refused with ValueError, and the driver then keeps its scalar path.
 """
 

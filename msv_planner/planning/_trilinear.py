@@ -51,7 +51,7 @@ def interpolate(
     out: np.ndarray,
 ) -> None:
     """``out[p]`` = the table ``values`` (flat, C order over the three axes) interpolated at
-    ``points[p]`` ``(N, 3)``; NaN where a coordinate is inf or NaN."""
+    ``points[p]`` ``(N, 3)``; NaN where a coordinate is inf or NaN, or an angle beyond 1e15 cells."""
     stride0 = axis1.shape[0] * axis2.shape[0]
     stride1 = axis2.shape[0]
     for p in range(points.shape[0]):
